@@ -1,0 +1,98 @@
+# phasegest — build, tests, benchmarks.
+#
+#   make            build the library and every executable into build/
+#   make test       run the test suite (closing line "N passed, N failed")
+#   make asan       the same tests built with AddressSanitizer + UBSan
+#   make bench      benchmarks (figures printed, never asserted)
+#   make deps       install the Debian packages the build needs (as root)
+#   make demo       the main job end to end on the built-in dataset
+#
+# Every .c in extract/ dataset/ train/ generate/ is one executable,
+# build/bin/pg-<name>; every tests/test_*.c is one test program.
+
+CC      ?= cc
+BUILD   ?= build
+SAN     ?=
+PKGS     = sndfile fftw3f sqlite3 openblas
+
+OPT     ?= -O2
+CFLAGS  ?= $(OPT) -g
+WARN     = -std=c11 -Wall -Wextra -Werror -Wshadow -Wvla -Wformat=2
+DEFS     = -D_DEFAULT_SOURCE -D_POSIX_C_SOURCE=200809L
+ifneq ($(SAN),)
+CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+LDSAN    = -fsanitize=address,undefined
+endif
+PKG_CFLAGS := $(shell pkg-config --cflags $(PKGS) 2>/dev/null)
+PKG_LIBS   := $(shell pkg-config --libs $(PKGS) 2>/dev/null)
+ALL_CFLAGS = $(WARN) $(DEFS) $(CFLAGS) -Ilib -Itests/support -I$(BUILD)/gen $(PKG_CFLAGS) -MMD -MP
+LDLIBS     = $(PKG_LIBS) -lcsv -lm -lpthread
+
+LIB_SRC   := $(wildcard lib/*.c)
+LIB_OBJ   := $(patsubst lib/%.c,$(BUILD)/obj/lib/%.o,$(LIB_SRC)) $(BUILD)/obj/gen/pg_schemas.o
+LIB_A     := $(BUILD)/libphasegest.a
+PROG_SRC  := $(wildcard extract/*.c dataset/*.c train/*.c generate/*.c)
+PROGS     := $(foreach s,$(PROG_SRC),$(BUILD)/bin/pg-$(basename $(notdir $(s))))
+TEST_SRC  := $(wildcard tests/test_*.c)
+TESTS     := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
+TEST_LIB  := $(wildcard tests/support/*.c)
+BENCH_SRC := $(wildcard bench/*.c)
+BENCHES   := $(patsubst bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
+SCHEMAS   := $(sort $(wildcard schemas/[0-9]*.sql))
+
+.SECONDARY:
+.PHONY: all test asan bench deps setup demo clean check-tools
+all: $(LIB_A) $(PROGS)
+
+deps setup:
+	sh scripts/install-deps.sh
+
+$(BUILD)/gen/pg_schemas.c: $(SCHEMAS) scripts/embed-sql.sh
+	@mkdir -p $(@D)
+	sh scripts/embed-sql.sh $@ $(SCHEMAS)
+
+$(BUILD)/obj/gen/pg_schemas.o: $(BUILD)/gen/pg_schemas.c
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(BUILD)/obj/%.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(LIB_A): $(LIB_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+define prog_rule
+$(BUILD)/bin/pg-$(basename $(notdir $(1))): $(BUILD)/obj/$(basename $(1)).o $(LIB_A)
+	@mkdir -p $$(@D)
+	$$(CC) $$(LDSAN) -o $$@ $$^ $$(LDLIBS)
+endef
+$(foreach s,$(PROG_SRC),$(eval $(call prog_rule,$(s))))
+
+TEST_LIB_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(TEST_LIB))
+$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_LIB_OBJ) $(LIB_A)
+	@mkdir -p $(@D)
+	$(CC) $(LDSAN) -o $@ $^ $(LDLIBS)
+
+$(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(TEST_LIB_OBJ) $(LIB_A)
+	@mkdir -p $(@D)
+	$(CC) $(LDSAN) -o $@ $^ $(LDLIBS)
+
+test: all $(TESTS)
+	@sh tests/run.sh $(BUILD)
+
+asan:
+	$(MAKE) BUILD=build-asan SAN=1 OPT=-O1 test
+
+bench: OPT = -O3 -march=native
+bench: all $(BENCHES)
+	@sh bench/run.sh $(BUILD)
+
+demo: all
+	$(MAKE) -f pipeline.mk
+
+clean:
+	rm -rf build build-asan
+
+-include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

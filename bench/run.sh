@@ -1,0 +1,9 @@
+#!/bin/sh
+# Runs every benchmark program in BUILD/bench; each prints its figures.
+set -u
+build=${1:-build}
+for b in "$build"/bench/*; do
+  [ -x "$b" ] || continue
+  echo "== $(basename "$b")"
+  "$b" || echo "$(basename "$b"): exited $?"
+done

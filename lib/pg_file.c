@@ -1,0 +1,131 @@
+/* pg_file: see pg_file.h. */
+#include "pg_file.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+int pg_file_read(pg_file *f, const char *path, size_t max_bytes, pg_err *err)
+{
+    f->data = NULL;
+    f->size = 0;
+    int fd = open(path, O_RDONLY);
+    if (fd < 0)
+        return pg_fail(err, "%s: cannot open: %s", path, strerror(errno));
+    struct stat st;
+    if (fstat(fd, &st) != 0) {
+        close(fd);
+        return pg_fail(err, "%s: cannot stat: %s", path, strerror(errno));
+    }
+    if (S_ISDIR(st.st_mode)) {
+        close(fd);
+        return pg_fail(err, "%s: is a directory, expected a file", path);
+    }
+    /* Regular files are read at their size; anything else (pipes) grows
+     * geometrically up to max_bytes. */
+    size_t cap = S_ISREG(st.st_mode) ? (size_t)st.st_size + 1 : 65536;
+    if (cap - 1 > max_bytes) {
+        close(fd);
+        return pg_fail(err, "%s: %zu bytes is larger than the limit of %zu bytes", path,
+                       cap - 1, max_bytes);
+    }
+    char *buf = malloc(cap);
+    if (!buf) {
+        close(fd);
+        return pg_fail(err, "%s: out of memory reading %zu bytes", path, cap);
+    }
+    size_t n = 0;
+    for (;;) {
+        if (n + 1 >= cap) {
+            if (cap - 1 >= max_bytes) {
+                free(buf);
+                close(fd);
+                return pg_fail(err, "%s: larger than the limit of %zu bytes", path, max_bytes);
+            }
+            size_t ncap = cap * 2 > max_bytes + 1 ? max_bytes + 1 : cap * 2;
+            char *nb = realloc(buf, ncap);
+            if (!nb) {
+                free(buf);
+                close(fd);
+                return pg_fail(err, "%s: out of memory", path);
+            }
+            buf = nb;
+            cap = ncap;
+        }
+        ssize_t r = read(fd, buf + n, cap - 1 - n);
+        if (r < 0) {
+            if (errno == EINTR)
+                continue;
+            int e = errno;
+            free(buf);
+            close(fd);
+            return pg_fail(err, "%s: read error: %s", path, strerror(e));
+        }
+        if (r == 0)
+            break;
+        n += (size_t)r;
+    }
+    close(fd);
+    buf[n] = '\0';
+    f->data = buf;
+    f->size = n;
+    return 0;
+}
+
+void pg_file_free(pg_file *f)
+{
+    if (!f)
+        return;
+    free(f->data);
+    f->data = NULL;
+    f->size = 0;
+}
+
+int pg_file_write_atomic(const char *path, const void *data, size_t size, pg_err *err)
+{
+    size_t len = strlen(path);
+    char *tmp = malloc(len + 16);
+    if (!tmp)
+        return pg_fail(err, "%s: out of memory", path);
+    snprintf(tmp, len + 16, "%s.tmpXXXXXX", path);
+    int fd = mkstemp(tmp);
+    if (fd < 0) {
+        int e = errno;
+        free(tmp);
+        return pg_fail(err, "%s: cannot create: %s", path, strerror(e));
+    }
+    const char *p = data;
+    size_t left = size;
+    while (left > 0) {
+        ssize_t w = write(fd, p, left);
+        if (w < 0) {
+            if (errno == EINTR)
+                continue;
+            int e = errno;
+            close(fd);
+            unlink(tmp);
+            free(tmp);
+            return pg_fail(err, "%s: write error: %s", path, strerror(e));
+        }
+        p += w;
+        left -= (size_t)w;
+    }
+    if (fchmod(fd, 0644) != 0 || fsync(fd) != 0 || close(fd) != 0) {
+        int e = errno;
+        unlink(tmp);
+        free(tmp);
+        return pg_fail(err, "%s: write error: %s", path, strerror(e));
+    }
+    if (rename(tmp, path) != 0) {
+        int e = errno;
+        unlink(tmp);
+        free(tmp);
+        return pg_fail(err, "%s: cannot rename into place: %s", path, strerror(e));
+    }
+    free(tmp);
+    return 0;
+}

@@ -1,0 +1,227 @@
+-- phasegest feature store, schema version 1.
+-- Every per-clip product of a stage lives here; stages talk only through it.
+-- Applied by the library's migrator inside one transaction; afterwards
+-- PRAGMA user_version = 1.
+
+-- One row per clip: a session's recording of one role.
+CREATE TABLE clip (
+    id        INTEGER PRIMARY KEY,
+    name      TEXT NOT NULL UNIQUE,      -- e.g. trn_2023_v0_002_main-agent (file stem)
+    session   TEXT,                      -- trn_2023_v0_002; NULL for a loose file
+    split     TEXT,                      -- trn | val | tst | NULL
+    role      TEXT,                      -- main-agent | interloctr | NULL
+    fps       REAL,                      -- motion frame rate, once known
+    frames    INTEGER,                   -- motion frames, once known
+    samples   INTEGER,                   -- audio samples, once known
+    sample_rate INTEGER,                 -- audio rate, once known
+    created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
+);
+CREATE INDEX clip_session ON clip(session);
+
+-- Source files of a clip, by kind (bvh, wav, tsv), with their content hash.
+CREATE TABLE clip_source (
+    clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE,
+    kind      TEXT NOT NULL,
+    path      TEXT NOT NULL,
+    hash      TEXT NOT NULL,             -- pg_hash64 of the bytes, 16 hex digits
+    bytes     INTEGER NOT NULL,
+    PRIMARY KEY (clip_id, kind)
+);
+
+-- Session metadata (metadata.csv), unknown columns kept as JSON.
+CREATE TABLE session (
+    name      TEXT PRIMARY KEY,          -- trn_2023_v0_002
+    split     TEXT NOT NULL,
+    main_speaker TEXT,
+    main_fingers INTEGER,
+    interloc_speaker TEXT,
+    interloc_fingers INTEGER,
+    extra     TEXT                       -- JSON object of other columns
+);
+
+-- Skeleton of a clip's BVH: header facts plus one row per joint.
+CREATE TABLE skeleton (
+    clip_id    INTEGER PRIMARY KEY REFERENCES clip(id) ON DELETE CASCADE,
+    frame_time REAL NOT NULL,
+    frames     INTEGER NOT NULL,
+    channels   INTEGER NOT NULL,
+    joints     INTEGER NOT NULL
+);
+CREATE TABLE joint (
+    clip_id   INTEGER NOT NULL REFERENCES skeleton(clip_id) ON DELETE CASCADE,
+    idx       INTEGER NOT NULL,          -- file pre-order, End Sites included
+    name      TEXT NOT NULL,
+    parent    INTEGER,                   -- idx of the parent, NULL for a root
+    end_site  INTEGER NOT NULL,
+    offset_x  REAL NOT NULL, offset_y REAL NOT NULL, offset_z REAL NOT NULL,
+    channels  TEXT NOT NULL,             -- e.g. 'Xposition Yposition Zposition Zrotation Xrotation Yrotation'
+    rot_order TEXT NOT NULL,             -- e.g. 'ZXY', '' without rotation channels
+    chan_offset INTEGER NOT NULL,        -- first column of the joint in a frame
+    PRIMARY KEY (clip_id, idx)
+);
+
+-- Features: a float32 matrix per (clip, name).
+CREATE TABLE feature (
+    clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE,
+    name      TEXT NOT NULL,             -- positions, velocities, rot6d, mfcc, ...
+    rows      INTEGER NOT NULL,
+    cols      INTEGER NOT NULL,
+    data      BLOB NOT NULL,             -- rows*cols little-endian float32, row-major
+    labels    TEXT NOT NULL,             -- JSON array of cols column names
+    params    TEXT NOT NULL,             -- JSON object of the parameters that made it
+    code_version TEXT NOT NULL,          -- the stage's algorithm version
+    input_hash TEXT NOT NULL,            -- hash of inputs + params + code version
+    data_hash TEXT NOT NULL,             -- hash of data, to compare stores
+    stage     TEXT NOT NULL,             -- the stage that wrote it
+    created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+    PRIMARY KEY (clip_id, name)
+);
+
+-- Stage bookkeeping: a stage skips a clip whose key is unchanged.
+CREATE TABLE stage_run (
+    clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE,
+    stage     TEXT NOT NULL,             -- motion, audio, text, blocks, ...
+    key       TEXT NOT NULL,             -- hash(input hashes, params, code version)
+    params    TEXT NOT NULL,
+    code_version TEXT NOT NULL,
+    status    TEXT NOT NULL,             -- ok | failed
+    message   TEXT,                      -- the error, for failed
+    updated_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+    PRIMARY KEY (clip_id, stage)
+);
+
+-- Transcript rows as read from the TSV.
+CREATE TABLE word (
+    clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE,
+    row       INTEGER NOT NULL,          -- 0-based TSV row
+    start_s   REAL NOT NULL,
+    end_s     REAL NOT NULL,
+    word      TEXT NOT NULL,             -- as written
+    token     TEXT NOT NULL,             -- normalised for lookup
+    vocab_idx INTEGER NOT NULL,          -- 0 padding, 1 unknown, >= 2 a vocabulary word
+    known     INTEGER NOT NULL,          -- 1 when the token is in the vocabulary
+    start_frame INTEGER NOT NULL,
+    end_frame INTEGER NOT NULL,
+    PRIMARY KEY (clip_id, row)
+);
+
+-- Phrases: runs of words separated by pauses > 0.5 s.
+CREATE TABLE phrase (
+    clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE,
+    idx       INTEGER NOT NULL,
+    start_s   REAL NOT NULL,
+    end_s     REAL NOT NULL,
+    first_row INTEGER NOT NULL,
+    last_row  INTEGER NOT NULL,
+    PRIMARY KEY (clip_id, idx)
+);
+
+-- Runs of exact-zero audio samples (>= 441), inclusive sample bounds.
+CREATE TABLE silence (
+    clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE,
+    idx       INTEGER NOT NULL,
+    first_sample INTEGER NOT NULL,
+    last_sample INTEGER NOT NULL,
+    PRIMARY KEY (clip_id, idx)
+);
+
+-- Beats of the whole clip's audio, and its tempo.
+CREATE TABLE beat (
+    clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE,
+    idx       INTEGER NOT NULL,
+    frame     INTEGER NOT NULL,
+    PRIMARY KEY (clip_id, idx)
+);
+CREATE TABLE tempo (
+    clip_id   INTEGER PRIMARY KEY REFERENCES clip(id) ON DELETE CASCADE,
+    bpm       REAL NOT NULL
+);
+
+-- VQ-VAE training pieces (audio clip, motion clip) and blocks.
+CREATE TABLE piece (
+    clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE, -- audio/text clip
+    motion_clip_id INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE,
+    idx       INTEGER NOT NULL,
+    start_sample INTEGER NOT NULL,
+    end_sample INTEGER NOT NULL,
+    start_frame INTEGER NOT NULL,
+    end_frame INTEGER NOT NULL,
+    tempo     REAL,
+    status    TEXT NOT NULL,             -- ok | skipped (with reason)
+    reason    TEXT,
+    PRIMARY KEY (clip_id, motion_clip_id, idx)
+);
+CREATE TABLE block (
+    clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE, -- clip whose motion the block is
+    kind      TEXT NOT NULL,             -- train | infer
+    source_clip_id INTEGER NOT NULL,     -- the clip whose audio/beats cut it
+    piece     INTEGER NOT NULL,
+    idx       INTEGER NOT NULL,
+    start_frame INTEGER NOT NULL,        -- global frame, inclusive
+    end_frame INTEGER NOT NULL,          -- global frame, exclusive
+    PRIMARY KEY (clip_id, kind, source_clip_id, piece, idx)
+);
+
+-- Word vectors: one vocabulary per imported file.
+CREATE TABLE vocabulary (
+    id        INTEGER PRIMARY KEY,
+    path      TEXT NOT NULL,
+    hash      TEXT NOT NULL UNIQUE,      -- content hash of the file
+    dim       INTEGER NOT NULL,
+    words     INTEGER NOT NULL,
+    duplicates INTEGER NOT NULL,
+    imported_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
+);
+CREATE TABLE vocab_word (
+    vocabulary_id INTEGER NOT NULL REFERENCES vocabulary(id) ON DELETE CASCADE,
+    word      TEXT NOT NULL,
+    idx       INTEGER NOT NULL,          -- >= 2; 0 and 1 are padding and unknown
+    vector    BLOB NOT NULL,             -- dim float32
+    PRIMARY KEY (vocabulary_id, word)
+) WITHOUT ROWID;
+
+-- Normalisation statistics of a feature over a split.
+CREATE TABLE norm_stats (
+    feature   TEXT NOT NULL,
+    split     TEXT NOT NULL,
+    role      TEXT NOT NULL DEFAULT '',  -- '' = both roles
+    cols      INTEGER NOT NULL,
+    mean      BLOB NOT NULL,             -- cols float32
+    std       BLOB NOT NULL,             -- cols float32 (ddof 0)
+    frames    INTEGER NOT NULL,
+    clips     INTEGER NOT NULL,
+    input_hash TEXT NOT NULL,
+    labels    TEXT NOT NULL,
+    created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+    PRIMARY KEY (feature, split, role)
+);
+
+-- Models: configuration, tensors, optimiser state and training log.
+CREATE TABLE model (
+    id        INTEGER PRIMARY KEY,
+    name      TEXT NOT NULL UNIQUE,
+    kind      TEXT NOT NULL,             -- pae | vqvae | moe
+    config    TEXT NOT NULL,             -- JSON
+    parent_id INTEGER REFERENCES model(id),
+    epoch     INTEGER NOT NULL DEFAULT 0,
+    status    TEXT NOT NULL DEFAULT 'training', -- training | done
+    rng_state BLOB,
+    created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+    updated_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
+);
+CREATE TABLE model_tensor (
+    model_id  INTEGER NOT NULL REFERENCES model(id) ON DELETE CASCADE,
+    name      TEXT NOT NULL,             -- e.g. enc.conv1.weight, adam.m.enc.conv1.weight
+    shape     TEXT NOT NULL,             -- JSON array
+    data      BLOB NOT NULL,             -- float32
+    PRIMARY KEY (model_id, name)
+);
+CREATE TABLE train_log (
+    model_id  INTEGER NOT NULL REFERENCES model(id) ON DELETE CASCADE,
+    epoch     INTEGER NOT NULL,
+    train_loss REAL,
+    val_loss  REAL,
+    lr        REAL,
+    extra     TEXT,                      -- JSON
+    PRIMARY KEY (model_id, epoch)
+);
