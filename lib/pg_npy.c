@@ -55,8 +55,11 @@ int pg_npy_parse(pg_npy *a, const void *buf, size_t len, const char *name, pg_er
         pg_fail(err, "%s: .npy header lacks descr, fortran_order or shape", name);
         goto out;
     }
-    if (strncmp(fo, "False", 5) != 0) {
-        pg_fail(err, "%s: Fortran-ordered arrays are not supported", name);
+    /* Fortran order (numpy writes it for transposed arrays): read, then
+     * transpose into row-major below. */
+    int fortran = strncmp(fo, "True", 4) == 0;
+    if (!fortran && strncmp(fo, "False", 5) != 0) {
+        pg_fail(err, "%s: malformed fortran_order in the .npy header", name);
         goto out;
     }
     char descr[8] = {0};
@@ -127,6 +130,18 @@ int pg_npy_parse(pg_npy *a, const void *buf, size_t len, const char *name, pg_er
         else if (kind == 'i') { int32_t x; memcpy(&x, src, 4); v = x; }
         else { v = *src; }
         a->data[i] = v;
+    }
+    if (fortran && a->rows > 1 && a->cols > 1) {
+        double *t = malloc(n * sizeof(double));
+        if (!t) {
+            pg_fail(err, "%s: out of memory", name);
+            goto out;
+        }
+        for (size_t c = 0; c < a->cols; c++)
+            for (size_t r = 0; r < a->rows; r++)
+                t[r * a->cols + c] = a->data[c * a->rows + r];
+        free(a->data);
+        a->data = t;
     }
     rc = 0;
 out:

@@ -1,4 +1,5 @@
-/* pg_npy: NumPy .npy files (format 1.0/2.0/3.0), 1-D or 2-D, C order.
+/* pg_npy: NumPy .npy files (format 1.0/2.0/3.0), 1-D or 2-D, C order
+ * (Fortran-ordered arrays are transposed to row-major on reading).
  *
  * The interchange format with Python users and the reference fixtures.
  * Reading accepts little-endian f4, f8, i4, i8, u1, b1 and converts to
