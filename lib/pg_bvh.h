@@ -26,7 +26,8 @@ typedef struct pg_joint {
     size_t chan_offset;    /* column of this joint's first channel in a frame */
     /* Derived from channels[] (filled by the parser, used by FK): */
     char rot_order[4];     /* rotation axes in listed order, e.g. "ZXY"; "" if none */
-    int rot_col[3];        /* channel index (0..5, within the joint) of each listed rotation */
+    int rot_col[3];        /* channel index (0..5, within the joint) of each listed rotation;
+                              -1 past strlen(rot_order) (joints with < 3 rotations) */
     int pos_col[3];        /* channel index of X/Y/Z position, -1 when absent */
 } pg_joint;
 
