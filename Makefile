@@ -23,8 +23,11 @@ ifneq ($(SAN),)
 CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 LDSAN    = -fsanitize=address,undefined
 endif
-PKG_CFLAGS := $(shell pkg-config --cflags $(PKGS) 2>/dev/null)
-PKG_LIBS   := $(shell pkg-config --libs $(PKGS) 2>/dev/null)
+# Deferred (=, not :=): on a fresh machine the packages are installed by the
+# deps stamp below before the first compile asks pkg-config.
+PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS) 2>/dev/null)
+PKG_LIBS   = $(shell pkg-config --libs $(PKGS) 2>/dev/null)
+DEPS_STAMP := $(BUILD)/.deps-ok
 ALL_CFLAGS = $(WARN) $(DEFS) $(CFLAGS) -Ilib -Itests/support -I$(BUILD)/gen $(PKG_CFLAGS) -MMD -MP
 LDLIBS     = $(PKG_LIBS) -lcsv -lm -lpthread
 
@@ -47,15 +50,21 @@ all: $(LIB_A) $(PROGS)
 deps setup:
 	sh scripts/install-deps.sh
 
+# A fresh machine gets its packages on the first build.
+$(DEPS_STAMP): scripts/install-deps.sh
+	@mkdir -p $(@D)
+	@sh scripts/install-deps.sh >/dev/null
+	@touch $@
+
 $(BUILD)/gen/pg_schemas.c: $(SCHEMAS) scripts/embed-sql.sh
 	@mkdir -p $(@D)
 	sh scripts/embed-sql.sh $@ $(SCHEMAS)
 
-$(BUILD)/obj/gen/pg_schemas.o: $(BUILD)/gen/pg_schemas.c
+$(BUILD)/obj/gen/pg_schemas.o: $(BUILD)/gen/pg_schemas.c | $(DEPS_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
-$(BUILD)/obj/%.o: %.c
+$(BUILD)/obj/%.o: %.c | $(DEPS_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 

@@ -1,0 +1,128 @@
+# pipeline.mk — the phasegest preparation pipeline over a GENEA 2023 layout dataset.
+#
+#   make -f pipeline.mk                         built-in dataset (generated on first use)
+#   make -f pipeline.mk DATA=/data/genea2023 VECTORS=/data/glove.6B.50d.txt STORE=out/genea.db
+#   make -f pipeline.mk -j2                     parallel; same store contents as -j1
+#   make -f pipeline.mk -k KEEP_GOING=1         a failing clip is recorded as failed, the rest go on
+#
+# Every stage runs once per clip and leaves a stamp under $(OUT)/stamps/ when it
+# succeeded. A stamp depends on the clip's input file, the stage's executable and
+# the stage's options, so make redoes exactly the affected work: touch one WAV and
+# only that clip's audio stage and what depends on it run again; change
+# MOTION_OPTS and the motion stage runs for every clip. Inside the store each stage
+# also compares a hash of inputs + parameters + code version and skips unchanged
+# clips, so a relinked binary does not recompute anything that did not change.
+# Stamps are written only after the store transaction committed: a run killed at
+# any moment resumes where it stopped.
+
+OUT     ?= out
+BIN     ?= build/bin
+SEED    ?= 1
+GEN_OPTS ?=
+ifeq ($(origin DATA), undefined)
+BUILTIN := 1
+DATA    := $(OUT)/builtin-data
+VECTORS ?= $(DATA)/glove.synth.50d.txt
+endif
+STORE   ?= $(OUT)/store.db
+VECTORS ?=
+STAMPS  := $(OUT)/stamps
+
+# Stage options (changing one re-runs that stage for every clip).
+MOTION_OPTS ?=
+AUDIO_OPTS  ?=
+TEXT_OPTS   ?=
+BLOCKS_OPTS ?=
+ifneq ($(KEEP_GOING),)
+FAIL_OPT := --record-failure
+endif
+
+.PHONY: all build data stages motion audio text blocks clean-stamps FORCE
+.DELETE_ON_ERROR:
+
+all: build data
+	@$(MAKE) --no-print-directory -f pipeline.mk stages
+	@echo "pipeline: done; store $(STORE)"
+
+build:
+	@$(MAKE) --no-print-directory -f Makefile all
+
+ifdef BUILTIN
+data: $(DATA)/.complete
+$(DATA)/.complete: | build
+	$(BIN)/pg-gendata --out $(DATA) --seed $(SEED) --force $(GEN_OPTS)
+	@touch $@
+else
+data:
+	@test -d "$(DATA)" || { echo "pipeline: DATA=$(DATA) is not a folder" >&2; exit 1; }
+endif
+
+# ---- what exists (evaluated in the inner make, after the data is there) ----
+BVHS := $(sort $(wildcard $(DATA)/*/*/bvh/*.bvh))
+WAVS := $(sort $(wildcard $(DATA)/*/*/wav/*.wav))
+TSVS := $(sort $(wildcard $(DATA)/*/*/tsv/*.tsv))
+METAS := $(sort $(wildcard $(DATA)/*/metadata.csv))
+# Sessions: one per main-agent wav.
+SESSIONS := $(sort $(foreach w,$(WAVS),$(patsubst %_main-agent,%,$(filter %_main-agent,$(basename $(notdir $(w)))))))
+
+stamp = $(STAMPS)/$(1)/$(basename $(notdir $(2))).ok
+MOTION_STAMPS := $(foreach f,$(BVHS),$(call stamp,motion,$(f)))
+AUDIO_STAMPS  := $(foreach f,$(WAVS),$(call stamp,audio,$(f)))
+TEXT_STAMPS   := $(foreach f,$(TSVS),$(call stamp,text,$(f)))
+BLOCK_STAMPS  := $(foreach s,$(SESSIONS),$(STAMPS)/blocks/$(s).ok)
+
+stages: motion audio text blocks
+motion: $(MOTION_STAMPS)
+audio: $(AUDIO_STAMPS)
+text: $(TEXT_STAMPS)
+blocks: $(BLOCK_STAMPS)
+
+# Options files change (and so trigger re-runs) only when the options change.
+$(OUT)/params/%.opts: FORCE
+	@mkdir -p $(@D)
+	@printf '%s\n' '$(strip $($(shell echo $* | tr a-z A-Z)_OPTS))' > $@.new
+	@if cmp -s $@.new $@; then rm -f $@.new; else mv $@.new $@; fi
+
+# Registration first, in one transaction, so clip ids do not depend on -j order.
+REGISTERED := $(STAMPS)/registered.ok
+$(REGISTERED): $(METAS) $(BIN)/pg-register
+	@mkdir -p $(@D)
+	$(BIN)/pg-register --store $(STORE) $(DATA)
+	@touch $@
+
+# The vocabulary is imported once, before any text stage.
+VOCAB_STAMP := $(STAMPS)/vocab.ok
+$(VOCAB_STAMP): $(VECTORS) $(BIN)/pg-text $(REGISTERED)
+	@test -n "$(VECTORS)" || { echo "pipeline: set VECTORS=path/to/glove.6B.50d.txt" >&2; exit 1; }
+	$(BIN)/pg-text --store $(STORE) --vectors $(VECTORS) --import-only
+	@touch $@
+
+define motion_rule
+$(call stamp,motion,$(1)): $(1) $(BIN)/pg-motion $(OUT)/params/motion.opts $(REGISTERED)
+	$(BIN)/pg-motion --store $(STORE) $(FAIL_OPT) $(MOTION_OPTS) $(1)
+	@mkdir -p $$(@D) && touch $$@
+endef
+define audio_rule
+$(call stamp,audio,$(1)): $(1) $(BIN)/pg-audio $(OUT)/params/audio.opts $(REGISTERED)
+	$(BIN)/pg-audio --store $(STORE) $(FAIL_OPT) $(AUDIO_OPTS) $(1)
+	@mkdir -p $$(@D) && touch $$@
+endef
+define text_rule
+$(call stamp,text,$(1)): $(1) $(BIN)/pg-text $(OUT)/params/text.opts $(VOCAB_STAMP)
+	$(BIN)/pg-text --store $(STORE) --vectors $(VECTORS) $(FAIL_OPT) $(TEXT_OPTS) $(1)
+	@mkdir -p $$(@D) && touch $$@
+endef
+# Blocks of a session need both roles' audio (beats, silences) and text
+# (phrases), and the motion of both roles where it exists.
+define blocks_rule
+$(STAMPS)/blocks/$(1).ok: $(filter $(STAMPS)/audio/$(1)_% $(STAMPS)/text/$(1)_% $(STAMPS)/motion/$(1)_%,$(AUDIO_STAMPS) $(TEXT_STAMPS) $(MOTION_STAMPS)) $(BIN)/pg-blocks $(OUT)/params/blocks.opts
+	$(BIN)/pg-blocks --store $(STORE) $(FAIL_OPT) $(BLOCKS_OPTS) --session $(1)
+	@mkdir -p $$(@D) && touch $$@
+endef
+$(foreach f,$(BVHS),$(eval $(call motion_rule,$(f))))
+$(foreach f,$(WAVS),$(eval $(call audio_rule,$(f))))
+$(foreach f,$(TSVS),$(eval $(call text_rule,$(f))))
+$(foreach s,$(SESSIONS),$(eval $(call blocks_rule,$(s))))
+
+clean-stamps:
+	rm -rf $(STAMPS) $(OUT)/params
