@@ -55,6 +55,10 @@ int pg_bvh_parse(pg_bvh *b, const char *text, size_t len, const char *name,
 int pg_bvh_read(pg_bvh *b, const char *path, const pg_bvh_opts *opts, pg_err *err);
 void pg_bvh_free(pg_bvh *b);
 
+/* Makes dst a copy of src's hierarchy and frame time with nframes frames of
+ * zeroed motion (nframes may be 0). dst owns its memory. */
+int pg_bvh_copy_skeleton(pg_bvh *dst, const pg_bvh *src, size_t nframes, pg_err *err);
+
 /* Index of the joint with this name, or -1. */
 long pg_bvh_find(const pg_bvh *b, const char *name);
 
@@ -63,5 +67,17 @@ long pg_bvh_find(const pg_bvh *b, const char *name);
 int pg_bvh_write(const pg_bvh *b, const char *path, pg_err *err);
 /* Same, into a malloc'ed buffer. */
 int pg_bvh_format(const pg_bvh *b, char **out, size_t *out_len, pg_err *err);
+
+/* Significant digits of the values pg_bvh_format/pg_bvh_write print:
+ * printf("%.9g") output, exactly. 9 digits reproduce every value of a %g
+ * (6-digit) file and every float32 exactly; a second write of a file we
+ * wrote is byte-identical. OFFSETs and the frame time always use 9. */
+#define PG_BVH_WRITE_DIGITS 9
+/* pg_bvh_format with another number of significant digits (1..17) for the
+ * motion values (6 gives files like the GENEA data, 17 round-trips any
+ * double). */
+int pg_bvh_format_digits(const pg_bvh *b, int digits, char **out, size_t *out_len,
+                         pg_err *err);
+int pg_bvh_write_digits(const pg_bvh *b, int digits, const char *path, pg_err *err);
 
 #endif
