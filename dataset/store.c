@@ -6,6 +6,7 @@
 #include "pg_json.h"
 #include "pg_npy.h"
 #include "pg_store.h"
+#include "pg_zip.h"
 
 #include <getopt.h>
 #include <stdio.h>
@@ -28,8 +29,8 @@ static void usage(FILE *f)
             "  export STORE CLIP FEATURE [-o FILE] [--csv]\n"
             "                                   write a feature as .npy (float32) or CSV with a\n"
             "                                   header of column labels (default: stdout)\n"
-            "  import STORE CLIP FEATURE FILE.npy [--labels a,b,...]\n"
-            "                                   store a 1-D or 2-D .npy as a feature (stage\n"
+            "  import STORE CLIP FEATURE FILE.npy|FILE.npz:ARRAY [--labels a,b,...]\n"
+            "                                   store a 1-D or 2-D array as a feature (stage\n"
             "                                   'import'); labels default to c0, c1, ...\n"
             "\n"
             "Options:\n"
@@ -184,12 +185,39 @@ static int cmd_export(pg_store *s, const char *clip, const char *feature, const 
     return rc;
 }
 
+/* FILE.npy, or ARCHIVE.npz:MEMBER for one array of a NumPy archive. */
+static int read_array(pg_npy *a, const char *spec, pg_err *e)
+{
+    const char *colon = strstr(spec, ".npz:");
+    if (!colon)
+        return pg_npy_read(a, spec, e);
+    char path[4096], member[256];
+    size_t pl = (size_t)(colon - spec) + 4;
+    if (pl >= sizeof path)
+        return pg_fail(e, "%s: path too long", spec);
+    memcpy(path, spec, pl);
+    path[pl] = '\0';
+    snprintf(member, sizeof member, "%s.npy", colon + 5);
+    pg_file f;
+    if (pg_file_read(&f, path, PG_FILE_MAX_BYTES, e) != 0)
+        return -1;
+    const void *d;
+    size_t n;
+    int rc = pg_zip_find(f.data, f.size, member, &d, &n, path, e);
+    if (rc == 1)
+        rc = pg_fail(e, "%s: no array named '%s'", path, colon + 5);
+    if (rc == 0)
+        rc = pg_npy_parse(a, d, n, spec, e);
+    pg_file_free(&f);
+    return rc;
+}
+
 static int cmd_import(pg_store *s, const char *clip, const char *feature, const char *file,
                       const char *labels_arg)
 {
     pg_err e;
     pg_npy a;
-    if (pg_npy_read(&a, file, &e) != 0) {
+    if (read_array(&a, file, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
@@ -227,8 +255,7 @@ static int cmd_import(pg_store *s, const char *clip, const char *feature, const 
     pg_clipname_from_path(&cn, clip);
     int64_t id;
     char fh[17];
-    if (pg_hash_file(file, fh, &e) != 0)
-        goto fail;
+    pg_hash_hex(pg_hash64(m.data, m.rows * m.cols * sizeof(float), 0), fh);
     if (pg_store_begin(s, &e) != 0)
         goto fail;
     if (pg_store_clip_ensure(s, clip, cn.session, cn.split, cn.role, &id, &e) != 0)
