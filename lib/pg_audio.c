@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <math.h>
 #include <sndfile.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -79,6 +80,23 @@ static void describe(SNDFILE *sf, int format, char *out, size_t cap)
     if (sf_command(sf, SFC_GET_FORMAT_INFO, &sub, sizeof sub) == 0 && sub.name)
         b = sub.name;
     snprintf(out, cap, "%s, %s", a, b);
+}
+
+/* libsndfile quietly shortens a WAV whose data chunk runs past the end of
+ * the file (as soundfile does, so the reference reads it the same way);
+ * its log says "data : N (should be M)". Say so. */
+static void warn_if_truncated(SNDFILE *sf, const char *name, size_t frames)
+{
+    char log[4096];
+    log[0] = '\0';
+    sf_command(sf, SFC_GET_LOG_INFO, log, sizeof log);
+    const char *d = strstr(log, "\ndata : ");
+    long long said, should;
+    if (d && sscanf(d, "\ndata : %lld (should be %lld)", &said, &should) == 2 && said > should &&
+        said != 0xFFFFFFFFLL)
+        pg_warn("%s: the header declares %lld data bytes but the file holds %lld "
+                "(truncated?); using the %zu frames present",
+                name, said, should, frames);
 }
 
 /* Reads everything from an open handle; closes it. */
@@ -170,6 +188,7 @@ static int read_all(pg_audio *a, SNDFILE *sf, const SF_INFO *info, const char *n
         pg_fail(err, "%s: contains no audio samples", name);
         goto out;
     }
+    warn_if_truncated(sf, name, got);
     for (size_t i = 0; i < got * ch; i++)
         if (!isfinite(buf[i])) {
             pg_fail(err, "%s: sample %zu of channel %zu is %s (expected finite audio)", name,
