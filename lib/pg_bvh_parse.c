@@ -30,6 +30,7 @@ typedef struct tok {
 typedef struct lexer {
     const char *p, *end;
     size_t line;
+    size_t last_line; /* line where the last token ended (for end-of-file messages) */
     const char *name; /* for messages */
     pg_err *err;
 } lexer;
@@ -97,10 +98,12 @@ static tok next_tok(lexer *lx)
             lx->line++;
         lx->p++;
     }
-    tok t = {NULL, 0, lx->line};
+    /* End of file is reported on the last line that has something. */
+    tok t = {NULL, 0, lx->last_line};
     if (lx->p >= lx->end)
         return t;
     t.p = lx->p;
+    t.line = lx->last_line = lx->line;
     if (*lx->p == '{' || *lx->p == '}') {
         lx->p++;
         t.n = 1;
@@ -780,6 +783,7 @@ int pg_bvh_parse(pg_bvh *b, const char *text, size_t len, const char *name,
     ps.lx.p = text;
     ps.lx.end = text + len;
     ps.lx.line = 1;
+    ps.lx.last_line = 1;
     ps.lx.name = name ? name : "<bvh>";
     ps.lx.err = err;
     ps.b = b;

@@ -61,8 +61,9 @@ int pg_bvh_synth_genea(pg_bvh *out, const pg_bvh *skeleton, size_t frames, unsig
                 double scale = pow(10.0, rng_uniform(&rs, -2.0, 1.5)); /* 0.01..30 degrees */
                 bias = rng_uniform(&rs, -1, 1) * scale * 1.5;
                 for (int k = 0; k < 3; k++) {
-                    amp[k] = scale * rng_uniform(&rs, 0.2, 1.0) / (double)(k + 1);
-                    freq[k] = rng_uniform(&rs, 0.05, 1.5);
+                    /* Faster components are smaller (max ~7 degrees a frame). */
+                    amp[k] = scale * rng_uniform(&rs, 0.2, 1.0) / (double)((k + 1) * (k + 1));
+                    freq[k] = rng_uniform(&rs, 0.05, 0.6) * (double)(k + 1);
                     phase[k] = rng_uniform(&rs, 0, two_pi);
                 }
                 moving = 1;

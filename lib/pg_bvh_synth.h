@@ -2,7 +2,7 @@
  * the built-in dataset.
  *
  * The motion is smooth and deterministic for a seed: every rotation channel
- * is a bias plus a sum of two or three sinusoids (0.05-1.5 Hz, amplitudes
+ * is a bias plus a sum of three sinusoids (0.05-1.8 Hz, amplitudes
  * from hundredths of a degree to tens of degrees), the root's X/Z position
  * wanders slowly, and every other position channel stays at the template's
  * rest value (bones keep their length, as in the GENEA data; some zero
