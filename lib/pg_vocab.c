@@ -1,0 +1,350 @@
+/* pg_vocab: see pg_vocab.h. The parser is the hot path of a 400 000-word
+ * import (20 million numbers): numbers go through pg_numparse (exact and
+ * fast), lines are scanned once, and the arrays are reserved from the file
+ * size up front. */
+#include "pg_vocab.h"
+#include "pg_file.h"
+#include "pg_hash.h"
+#include "pg_numparse.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_DUP_WARNINGS 5
+
+int pg_vocab_init(pg_vocab *v, size_t dim, pg_err *err)
+{
+    memset(v, 0, sizeof *v);
+    if (dim == 0 || dim > PG_VOCAB_MAX_DIM)
+        return pg_fail(err, "vector dimension %zu out of range (1..%d)", dim, PG_VOCAB_MAX_DIM);
+    v->dim = dim;
+    return 0;
+}
+
+void pg_vocab_free(pg_vocab *v)
+{
+    if (!v)
+        return;
+    free(v->index);
+    free(v->vec);
+    free(v->off);
+    free(v->len);
+    free(v->text);
+    free(v->slot);
+    memset(v, 0, sizeof *v);
+}
+
+static int reserve_words(pg_vocab *v, size_t want, pg_err *err)
+{
+    if (want <= v->cap)
+        return 0;
+    if (want > ((size_t)1 << 31) || want > (size_t)-1 / sizeof(float) / v->dim)
+        return pg_fail(err, "vocabulary of %zu words is too large", want);
+    int64_t *ni = realloc(v->index, want * sizeof *ni);
+    if (ni) v->index = ni;
+    float *nv = ni ? realloc(v->vec, want * v->dim * sizeof *nv) : NULL;
+    if (nv) v->vec = nv;
+    size_t *no = nv ? realloc(v->off, want * sizeof *no) : NULL;
+    if (no) v->off = no;
+    uint32_t *nl = no ? realloc(v->len, want * sizeof *nl) : NULL;
+    if (nl) v->len = nl;
+    if (!nl)
+        return pg_fail(err, "out of memory for a vocabulary of %zu words of %zu values", want,
+                       v->dim);
+    v->cap = want;
+    return 0;
+}
+
+static int rehash(pg_vocab *v, size_t nslot, pg_err *err)
+{
+    uint32_t *ns = calloc(nslot, sizeof *ns);
+    if (!ns)
+        return pg_fail(err, "out of memory for a hash table of %zu slots", nslot);
+    for (size_t i = 0; i < v->n; i++) {
+        size_t h = (size_t)pg_hash64(v->text + v->off[i], v->len[i], 0) & (nslot - 1);
+        while (ns[h])
+            h = (h + 1) & (nslot - 1);
+        ns[h] = (uint32_t)(i + 1);
+    }
+    free(v->slot);
+    v->slot = ns;
+    v->nslot = nslot;
+    return 0;
+}
+
+long pg_vocab_find(const pg_vocab *v, const char *word, size_t len)
+{
+    if (!v->nslot)
+        return -1;
+    size_t h = (size_t)pg_hash64(word, len, 0) & (v->nslot - 1);
+    while (v->slot[h]) {
+        size_t i = v->slot[h] - 1;
+        if (v->len[i] == len && memcmp(v->text + v->off[i], word, len) == 0)
+            return (long)i;
+        h = (h + 1) & (v->nslot - 1);
+    }
+    return -1;
+}
+
+int pg_vocab_add(pg_vocab *v, const char *word, size_t len, int64_t index, const float *vec,
+                 pg_err *err)
+{
+    if (len > UINT32_MAX / 2)
+        return pg_fail(err, "word of %zu bytes is too long", len);
+    if (pg_vocab_find(v, word, len) >= 0) {
+        v->duplicates++;
+        return 1;
+    }
+    if (v->n == v->cap && reserve_words(v, v->cap ? v->cap * 2 : 1024, err))
+        return -1;
+    if (2 * (v->n + 1) > v->nslot && rehash(v, v->nslot ? v->nslot * 2 : 2048, err))
+        return -1;
+    if (v->text_len + len + 1 > v->text_cap) {
+        size_t nc = v->text_cap ? v->text_cap * 2 : 16384;
+        while (nc < v->text_len + len + 1)
+            nc *= 2;
+        char *nt = realloc(v->text, nc);
+        if (!nt)
+            return pg_fail(err, "out of memory for vocabulary words");
+        v->text = nt;
+        v->text_cap = nc;
+    }
+    size_t i = v->n;
+    memcpy(v->text + v->text_len, word, len);
+    v->text[v->text_len + len] = '\0';
+    v->off[i] = v->text_len;
+    v->len[i] = (uint32_t)len;
+    v->text_len += len + 1;
+    v->index[i] = index;
+    memcpy(v->vec + i * v->dim, vec, v->dim * sizeof *vec);
+    size_t h = (size_t)pg_hash64(word, len, 0) & (v->nslot - 1);
+    while (v->slot[h])
+        h = (h + 1) & (v->nslot - 1);
+    v->slot[h] = (uint32_t)(i + 1);
+    v->n++;
+    return 0;
+}
+
+static inline int is_space(char c)
+{
+    return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
+
+int pg_vocab_parse_value(const char **pp, const char *end, float *out)
+{
+    double d;
+    const char *q = pg_numparse(*pp, end, &d);
+    if (!q || (q < end && !is_space(*q) && *q != '\n'))
+        return -1;
+    float f = (float)d; /* nearest float to the double Python reads */
+    if (!isfinite(f))
+        return -1;
+    *out = f;
+    *pp = q;
+    return 0;
+}
+
+/* Is [p, q) an unsigned decimal integer? */
+static int is_uint(const char *p, const char *q, size_t *val)
+{
+    if (p == q || q - p > 12)
+        return 0;
+    size_t v = 0;
+    for (; p < q; p++) {
+        if (*p < '0' || *p > '9')
+            return 0;
+        v = v * 10 + (size_t)(*p - '0');
+    }
+    *val = v;
+    return 1;
+}
+
+/* Fields of the line [p, eol): count and, for the first two, their bounds. */
+static size_t count_fields(const char *p, const char *eol, const char **f0, const char **f0e,
+                           const char **f1, const char **f1e)
+{
+    size_t n = 0;
+    while (p < eol) {
+        while (p < eol && is_space(*p))
+            p++;
+        if (p == eol)
+            break;
+        const char *s = p;
+        while (p < eol && !is_space(*p))
+            p++;
+        if (n == 0) { *f0 = s; *f0e = p; }
+        if (n == 1) { *f1 = s; *f1e = p; }
+        n++;
+    }
+    return n;
+}
+
+int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, size_t dim,
+                   pg_err *err)
+{
+    memset(v, 0, sizeof *v);
+    const char *p = buf, *end = buf + len;
+    size_t line = 0;
+    size_t header_count = 0;
+    int first = 1;
+    float *tmp = NULL;
+    size_t dup_warned = 0;
+    int64_t next_index = 2;
+
+    while (p < end) {
+        const char *eol = memchr(p, '\n', (size_t)(end - p));
+        if (!eol)
+            eol = end;
+        line++;
+        const char *q = p;
+        while (q < eol && is_space(*q))
+            q++;
+        if (q == eol) { /* blank line */
+            p = eol + 1;
+            continue;
+        }
+        if (first) {
+            const char *a = NULL, *ae = NULL, *b = NULL, *be = NULL;
+            size_t nf = count_fields(q, eol, &a, &ae, &b, &be);
+            size_t c = 0, hd = 0;
+            if (nf == 2 && is_uint(a, ae, &c) && is_uint(b, be, &hd)) {
+                /* word2vec header `count dim` */
+                if (hd == 0 || hd > PG_VOCAB_MAX_DIM)
+                    goto fail_dim_header;
+                if (dim && dim != hd) {
+                    pg_fail(err, "%s:%zu: the header gives dimension %zu, expected %zu", name,
+                            line, hd, dim);
+                    goto fail;
+                }
+                dim = hd;
+                header_count = c;
+                first = 0;
+                if (pg_vocab_init(v, dim, err))
+                    goto fail;
+                p = eol + 1;
+                continue;
+            }
+            if (nf < 2) {
+                pg_fail(err, "%s:%zu: expected `word v1 ... vD`, found a word without values", name,
+                        line);
+                goto fail;
+            }
+            if (!dim)
+                dim = nf - 1;
+            first = 0;
+            if (pg_vocab_init(v, dim, err))
+                goto fail;
+        }
+        if (!tmp) {
+            /* Reserve from the file size: each value takes >= 2 bytes. */
+            size_t est = header_count ? header_count : len / (dim * 8 + 8) + 16;
+            if (est > ((size_t)1 << 26))
+                est = (size_t)1 << 26;
+            if (reserve_words(v, est, err))
+                goto fail;
+            size_t ns = 2048;
+            while (ns < 2 * est)
+                ns *= 2;
+            if (rehash(v, ns, err))
+                goto fail;
+            tmp = malloc(dim * sizeof *tmp);
+            if (!tmp) {
+                pg_fail(err, "%s: out of memory", name);
+                goto fail;
+            }
+        }
+        const char *w = q;
+        while (q < eol && !is_space(*q))
+            q++;
+        size_t wlen = (size_t)(q - w);
+        size_t k = 0;
+        for (;;) {
+            while (q < eol && is_space(*q))
+                q++;
+            if (q == eol)
+                break;
+            if (k == dim) {
+                const char *a, *ae, *b, *be;
+                size_t more = count_fields(q, eol, &a, &ae, &b, &be);
+                pg_fail(err, "%s:%zu: %zu values for '%.*s', expected %zu", name, line, dim + more,
+                        (int)(wlen > 60 ? 60 : wlen), w, dim);
+                goto fail;
+            }
+            const char *vs = q;
+            if (pg_vocab_parse_value(&q, eol, &tmp[k])) {
+                const char *ve = vs;
+                while (ve < eol && !is_space(*ve))
+                    ve++;
+                pg_fail(err, "%s:%zu: value %zu of '%.*s' is not a finite number: '%.*s'", name,
+                        line, k + 1, (int)(wlen > 60 ? 60 : wlen), w,
+                        (int)(ve - vs > 40 ? 40 : ve - vs), vs);
+                goto fail;
+            }
+            k++;
+        }
+        if (k != dim) {
+            pg_fail(err, "%s:%zu: %zu values for '%.*s', expected %zu", name, line, k,
+                    (int)(wlen > 60 ? 60 : wlen), w, dim);
+            goto fail;
+        }
+        int rc = pg_vocab_add(v, w, wlen, next_index, tmp, err);
+        if (rc < 0) {
+            pg_err_prefix(err, "%s:%zu", name, line);
+            goto fail;
+        }
+        if (rc == 1) {
+            if (dup_warned < MAX_DUP_WARNINGS) {
+                long firstpos = pg_vocab_find(v, w, wlen);
+                pg_warn("%s:%zu: duplicate word '%.*s' (first at index %lld); keeping the first "
+                        "occurrence (the reference would shift every later index)",
+                        name, line, (int)(wlen > 60 ? 60 : wlen), w,
+                        (long long)v->index[firstpos]);
+            }
+            dup_warned++;
+        } else {
+            next_index++;
+        }
+        p = eol + 1;
+    }
+    free(tmp);
+    if (first) {
+        if (!dim) {
+            pg_fail(err, "%s: no word vectors (empty file)", name);
+            return -1;
+        }
+        if (pg_vocab_init(v, dim, err))
+            return -1;
+    }
+    if (v->n == 0) {
+        pg_vocab_free(v);
+        return pg_fail(err, "%s: no word vectors (only a header)", name);
+    }
+    if (dup_warned > MAX_DUP_WARNINGS)
+        pg_warn("%s: %zu duplicate words in all; the first occurrence of each is kept", name,
+                dup_warned);
+    if (header_count && header_count != v->n + v->duplicates)
+        pg_warn("%s: the header announces %zu words, the file has %zu", name, header_count,
+                v->n + v->duplicates);
+    v->header_count = header_count;
+    return 0;
+
+fail_dim_header:
+    pg_fail(err, "%s:%zu: header dimension out of range (1..%d)", name, line, PG_VOCAB_MAX_DIM);
+fail:
+    free(tmp);
+    pg_vocab_free(v);
+    return -1;
+}
+
+int pg_vocab_load(pg_vocab *v, const char *path, size_t dim, pg_err *err)
+{
+    memset(v, 0, sizeof *v);
+    pg_file f;
+    if (pg_file_read(&f, path, PG_FILE_MAX_BYTES, err))
+        return -1;
+    int rc = pg_vocab_parse(v, f.data, f.size, path, dim, err);
+    pg_file_free(&f);
+    return rc;
+}
