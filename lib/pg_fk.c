@@ -70,83 +70,137 @@ void pg_fk_local_rotation(const pg_bvh *b, size_t j, size_t f, pg_rot_conv conv,
     local_rot(jt, &o, b->motion + f * b->nchannels, conv, R);
 }
 
-/* One frame of FK over the joints with need[j] set (parents are marked too). */
-static void fk_frame(const pg_bvh *b, const pg_rot_order *orders, const unsigned char *need,
-                     const double *frame, double *G, double *P)
+/* Local rotations of one joint from its channels: the intrinsic product
+ * E0·E1·E2 and, when ext is non-NULL, the extrinsic E2·E1·E0, sharing the
+ * trigonometry. */
+static void local_both(const pg_joint *jt, const pg_rot_order *o, const double *frame,
+                       double Rint[9], double *Rext)
 {
+    double E[3][9], T[9];
+    for (int i = 0; i < o->n; i++) {
+        double ang = frame[jt->chan_offset + (size_t)jt->rot_col[i]] * DEG;
+        pg_rot_axis_sc(o->axes[i], sin(ang), cos(ang), E[i]);
+    }
+    switch (o->n) {
+    case 0:
+        pg_mat3_identity(Rint);
+        if (Rext)
+            pg_mat3_identity(Rext);
+        break;
+    case 1:
+        memcpy(Rint, E[0], sizeof T);
+        if (Rext)
+            memcpy(Rext, E[0], sizeof T);
+        break;
+    case 2:
+        pg_mat3_mul(E[0], E[1], Rint);
+        if (Rext)
+            pg_mat3_mul(E[1], E[0], Rext);
+        break;
+    default:
+        pg_mat3_mul(E[0], E[1], T);
+        pg_mat3_mul(T, E[2], Rint);
+        if (Rext) {
+            pg_mat3_mul(E[2], E[1], T);
+            pg_mat3_mul(T, E[0], Rext);
+        }
+        break;
+    }
+}
+
+void pg_fk_plan_free(pg_fk_plan *p)
+{
+    if (!p)
+        return;
+    free(p->orders);
+    free(p->need_fk);
+    free(p->need_local);
+    free(p->G);
+    free(p->P);
+    free(p->Rint);
+    free(p->Rext);
+    memset(p, 0, sizeof *p);
+}
+
+int pg_fk_plan_init(pg_fk_plan *p, const pg_bvh *b, const size_t *fk_idx, size_t nfk,
+                    const size_t *local_idx, size_t nlocal, pg_err *err)
+{
+    memset(p, 0, sizeof *p);
+    p->b = b;
+    for (size_t i = 0; i < nfk; i++)
+        if (fk_idx[i] >= b->njoints)
+            return pg_fail(err, "joint index %zu out of range (%zu joints)", fk_idx[i], b->njoints);
+    for (size_t i = 0; i < nlocal; i++)
+        if (local_idx[i] >= b->njoints)
+            return pg_fail(err, "joint index %zu out of range (%zu joints)", local_idx[i],
+                           b->njoints);
+    if (pg_fk_check(b, err) != 0)
+        return -1;
+    size_t nj = b->njoints ? b->njoints : 1;
+    p->orders = calloc(nj, sizeof *p->orders);
+    p->need_fk = calloc(nj, 1);
+    p->need_local = calloc(nj, 1);
+    p->G = malloc(nj * 9 * sizeof *p->G);
+    p->P = malloc(nj * 3 * sizeof *p->P);
+    p->Rint = malloc(nj * 9 * sizeof *p->Rint);
+    p->Rext = malloc(nj * 9 * sizeof *p->Rext);
+    if (!p->orders || !p->need_fk || !p->need_local || !p->G || !p->P || !p->Rint || !p->Rext) {
+        pg_fk_plan_free(p);
+        return pg_fail(err, "out of memory for forward kinematics of %zu joints", b->njoints);
+    }
+    for (size_t j = 0; j < b->njoints; j++)
+        p->orders[j] = joint_order(&b->joints[j]);
+    for (size_t i = 0; i < nfk; i++)
+        for (long j = (long)fk_idx[i]; j >= 0 && !p->need_fk[j]; j = b->joints[j].parent)
+            p->need_fk[j] = 1;
+    for (size_t i = 0; i < nlocal; i++)
+        p->need_local[local_idx[i]] = 1;
+    return 0;
+}
+
+void pg_fk_plan_frame(pg_fk_plan *p, size_t f)
+{
+    const pg_bvh *b = p->b;
+    const double *frame = b->motion + f * b->nchannels;
     for (size_t j = 0; j < b->njoints; j++) {
-        if (need && !need[j])
+        int fk = p->need_fk[j], loc = p->need_local[j];
+        if (!fk && !loc)
             continue;
         const pg_joint *jt = &b->joints[j];
-        double R[9], t[3];
-        local_rot(jt, &orders[j], frame, PG_ROT_INTRINSIC, R);
+        double *R = p->Rint + 9 * j;
+        local_both(jt, &p->orders[j], frame, R, loc ? p->Rext + 9 * j : NULL);
+        if (!fk)
+            continue;
+        double t[3];
         local_trans(jt, frame, t);
-        double *g = G + 9 * j, *p = P + 3 * j;
+        double *g = p->G + 9 * j, *pj = p->P + 3 * j;
         if (jt->parent < 0) {
-            memcpy(g, R, sizeof R);
-            memcpy(p, t, sizeof t);
+            memcpy(g, R, 9 * sizeof *g);
+            memcpy(pj, t, sizeof t);
         } else {
-            const double *gp = G + 9 * (size_t)jt->parent, *pp = P + 3 * (size_t)jt->parent;
+            const double *gp = p->G + 9 * (size_t)jt->parent, *pp = p->P + 3 * (size_t)jt->parent;
             double q[3];
             pg_mat3_mul(gp, R, g);
             pg_mat3_apply(gp, t, q);
-            p[0] = pp[0] + q[0];
-            p[1] = pp[1] + q[1];
-            p[2] = pp[2] + q[2];
+            pj[0] = pp[0] + q[0];
+            pj[1] = pp[1] + q[1];
+            pj[2] = pp[2] + q[2];
         }
     }
 }
 
-static int prepare(const pg_bvh *b, pg_rot_order **orders, double **G, double **P, pg_err *err)
-{
-    *orders = NULL;
-    *G = *P = NULL;
-    if (pg_fk_check(b, err) != 0)
-        return -1;
-    size_t nj = b->njoints ? b->njoints : 1;
-    *orders = calloc(nj, sizeof **orders);
-    *G = malloc(nj * 9 * sizeof **G);
-    *P = malloc(nj * 3 * sizeof **P);
-    if (!*orders || !*G || !*P) {
-        free(*orders);
-        free(*G);
-        free(*P);
-        *orders = NULL;
-        *G = *P = NULL;
-        return pg_fail(err, "out of memory for forward kinematics of %zu joints", b->njoints);
-    }
-    for (size_t j = 0; j < b->njoints; j++)
-        (*orders)[j] = joint_order(&b->joints[j]);
-    return 0;
-}
-
 int pg_fk_positions(const pg_bvh *b, const size_t *idx, size_t n, double *out, pg_err *err)
 {
-    pg_rot_order *orders;
-    double *G, *P;
-    for (size_t i = 0; i < n; i++)
-        if (idx[i] >= b->njoints)
-            return pg_fail(err, "joint index %zu out of range (%zu joints)", idx[i], b->njoints);
-    if (prepare(b, &orders, &G, &P, err) != 0)
+    pg_fk_plan p;
+    if (pg_fk_plan_init(&p, b, idx, n, NULL, 0, err) != 0)
         return -1;
-    unsigned char *need = calloc(b->njoints ? b->njoints : 1, 1);
-    if (!need) {
-        free(orders); free(G); free(P);
-        return pg_fail(err, "out of memory");
-    }
-    for (size_t i = 0; i < n; i++)
-        for (long j = (long)idx[i]; j >= 0 && !need[j]; j = b->joints[j].parent)
-            need[j] = 1;
     for (size_t f = 0; f < b->nframes; f++) {
-        fk_frame(b, orders, need, b->motion + f * b->nchannels, G, P);
+        pg_fk_plan_frame(&p, f);
         double *o = out + f * n * 3;
         for (size_t i = 0; i < n; i++)
-            memcpy(o + 3 * i, P + 3 * idx[i], 3 * sizeof *o);
+            memcpy(o + 3 * i, p.P + 3 * idx[i], 3 * sizeof *o);
     }
-    free(need);
-    free(orders);
-    free(G);
-    free(P);
+    pg_fk_plan_free(&p);
     return 0;
 }
 
@@ -154,13 +208,13 @@ int pg_fk_frame(const pg_bvh *b, size_t f, double *G, double *P, pg_err *err)
 {
     if (f >= b->nframes)
         return pg_fail(err, "frame %zu out of range (%zu frames)", f, b->nframes);
-    pg_rot_order *orders;
-    double *g, *p;
-    if (prepare(b, &orders, &g, &p, err) != 0)
+    pg_fk_plan p;
+    if (pg_fk_plan_init(&p, b, NULL, 0, NULL, 0, err) != 0)
         return -1;
-    fk_frame(b, orders, NULL, b->motion + f * b->nchannels, G, P);
-    free(orders);
-    free(g);
-    free(p);
+    memset(p.need_fk, 1, b->njoints);
+    pg_fk_plan_frame(&p, f);
+    memcpy(G, p.G, b->njoints * 9 * sizeof *G);
+    memcpy(P, p.P, b->njoints * 3 * sizeof *P);
+    pg_fk_plan_free(&p);
     return 0;
 }

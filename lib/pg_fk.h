@@ -31,6 +31,28 @@ void pg_fk_local_rotation(const pg_bvh *b, size_t j, size_t f, pg_rot_conv conv,
  * ancestors are evaluated. */
 int pg_fk_positions(const pg_bvh *b, const size_t *idx, size_t n, double *out, pg_err *err);
 
+/* A frame-by-frame evaluator for several products at once: it computes the
+ * sines and cosines of each needed joint's channels once per frame and
+ * derives from them both conventions of its local rotation and, for the
+ * joints FK needs, global rotations and positions. */
+typedef struct pg_fk_plan {
+    const pg_bvh *b;
+    pg_rot_order *orders;   /* per joint */
+    unsigned char *need_fk; /* per joint: global transform needed */
+    unsigned char *need_local; /* per joint: local rotations (both conventions) needed */
+    double *G, *P;          /* per joint: global rotation (9) and position (3) */
+    double *Rint, *Rext;    /* per joint: local rotation, intrinsic / extrinsic (9) */
+} pg_fk_plan;
+
+/* fk_idx: joints whose global position is wanted (their ancestors are
+ * evaluated too); local_idx: joints whose local rotations are wanted. */
+int pg_fk_plan_init(pg_fk_plan *p, const pg_bvh *b, const size_t *fk_idx, size_t nfk,
+                    const size_t *local_idx, size_t nlocal, pg_err *err);
+/* Evaluates frame f: fills P/G of need_fk joints and Rint/Rext of
+ * need_local joints. */
+void pg_fk_plan_frame(pg_fk_plan *p, size_t f);
+void pg_fk_plan_free(pg_fk_plan *p);
+
 /* Global rotations and positions of every joint at one frame:
  * G[9 * j ...], P[3 * j ...] (for evaluation and debugging). */
 int pg_fk_frame(const pg_bvh *b, size_t f, double *G, double *P, pg_err *err);

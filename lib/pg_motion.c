@@ -530,29 +530,78 @@ int pg_motion_compute(pg_motion *out, const pg_bvh *b, const char *file,
         goto done;
 
     static const char *const psfx[3] = {"x", "y", "z"}, *const vsfx[3] = {"vx", "vy", "vz"};
-    if (pg_motion_positions(b, ip, np, &pos, err) != 0)
-        goto done;
     size_t cols = 3 * np;
-    vel = malloc((b->nframes * cols > 0 ? b->nframes * cols : 1) * sizeof *vel);
-    if (!vel) {
-        pg_fail(err, "out of memory for velocities");
+    if (b->nframes && cols && b->nframes > ((size_t)1 << 34) / sizeof(double) / cols) {
+        pg_fail(err, "%s: %zu frames x %zu joints is too large", file, b->nframes, np);
         goto done;
     }
+    pos = malloc((b->nframes * cols > 0 ? b->nframes * cols : 1) * sizeof *pos);
+    vel = malloc((b->nframes * cols > 0 ? b->nframes * cols : 1) * sizeof *vel);
+    if (!pos || !vel) {
+        pg_fail(err, "out of memory for positions");
+        goto done;
+    }
+    pg_feature *fp = &out->f[PG_MOTION_POSITIONS], *fv = &out->f[PG_MOTION_VELOCITIES];
+    pg_feature *fr = &out->f[PG_MOTION_ROT6D], *fq = &out->f[PG_MOTION_VQ_ROTVEC];
+    static const char *const rsfx[6] = {"a1x", "a1y", "a1z", "a2x", "a2y", "a2z"};
+    static const char *const qsfx[3] = {"rx", "ry", "rz"};
+    if (feature_init(fp, "positions", b->nframes, cols, err) != 0 ||
+        joint_labels(&fp->labels, b, ip, np, psfx, 3, err) != 0 ||
+        feature_init(fv, "velocities", b->nframes, cols, err) != 0 ||
+        joint_labels(&fv->labels, b, ip, np, vsfx, 3, err) != 0 ||
+        feature_init(fr, opts->rot6d_conv == PG_ROT_EXTRINSIC ? "rot6d" : "rot6d_intrinsic",
+                     b->nframes, 6 * nr, err) != 0 ||
+        joint_labels(&fr->labels, b, ir, nr, rsfx, 6, err) != 0 ||
+        feature_init(fq, opts->vq_conv == PG_ROT_EXTRINSIC ? "vq_rotvec" : "vq_rotvec_intrinsic",
+                     b->nframes, 3 * nv, err) != 0 ||
+        joint_labels(&fq->labels, b, iv, nv, qsfx, 3, err) != 0)
+        goto done;
+
+    /* One pass over the frames: the trigonometry of each joint's channels
+     * is shared by FK, the 6D and the rotation vectors. */
+    size_t *il = malloc((nr + nv ? nr + nv : 1) * sizeof *il);
+    if (!il) {
+        pg_fail(err, "out of memory");
+        goto done;
+    }
+    memcpy(il, ir, nr * sizeof *il);
+    memcpy(il + nr, iv, nv * sizeof *il);
+    pg_fk_plan plan;
+    int prc = pg_fk_plan_init(&plan, b, ip, np, il, nr + nv, err);
+    free(il);
+    if (prc != 0) {
+        pg_err_prefix(err, "%s", file);
+        goto done;
+    }
+    for (size_t f = 0; f < b->nframes; f++) {
+        pg_fk_plan_frame(&plan, f);
+        double *po = pos + f * cols;
+        for (size_t i = 0; i < np; i++)
+            memcpy(po + 3 * i, plan.P + 3 * ip[i], 3 * sizeof *po);
+        const double *R6 = opts->rot6d_conv == PG_ROT_EXTRINSIC ? plan.Rext : plan.Rint;
+        float *row = pg_mat_row(&fr->m, f);
+        for (size_t i = 0; i < nr; i++) {
+            double six[6];
+            pg_rot_to_6d(R6 + 9 * ir[i], six);
+            for (int k = 0; k < 6; k++)
+                row[6 * i + (size_t)k] = (float)six[k];
+        }
+        const double *RQ = opts->vq_conv == PG_ROT_EXTRINSIC ? plan.Rext : plan.Rint;
+        row = pg_mat_row(&fq->m, f);
+        for (size_t i = 0; i < nv; i++) {
+            double rv[3];
+            pg_rot_to_rotvec(RQ + 9 * iv[i], rv);
+            for (int k = 0; k < 3; k++)
+                row[3 * i + (size_t)k] = (float)rv[k];
+        }
+    }
+    pg_fk_plan_free(&plan);
     if (pg_motion_velocities_from(pos, b->nframes, cols, dt, fc, vel, err) != 0) {
         pg_err_prefix(err, "%s", file);
         goto done;
     }
-    pg_feature *fp = &out->f[PG_MOTION_POSITIONS], *fv = &out->f[PG_MOTION_VELOCITIES];
-    if (feature_init(fp, "positions", b->nframes, cols, err) != 0 ||
-        joint_labels(&fp->labels, b, ip, np, psfx, 3, err) != 0 ||
-        feature_init(fv, "velocities", b->nframes, cols, err) != 0 ||
-        joint_labels(&fv->labels, b, ip, np, vsfx, 3, err) != 0)
-        goto done;
     to_float(&fp->m, pos);
     to_float(&fv->m, vel);
-    if (pg_motion_rot6d(b, ir, nr, opts->rot6d_conv, &out->f[PG_MOTION_ROT6D], err) != 0 ||
-        pg_motion_rotvec(b, iv, nv, opts->vq_conv, &out->f[PG_MOTION_VQ_ROTVEC], err) != 0)
-        goto done;
     rc = 0;
 done:
     if (rc != 0)

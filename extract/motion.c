@@ -1,0 +1,388 @@
+/* pg-motion: the motion stage. For each BVH file: parse, compute the motion
+ * features of SPEC §2 (positions, velocities, 6D rotations, VQ-VAE rotation
+ * vectors) and store them, with the clip's skeleton rows, in one transaction
+ * per clip. A clip whose input hash, parameters and code version are
+ * unchanged since its last successful run is skipped. */
+#include "pg_bvh.h"
+#include "pg_clipname.h"
+#include "pg_file.h"
+#include "pg_hash.h"
+#include "pg_json.h"
+#include "pg_motion.h"
+#include "pg_progress.h"
+#include "pg_skeleton.h"
+#include "pg_stage.h"
+#include "pg_store.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static const char *prog = "pg-motion";
+
+/* Bump when what this stage computes for the same input and parameters
+ * changes. */
+#define MOTION_CODE_VERSION "motion/1"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "Usage: pg-motion --store STORE [options] FILE.bvh...\n"
+            "Compute the motion features of each BVH clip and store them:\n"
+            "  positions, velocities, rot6d (or rot6d_intrinsic), vq_rotvec (or\n"
+            "  vq_rotvec_intrinsic), optionally rot6d_rootvel; plus the skeleton rows.\n"
+            "\n"
+            "Options:\n"
+            "  -s, --store STORE              the feature store (created if missing)\n"
+            "      --clip NAME                clip name (one FILE only; default: the file stem)\n"
+            "      --split SPLIT              set the clip's split (trn, val, tst)\n"
+            "      --role ROLE                set the clip's role (main-agent, interloctr)\n"
+            "  -j, --joints-file FILE         joint sets ([positions] [rotations] [vq] sections;\n"
+            "                                 default: the GENEA J26 / J25 / 18 upper-body joints)\n"
+            "      --rot6d-convention C       extrinsic (reference, default) or intrinsic\n"
+            "      --vq-convention C          extrinsic (reference, default) or intrinsic\n"
+            "      --smooth-cutoff HZ         Butterworth cut-off (default 3.25)\n"
+            "      --smooth-fps FPS           Butterworth sampling rate (default: the clip's)\n"
+            "      --with-rootvel             also store rot6d_rootvel (rot6d + root velocity)\n"
+            "      --accept-frame-mismatch    a Frames: count that disagrees with the data is a\n"
+            "                                 warning (the frames present are used)\n"
+            "      --force                    recompute even when up to date\n"
+            "      --record-failure           record a failed clip in the store (stage_run)\n"
+            "  -h, --help                     show this help\n"
+            "Exit status: 0 all clips done or up to date, 1 some clip failed, 2 usage error.\n");
+}
+
+typedef struct options {
+    const char *store, *clip, *split, *role, *joints_file;
+    pg_motion_opts mopts;
+    pg_jointsets js;
+    double smooth_fps;
+    int with_rootvel, force, record_failure, accept_mismatch;
+} options;
+
+static int parse_conv(const char *s, pg_rot_conv *c)
+{
+    if (strcmp(s, "extrinsic") == 0) *c = PG_ROT_EXTRINSIC;
+    else if (strcmp(s, "intrinsic") == 0) *c = PG_ROT_INTRINSIC;
+    else return -1;
+    return 0;
+}
+
+static int parse_positive(const char *s, double *v)
+{
+    char *end;
+    *v = strtod(s, &end);
+    return (*end || end == s || !isfinite(*v) || *v <= 0) ? -1 : 0;
+}
+
+static void json_set(pg_json *j, const char *key, const pg_jointset *s, int all)
+{
+    pg_json_key(j, key);
+    if (all) {
+        pg_json_str(j, "*");
+        return;
+    }
+    pg_json_begin_array(j);
+    for (size_t i = 0; i < s->n; i++)
+        pg_json_str(j, s->names[i]);
+    pg_json_end_array(j);
+}
+
+/* The parameters that shape the results (they go into the stage key). */
+static int params_json(const options *o, char **out, pg_err *e)
+{
+    pg_json j;
+    pg_json_init(&j);
+    pg_json_begin_object(&j);
+    pg_json_key(&j, "joints");
+    pg_json_begin_object(&j);
+    json_set(&j, "positions", &o->js.positions, o->js.positions_all);
+    json_set(&j, "rotations", &o->js.rotations, o->js.rotations_all);
+    json_set(&j, "vq", &o->js.vq, o->js.vq_all);
+    pg_json_end_object(&j);
+    pg_json_kv_str(&j, "rot6d_convention",
+                   o->mopts.rot6d_conv == PG_ROT_EXTRINSIC ? "extrinsic" : "intrinsic");
+    pg_json_kv_str(&j, "vq_convention",
+                   o->mopts.vq_conv == PG_ROT_EXTRINSIC ? "extrinsic" : "intrinsic");
+    pg_json_kv_num(&j, "smooth_cutoff_hz", o->mopts.smooth_fc ? o->mopts.smooth_fc : PG_BUTTER_FC);
+    if (o->smooth_fps > 0)
+        pg_json_kv_num(&j, "smooth_fps", o->smooth_fps);
+    else
+        pg_json_kv_str(&j, "smooth_fps", "clip");
+    pg_json_key(&j, "with_rootvel");
+    pg_json_bool(&j, o->with_rootvel);
+    pg_json_key(&j, "accept_frame_mismatch");
+    pg_json_bool(&j, o->accept_mismatch);
+    pg_json_end_object(&j);
+    if (pg_json_finish(&j, e) != 0) {
+        pg_json_free(&j);
+        return -1;
+    }
+    *out = j.buf;
+    return 0;
+}
+
+/* Writes everything of one clip inside the open transaction. */
+static int write_clip(pg_stage *st, const options *o, const pg_clipname *cn, const char *path,
+                      const char *hash, int64_t bytes, const pg_bvh *b, const pg_motion *m,
+                      pg_err *e)
+{
+    pg_store *s = st->store;
+    int64_t id;
+    const char *split = o->split ? o->split : (cn->split[0] ? cn->split : NULL);
+    const char *role = o->role ? o->role : (cn->role[0] ? cn->role : NULL);
+    if (pg_store_clip_ensure(s, cn->name, cn->session[0] ? cn->session : NULL, split, role, &id,
+                             e) != 0)
+        return -1;
+    if (id != st->clip) { /* created by another writer meanwhile */
+        st->clip = id;
+        if (pg_store_delete_stage_features(s, id, st->name, e) != 0)
+            return -1;
+    }
+    if (pg_store_source_put(s, id, "bvh", path, hash, bytes, e) != 0 ||
+        pg_store_clip_set_motion(s, id, 1.0 / m->smooth_dt, (int64_t)b->nframes, e) != 0 ||
+        pg_skeleton_put(s, id, b, e) != 0)
+        return -1;
+    pg_feature_meta meta = pg_stage_meta(st);
+    for (int k = 0; k < PG_MOTION_NFEATURES; k++)
+        if (pg_store_put_matrix(s, id, m->f[k].name, &m->f[k].m, &m->f[k].labels, &meta, e) != 0)
+            return -1;
+    if (o->with_rootvel) {
+        pg_feature rv;
+        const char *root = b->njoints ? b->joints[0].name : "";
+        if (pg_motion_rootvel(&m->f[PG_MOTION_ROT6D], &m->f[PG_MOTION_VELOCITIES], root, &rv, e) != 0)
+            return pg_err_prefix(e, "%s: --with-rootvel needs the root among the position joints",
+                                 path);
+        int rc = pg_store_put_matrix(s, id, rv.name, &rv.m, &rv.labels, &meta, e);
+        pg_feature_free(&rv);
+        if (rc != 0)
+            return -1;
+    }
+    return 0;
+}
+
+/* 0 done, 1 up to date, -1 failed (message in e). */
+static int run_clip(pg_store *s, const options *o, const char *params, const char *path, pg_err *e)
+{
+    pg_clipname cn;
+    pg_clipname_from_path(&cn, path);
+    if (o->clip)
+        snprintf(cn.name, sizeof cn.name, "%s", o->clip);
+    struct stat sb;
+    if (stat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
+        return pg_fail(e, "%s: cannot read: expected a BVH file", path);
+    /* Read once: the bytes are hashed for the stage key and parsed. */
+    pg_file fb;
+    if (pg_file_read(&fb, path, PG_FILE_MAX_BYTES, e) != 0)
+        return -1;
+    char hash[17];
+    pg_hash_hex(pg_hash64(fb.data, fb.size, 0), hash);
+
+    int64_t id;
+    int found = pg_store_clip_find(s, cn.name, &id, e);
+    if (found < 0) {
+        pg_file_free(&fb);
+        return -1;
+    }
+    if (found == 1) { /* a loose file: register the clip (needed to record failures) */
+        const char *split = o->split ? o->split : (cn.split[0] ? cn.split : NULL);
+        const char *role = o->role ? o->role : (cn.role[0] ? cn.role : NULL);
+        if (pg_store_clip_ensure(s, cn.name, cn.session[0] ? cn.session : NULL, split, role, &id,
+                                 e) != 0) {
+            pg_file_free(&fb);
+            return -1;
+        }
+    }
+    const char *inputs[1] = {hash};
+    pg_stage st;
+    if (pg_stage_init(&st, s, id, "motion", MOTION_CODE_VERSION, params, inputs, 1, o->force, e) != 0) {
+        pg_file_free(&fb);
+        return -1;
+    }
+    if (st.up_to_date) {
+        fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, cn.name);
+        pg_stage_free(&st);
+        pg_file_free(&fb);
+        return 1;
+    }
+
+    pg_bvh b;
+    pg_motion m;
+    memset(&m, 0, sizeof m);
+    pg_bvh_opts bo = {o->accept_mismatch, 0, 0};
+    int rc = -1;
+    int prc = pg_bvh_parse(&b, fb.data, fb.size, path, &bo, e);
+    pg_file_free(&fb);
+    if (prc != 0)
+        goto fail_nobvh;
+    pg_motion_opts mo = o->mopts;
+    if (o->smooth_fps > 0)
+        mo.smooth_dt = 1.0 / o->smooth_fps;
+    if (pg_motion_compute(&m, &b, path, &mo, e) != 0)
+        goto fail;
+    if (pg_stage_write_begin(&st, e) != 0) {
+        pg_err_prefix(e, "%s", path);
+        goto fail;
+    }
+    if (write_clip(&st, o, &cn, path, hash, (int64_t)sb.st_size, &b, &m, e) != 0) {
+        pg_store_rollback(s);
+        pg_err_prefix(e, "%s", path);
+        goto fail;
+    }
+    if (pg_stage_write_commit(&st, e) != 0) {
+        pg_err_prefix(e, "%s", path);
+        goto fail;
+    }
+    rc = 0;
+    pg_motion_free(&m);
+    pg_bvh_free(&b);
+    pg_stage_free(&st);
+    return rc;
+fail:
+    pg_motion_free(&m);
+    pg_bvh_free(&b);
+fail_nobvh:
+    pg_stage_abort(&st, o->record_failure, e->msg);
+    pg_stage_free(&st);
+    return -1;
+}
+
+int main(int argc, char **argv)
+{
+    enum { O_CLIP = 256, O_SPLIT, O_ROLE, O_R6C, O_VQC, O_FC, O_FPS, O_ROOTVEL, O_MISMATCH,
+           O_FORCE, O_RECORD };
+    static const struct option lopts[] = {
+        {"store", required_argument, NULL, 's'},
+        {"clip", required_argument, NULL, O_CLIP},
+        {"split", required_argument, NULL, O_SPLIT},
+        {"role", required_argument, NULL, O_ROLE},
+        {"joints-file", required_argument, NULL, 'j'},
+        {"rot6d-convention", required_argument, NULL, O_R6C},
+        {"vq-convention", required_argument, NULL, O_VQC},
+        {"smooth-cutoff", required_argument, NULL, O_FC},
+        {"smooth-fps", required_argument, NULL, O_FPS},
+        {"with-rootvel", no_argument, NULL, O_ROOTVEL},
+        {"accept-frame-mismatch", no_argument, NULL, O_MISMATCH},
+        {"force", no_argument, NULL, O_FORCE},
+        {"record-failure", no_argument, NULL, O_RECORD},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0}};
+    options o;
+    memset(&o, 0, sizeof o);
+    pg_motion_opts_default(&o.mopts);
+    int c;
+    while ((c = getopt_long(argc, argv, "s:j:h", lopts, NULL)) != -1) {
+        switch (c) {
+        case 's': o.store = optarg; break;
+        case O_CLIP: o.clip = optarg; break;
+        case O_SPLIT:
+            if (strcmp(optarg, "trn") && strcmp(optarg, "val") && strcmp(optarg, "tst")) {
+                fprintf(stderr, "%s: --split: expected trn, val or tst, got '%s'\n", prog, optarg);
+                return 2;
+            }
+            o.split = optarg;
+            break;
+        case O_ROLE:
+            if (strcmp(optarg, "main-agent") && strcmp(optarg, "interloctr")) {
+                fprintf(stderr, "%s: --role: expected main-agent or interloctr, got '%s'\n", prog,
+                        optarg);
+                return 2;
+            }
+            o.role = optarg;
+            break;
+        case 'j': o.joints_file = optarg; break;
+        case O_R6C:
+        case O_VQC:
+            if (parse_conv(optarg, c == O_R6C ? &o.mopts.rot6d_conv : &o.mopts.vq_conv) != 0) {
+                fprintf(stderr, "%s: --%s: expected extrinsic or intrinsic, got '%s'\n", prog,
+                        c == O_R6C ? "rot6d-convention" : "vq-convention", optarg);
+                return 2;
+            }
+            break;
+        case O_FC:
+            if (parse_positive(optarg, &o.mopts.smooth_fc) != 0) {
+                fprintf(stderr, "%s: --smooth-cutoff: expected a positive number of Hz, got '%s'\n",
+                        prog, optarg);
+                return 2;
+            }
+            break;
+        case O_FPS:
+            if (parse_positive(optarg, &o.smooth_fps) != 0) {
+                fprintf(stderr, "%s: --smooth-fps: expected a positive frame rate, got '%s'\n", prog,
+                        optarg);
+                return 2;
+            }
+            break;
+        case O_ROOTVEL: o.with_rootvel = 1; break;
+        case O_MISMATCH: o.accept_mismatch = 1; break;
+        case O_FORCE: o.force = 1; break;
+        case O_RECORD: o.record_failure = 1; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 2;
+        }
+    }
+    if (!o.store) {
+        fprintf(stderr, "%s: expected --store STORE (see --help)\n", prog);
+        return 2;
+    }
+    if (optind >= argc) {
+        fprintf(stderr, "%s: expected at least one BVH file (see --help)\n", prog);
+        return 2;
+    }
+    if (o.clip && argc - optind != 1) {
+        fprintf(stderr, "%s: --clip names one clip: expected exactly one FILE, got %d\n", prog,
+                argc - optind);
+        return 2;
+    }
+    pg_err e = {{0}};
+    if (o.joints_file ? pg_jointsets_read(&o.js, o.joints_file, &e)
+                      : pg_jointsets_default(&o.js, &e)) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        return 1;
+    }
+    o.mopts.joints = &o.js;
+    if (o.smooth_fps > 0) {
+        pg_butter bw;
+        double fc = o.mopts.smooth_fc ? o.mopts.smooth_fc : PG_BUTTER_FC;
+        if (pg_butter_design(&bw, fc, 1.0 / o.smooth_fps, &e) != 0) {
+            fprintf(stderr, "%s: %s\n", prog, e.msg);
+            pg_jointsets_free(&o.js);
+            return 2;
+        }
+    }
+    char *params = NULL;
+    if (params_json(&o, &params, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        pg_jointsets_free(&o.js);
+        return 1;
+    }
+    pg_store s;
+    if (pg_store_open(&s, o.store, 0, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        free(params);
+        pg_jointsets_free(&o.js);
+        return 1;
+    }
+    size_t n = (size_t)(argc - optind), failed = 0;
+    pg_progress pr;
+    pg_progress_init(&pr, prog, n);
+    for (size_t i = 0; i < n; i++) {
+        const char *path = argv[optind + (int)i];
+        pg_progress_update(&pr, i, path);
+        memset(&e, 0, sizeof e);
+        if (run_clip(&s, &o, params, path, &e) < 0) {
+            pg_progress_done(&pr);
+            fprintf(stderr, "%s: %s\n", prog, e.msg);
+            failed++;
+        }
+    }
+    pg_progress_update(&pr, n, "");
+    pg_progress_done(&pr);
+    pg_store_close(&s);
+    free(params);
+    pg_jointsets_free(&o.js);
+    return failed ? 1 : 0;
+}
