@@ -426,6 +426,22 @@ static void test_parity(void)
         compare_ref(&m.f[PG_MOTION_VELOCITIES], sf.data, "velocities", 1e-4);
         compare_ref(&m.f[PG_MOTION_ROT6D], sf.data, "ortho6d_fixed", 1e-5);
         compare_ref(&m.f[PG_MOTION_VQ_ROTVEC], sf.data, "vqvae_motion", 1e-4);
+        /* the single-feature functions give the same matrices as the fused pass */
+        pg_jointset s25, s18;
+        size_t i25[25], i18[18];
+        pg_feature r6, rq;
+        CHECK(pg_jointset_builtin(&s25, "J25", &err) == 0 && pg_jointset_builtin(&s18, "VQ18", &err) == 0);
+        CHECK(pg_jointset_resolve(&s25, &b, "p", "rotations", i25, &err) == 0);
+        CHECK(pg_jointset_resolve(&s18, &b, "p", "vq", i18, &err) == 0);
+        CHECK(pg_motion_rot6d(&b, i25, 25, PG_ROT_EXTRINSIC, &r6, &err) == 0);
+        CHECK(pg_motion_rotvec(&b, i18, 18, PG_ROT_EXTRINSIC, &rq, &err) == 0);
+        CHECK(r6.m.cols == 150 && memcmp(r6.m.data, m.f[PG_MOTION_ROT6D].m.data, 600 * 150 * sizeof(float)) == 0);
+        CHECK(rq.m.cols == 54 && memcmp(rq.m.data, m.f[PG_MOTION_VQ_ROTVEC].m.data, 600 * 54 * sizeof(float)) == 0);
+        CHECK(strcmp(r6.labels.names[149], "b_root.a2z") == 0 && strcmp(rq.labels.names[53], "b_spine0.rz") == 0);
+        pg_feature_free(&r6);
+        pg_feature_free(&rq);
+        pg_jointset_free(&s25);
+        pg_jointset_free(&s18);
         pg_feature rv;
         CHECK(pg_motion_rootvel(&m.f[PG_MOTION_ROT6D], &m.f[PG_MOTION_VELOCITIES], "body_world",
                                 &rv, &err) == 0);
@@ -839,6 +855,43 @@ static void test_fk_small(void)
     CHECK(pg_motion_compute(&m, &b, "small.bvh", &o, &err) == -1 &&
           strstr(err.msg, "small.bvh: frame time 0 s: expected a positive value"));
     pg_jointsets_free(&js);
+
+    /* every message of pg_fk_check, on a damaged copy of the skeleton */
+    b.frame_time = 0.008333;
+    b.joints[1].parent = 1;
+    CHECK(pg_fk_check(&b, &err) == -1 && strstr(err.msg, "joint 'B': its parent does not precede it"));
+    b.joints[1].parent = 0;
+    b.joints[1].pos_col[1] = 5;
+    CHECK(pg_fk_check(&b, &err) == -1 && strstr(err.msg, "joint 'B': position channel index out of range"));
+    b.joints[1].pos_col[1] = -1;
+    b.joints[1].rot_col[2] = 9;
+    CHECK(pg_fk_check(&b, &err) == -1 && strstr(err.msg, "joint 'B': rotation channel index out of range"));
+    b.joints[1].rot_col[2] = 3;
+    b.joints[1].chan_offset = 5;
+    CHECK(pg_fk_check(&b, &err) == -1 && strstr(err.msg, "joint 'B': channels run past the frame width"));
+    b.joints[1].chan_offset = 3;
+    CHECK(pg_fk_check(&b, &err) == 0);
+    /* the other argument checks */
+    double vel[6];
+    CHECK(pg_motion_velocities_from(p, 2, 3, 1.0 / 30, 20.0, vel, &err) == -1 &&
+          strstr(err.msg, "Nyquist"));
+    double six[6] = {1, 0, 0, 0, 1, 0};
+    CHECK(pg_motion_set_rot6d(&b, 1, 7, six, PG_ROT_EXTRINSIC, &err) == -1 &&
+          strstr(err.msg, "frame 7 out of range"));
+    pg_mat m5;
+    pg_labels l5;
+    pg_mat_init(&m5, 2, 5, &err);
+    pg_labels_init(&l5, 5, &err);
+    CHECK(pg_motion_apply_rot6d(&b, &m5, &l5, PG_ROT_EXTRINSIC, &err) == -1 &&
+          strstr(err.msg, "expected 6 per joint"));
+    pg_mat_free(&m5);
+    pg_labels_free(&l5);
+    pg_mat_init(&m5, 3, 6, &err);
+    pg_labels_init(&l5, 6, &err);
+    CHECK(pg_motion_apply_rot6d(&b, &m5, &l5, PG_ROT_EXTRINSIC, &err) == -1 &&
+          strstr(err.msg, "3 rows, the BVH 2 frames"));
+    pg_mat_free(&m5);
+    pg_labels_free(&l5);
     pg_bvh_free(&b);
 }
 
