@@ -142,8 +142,13 @@ static int write_clip(pg_stage *st, const options *o, const pg_clipname *cn, con
         if (pg_store_delete_stage_features(s, id, st->name, e) != 0)
             return -1;
     }
+    /* the clip's own rate (integer-snapped like the smoothing step), even
+     * when --smooth-fps overrides the filter's */
+    double dt;
+    if (pg_motion_smooth_dt(b->frame_time, &dt, e) != 0)
+        return -1;
     if (pg_store_source_put(s, id, "bvh", path, hash, bytes, e) != 0 ||
-        pg_store_clip_set_motion(s, id, 1.0 / m->smooth_dt, (int64_t)b->nframes, e) != 0 ||
+        pg_store_clip_set_motion(s, id, 1.0 / dt, (int64_t)b->nframes, e) != 0 ||
         pg_skeleton_put(s, id, b, e) != 0)
         return -1;
     pg_feature_meta meta = pg_stage_meta(st);

@@ -74,6 +74,8 @@ printf '[positions]\nHips LeftUpLeg LeftLeg Head LeftHand\n[rotations]\n*\n[vq]\
 expect_ok "CMU with joints file" "$BIN/pg-motion" --store "$S" -j "$T/cmu.joints" "$CMU"
 expect_eq "CMU features" "$(q "SELECT group_concat(f.name || ':' || f.rows || 'x' || f.cols, ' ') FROM (SELECT * FROM feature ORDER BY name) f JOIN clip c ON c.id = f.clip_id WHERE c.name='cmu_01_01_ZYX_120fps'")" \
   "positions:2752x15 rot6d:2752x186 velocities:2752x15 vq_rotvec:2752x6"
+expect_ok "CMU smoothing rate" "$BIN/pg-motion" --store "$S" -j "$T/cmu.joints" --smooth-fps 30 "$CMU"
+expect_eq "smoothing rate in params" "$(q "SELECT json_extract(params, '\$.smooth_fps') FROM stage_run s JOIN clip c ON c.id = s.clip_id WHERE c.name='cmu_01_01_ZYX_120fps'")" "30"
 expect_eq "CMU fps" "$(q "SELECT fps FROM clip WHERE name='cmu_01_01_ZYX_120fps'")" "120.0"
 expect_eq "CMU rotation order" "$(q "SELECT DISTINCT rot_order FROM joint j JOIN clip c ON c.id = j.clip_id WHERE c.name='cmu_01_01_ZYX_120fps' AND end_site = 0")" "ZYX"
 expect_eq "CMU channels" "$(q "SELECT channels FROM joint j JOIN clip c ON c.id = j.clip_id WHERE c.name='cmu_01_01_ZYX_120fps' AND j.name='LeftLeg'")" "Zrotation Yrotation Xrotation"
