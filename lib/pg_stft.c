@@ -56,10 +56,16 @@ void pg_stft_power_frame(pg_stft *s, const float *x, size_t n, size_t t, double 
     /* Frame t covers padded samples [t*hop, t*hop + n_fft), i.e. signal
      * samples starting at t*hop - n_fft/2; outside [0, n) is zero. */
     long long start = (long long)(t * (size_t)s->hop) - nf / 2;
-    for (int i = 0; i < nf; i++) {
-        long long j = start + i;
-        double v = (j >= 0 && j < (long long)n) ? (double)x[j] : 0.0;
-        s->in[i] = (float)(v * s->window[i]);
+    if (start >= 0 && start + nf <= (long long)n) { /* interior frame */
+        const float *src = x + start;
+        for (int i = 0; i < nf; i++)
+            s->in[i] = (float)((double)src[i] * s->window[i]);
+    } else {
+        for (int i = 0; i < nf; i++) {
+            long long j = start + i;
+            double v = (j >= 0 && j < (long long)n) ? (double)x[j] : 0.0;
+            s->in[i] = (float)(v * s->window[i]);
+        }
     }
     fftwf_execute((fftwf_plan)s->plan);
     const fftwf_complex *o = (const fftwf_complex *)s->out;
