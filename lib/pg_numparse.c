@@ -31,7 +31,8 @@ static double slow_strtod(const char *s, size_t n)
     return v;
 }
 
-const char *pg_numparse(const char *p, const char *end, double *out)
+/* Any number: digit by digit, strtod for what the fast path cannot do. */
+static const char *numparse_general(const char *p, const char *end, double *out)
 {
     const char *s = p;
     int neg = 0;
@@ -341,4 +342,106 @@ fallback:
         int n = snprintf(o, PG_NUMFMT_MAX + 1 - used, "%.*g", digits, v);
         return used + (size_t)(n > 0 ? n : 0);
     }
+}
+
+/* ---- the common case, eight bytes at a time ------------------------------ */
+
+/* Motion text is short numbers ("-12.3456", "4.44089e-16"); the cost there
+ * is branch mispredictions on digit-run lengths, so the runs are measured
+ * and converted eight bytes at a time (the SWAR digit tricks of simdjson and
+ * fast_float). Anything else goes to numparse_general. */
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#define PG_NUMPARSE_SWAR 1
+
+static inline uint64_t load8(const char *p)
+{
+    uint64_t w;
+    memcpy(&w, p, sizeof w);
+    return w;
+}
+
+/* Leading digits (0..8) of a word already XORed with '0' in every byte. A
+ * carry out of a non-digit byte only reaches later bytes, so the count of
+ * leading digits is exact. */
+static inline int leading_digits(uint64_t t0)
+{
+    uint64_t t1 = t0 + 0x0606060606060606ULL;
+    uint64_t bad = (t0 | t1) & 0xF0F0F0F0F0F0F0F0ULL;
+    return bad ? __builtin_ctzll(bad) >> 3 : 8;
+}
+
+/* The value of the first n (1..8) digit bytes of t0. */
+static inline uint64_t digits_value(uint64_t t0, int n)
+{
+    uint64_t v = t0 << (8 * (8 - n)); /* leading zero digits fill the word */
+    v = v * 10 + (v >> 8);
+    v = (((v & 0x000000FF000000FFULL) * (100 + (1000000ULL << 32))) +
+         (((v >> 16) & 0x000000FF000000FFULL) * (1 + (10000ULL << 32)))) >> 32;
+    return v;
+}
+#endif
+
+static const uint64_t pg_pow10_small[9] = {1, 10, 100, 1000, 10000, 100000, 1000000,
+                                           10000000, 100000000};
+
+const char *pg_numparse(const char *p, const char *end, double *out)
+{
+#ifdef PG_NUMPARSE_SWAR
+    if (end - p >= 24) {
+        const char *q = p;
+        int neg = *q == '-';
+        q += neg;
+        uint64_t t0 = load8(q) ^ 0x3030303030303030ULL;
+        int nd = leading_digits(t0);
+        if (nd == 8)
+            return numparse_general(p, end, out);
+        uint64_t m = nd ? digits_value(t0, nd) : 0;
+        q += nd;
+        int fd = 0;
+        if (*q == '.') {
+            q++;
+            uint64_t u0 = load8(q) ^ 0x3030303030303030ULL;
+            fd = leading_digits(u0);
+            if (fd == 8)
+                return numparse_general(p, end, out);
+            if (fd)
+                m = m * pg_pow10_small[fd] + digits_value(u0, fd);
+            q += fd;
+        }
+        if (nd + fd == 0)
+            return numparse_general(p, end, out);
+        int e10 = -fd;
+        if (*q == 'e' || *q == 'E') {
+            const char *r = q + 1;
+            int eneg = 0;
+            if (*r == '-' || *r == '+') {
+                eneg = *r == '-';
+                r++;
+            }
+            /* r < p + 21 here, so three more bytes are in the buffer. */
+            unsigned d0 = (unsigned)(r[0] - '0'), d1 = (unsigned)(r[1] - '0'),
+                     d2 = (unsigned)(r[2] - '0');
+            if (d0 >= 10)
+                goto done; /* "12e": the 'e' is not part of the number */
+            int ev = (int)d0;
+            r++;
+            if (d1 < 10) {
+                ev = ev * 10 + (int)d1;
+                r++;
+                if (d2 < 10)
+                    return numparse_general(p, end, out); /* 3+ exponent digits */
+            }
+            e10 += eneg ? -ev : ev;
+            q = r;
+        }
+        if (e10 < -22 || e10 > 22)
+            return numparse_general(p, end, out);
+    done:;
+        /* m has at most 14 digits: exact, and so is the power of ten. */
+        double v = e10 < 0 ? (double)m / pg_pow10_exact[-e10] : (double)m * pg_pow10_exact[e10];
+        *out = neg ? -v : v;
+        return q;
+    }
+#endif
+    return numparse_general(p, end, out);
 }

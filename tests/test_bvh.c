@@ -666,13 +666,44 @@ static uint64_t rnd(uint64_t *s)
     return *s;
 }
 
+/* pg_numparse on str alone (near the end of the text: the digit-by-digit
+ * path) and followed by a separator and padding (the 8-bytes-at-a-time
+ * path) must agree with strtod and stop at the same place. */
 static int parse_like_strtod(const char *str)
 {
-    double a = strtod(str, NULL), b = -12345;
-    const char *e = pg_numparse(str, str + strlen(str), &b);
-    if (!e || *e || memcmp(&a, &b, sizeof a) != 0) {
+    char *e0;
+    double a = strtod(str, &e0), b = -12345;
+    size_t n = strlen(str);
+    const char *e = pg_numparse(str, str + n, &b);
+    if (!e || e != e0 || memcmp(&a, &b, sizeof a) != 0) {
         fprintf(stderr, "numparse '%s': %.17g, strtod %.17g\n", str, b, a);
         return 0;
+    }
+    char padded[160];
+    if (n + 40 > sizeof padded)
+        return 1;
+    static const char seps[] = " \n\t\rx.e-";
+    for (size_t k = 0; k < sizeof seps - 1; k++) {
+        memcpy(padded, str, n);
+        memset(padded + n, seps[k], 40);
+        b = -12345;
+        e = pg_numparse(padded, padded + n + 40, &b);
+        /* What strtod reads of the padded text, when the separator cannot
+         * continue the number. */
+        if (strchr(" \n\tx", seps[k]) &&
+            (!e || e != padded + n || memcmp(&a, &b, sizeof a) != 0)) {
+            fprintf(stderr, "numparse '%s' + '%c'...: %.17g, strtod %.17g\n", str, seps[k], b, a);
+            return 0;
+        }
+        if (!e)
+            return 0;
+        padded[n + 39] = 0;
+        double c = strtod(padded, &e0);
+        if (e != e0 || memcmp(&b, &c, sizeof c) != 0) {
+            fprintf(stderr, "numparse '%s' + '%c'...: stops at %td, strtod at %td\n", str,
+                    seps[k], e - padded, e0 - padded);
+            return 0;
+        }
     }
     return 1;
 }
