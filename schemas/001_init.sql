@@ -125,53 +125,73 @@ CREATE TABLE silence (
     PRIMARY KEY (clip_id, idx)
 );
 
--- Beats of the whole clip's audio, and its tempo.
+-- Beats of the whole clip's audio, and its tempo (librosa 0.10.0 beat_track).
+-- Frames are onset-envelope frames of `hop` samples, frame 0 centred on sample 0.
 CREATE TABLE beat (
     clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE,
     idx       INTEGER NOT NULL,
     frame     INTEGER NOT NULL,
+    time_s    REAL NOT NULL,             -- frame * hop / the file's sample rate
     PRIMARY KEY (clip_id, idx)
 );
 CREATE TABLE tempo (
     clip_id   INTEGER PRIMARY KEY REFERENCES clip(id) ON DELETE CASCADE,
-    bpm       REAL NOT NULL
+    bpm       REAL NOT NULL,             -- 0 when the onset envelope is all zero
+    beats     INTEGER NOT NULL,          -- number of beat rows
+    hop       INTEGER NOT NULL,          -- samples per envelope frame (1470)
+    assumed_rate REAL NOT NULL           -- rate the analysis assumed: 22050 (reference) or the true one
 );
 
--- VQ-VAE training pieces (audio clip, motion clip) and blocks.
+-- VQ-VAE pieces: intervals of a clip's timeline, each with the beats of the
+-- audio that cut it (train: the clip's own pieces, phrases cut at silences;
+-- infer: a main-agent clip's phrases and the gaps between them).
 CREATE TABLE piece (
-    clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE, -- audio/text clip
-    motion_clip_id INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE,
-    idx       INTEGER NOT NULL,
-    start_sample INTEGER NOT NULL,
+    clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE, -- the clip cut (its text/timeline)
+    kind      TEXT NOT NULL,             -- train | infer
+    idx       INTEGER NOT NULL,          -- in the reference's order
+    audio_clip_id INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE, -- whose audio gave the beats
+    start_sample INTEGER NOT NULL,       -- [start, end) of the audio
     end_sample INTEGER NOT NULL,
-    start_frame INTEGER NOT NULL,
+    start_frame INTEGER NOT NULL,        -- motion frames [start, end)
     end_frame INTEGER NOT NULL,
     tempo     REAL,
-    status    TEXT NOT NULL,             -- ok | skipped (with reason)
-    reason    TEXT,
-    PRIMARY KEY (clip_id, motion_clip_id, idx)
+    raw_beats TEXT NOT NULL,             -- JSON array: tracker beats, piece-local frames
+    beats     TEXT NOT NULL,             -- JSON array: corrected beats, piece-local frames
+    status    TEXT NOT NULL,             -- ok | skipped
+    reason    TEXT,                      -- why skipped
+    PRIMARY KEY (clip_id, kind, idx)
 );
+-- Blocks: motion between consecutive corrected beats of a piece, per motion
+-- clip they cut (train: the other role's motion and the clip's own; infer:
+-- the interlocutor's motion for the main agent's timeline).
 CREATE TABLE block (
     clip_id   INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE, -- clip whose motion the block is
     kind      TEXT NOT NULL,             -- train | infer
-    source_clip_id INTEGER NOT NULL,     -- the clip whose audio/beats cut it
-    piece     INTEGER NOT NULL,
-    idx       INTEGER NOT NULL,
+    source_clip_id INTEGER NOT NULL REFERENCES clip(id) ON DELETE CASCADE, -- piece.clip_id
+    idx       INTEGER NOT NULL,          -- in the reference's order
+    piece     INTEGER NOT NULL,          -- piece.idx
+    beat_start INTEGER NOT NULL,         -- piece-local frames
+    beat_end  INTEGER NOT NULL,
     start_frame INTEGER NOT NULL,        -- global frame, inclusive
     end_frame INTEGER NOT NULL,          -- global frame, exclusive
-    PRIMARY KEY (clip_id, kind, source_clip_id, piece, idx)
+    PRIMARY KEY (clip_id, kind, source_clip_id, idx)
 );
+CREATE INDEX block_source ON block(source_clip_id, kind);
 
--- Word vectors: one vocabulary per imported file.
+-- Word vectors: one vocabulary per imported file (by content hash). path,
+-- bytes and mtime_ns let a later run recognise the file without reading it.
 CREATE TABLE vocabulary (
     id        INTEGER PRIMARY KEY,
     path      TEXT NOT NULL,
     hash      TEXT NOT NULL UNIQUE,      -- content hash of the file
+    bytes     INTEGER NOT NULL,          -- file size when imported / last seen
+    mtime_ns  INTEGER NOT NULL,          -- file modification time, ns
     dim       INTEGER NOT NULL,
-    words     INTEGER NOT NULL,
-    duplicates INTEGER NOT NULL,
+    words     INTEGER NOT NULL,          -- distinct words (indices 2 .. words+1)
+    duplicates INTEGER NOT NULL,         -- repeated words skipped (first occurrence kept)
     imported_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
 );
+CREATE INDEX vocabulary_file ON vocabulary(path, bytes, mtime_ns);
 CREATE TABLE vocab_word (
     vocabulary_id INTEGER NOT NULL REFERENCES vocabulary(id) ON DELETE CASCADE,
     word      TEXT NOT NULL,

@@ -1,0 +1,433 @@
+/* pg-audio: the audio stage. For each audio file: load (mono float32,
+ * 44.1 kHz), compute the features of SPEC §3 (MFCC, onset envelope, tempo,
+ * beats, silences) and store them in one transaction per clip: features
+ * mfcc and onset, rows in tempo, beat and silence, and the clip's sample
+ * count and rate. A clip whose input hash, parameters and code version are
+ * unchanged since its last successful run is skipped. */
+#include "pg_audio.h"
+#include "pg_beat.h"
+#include "pg_clipname.h"
+#include "pg_hash.h"
+#include "pg_json.h"
+#include "pg_mfcc.h"
+#include "pg_onset.h"
+#include "pg_progress.h"
+#include "pg_silence.h"
+#include "pg_stage.h"
+#include "pg_store.h"
+
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static const char *prog = "pg-audio";
+
+/* Bump when what this stage computes for the same input and parameters
+ * changes. */
+#define AUDIO_CODE_VERSION "audio/1"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "Usage: pg-audio --store STORE [options] FILE.wav...\n"
+            "Compute the audio features of each clip and store them: features mfcc\n"
+            "(T' x 26, T' = 1 + samples/1470) and onset (T' x 1); rows in tempo, beat and\n"
+            "silence; the clip's sample count and rate. Any format libsndfile reads\n"
+            "(WAV, FLAC, ...); 44.1 kHz only.\n"
+            "\n"
+            "Options:\n"
+            "  -s, --store STORE       the feature store (created if missing)\n"
+            "      --clip NAME         clip name (one FILE only; default: the file stem)\n"
+            "      --split SPLIT       set the clip's split (trn, val, tst)\n"
+            "      --role ROLE         set the clip's role (main-agent, interloctr)\n"
+            "      --true-rate         onset envelope, tempo and beats at the file's true rate\n"
+            "                          (the reference lets librosa assume 22050 Hz)\n"
+            "      --force             recompute even when up to date\n"
+            "      --record-failure    record a failed clip in the store (stage_run)\n"
+            "  -h, --help              show this help\n"
+            "Exit status: 0 all clips done or up to date, 1 some clip failed, 2 usage error.\n");
+}
+
+typedef struct options {
+    const char *store, *clip, *split, *role;
+    int true_rate, force, record_failure;
+} options;
+
+/* What one clip's computation produces. */
+typedef struct results {
+    pg_audio audio;
+    pg_mat mfcc, onset;
+    pg_beat_result beats;
+    pg_silence silence;
+    double assumed_rate;
+} results;
+
+static void results_free(results *r)
+{
+    pg_audio_free(&r->audio);
+    pg_mat_free(&r->mfcc);
+    pg_mat_free(&r->onset);
+    pg_beat_result_free(&r->beats);
+    pg_silence_free(&r->silence);
+}
+
+/* The contexts (FFT plans, filterbanks) are made once for all clips. */
+typedef struct engines {
+    pg_mfcc mfcc;
+    pg_onset onset;
+    pg_beat_opts beat;
+} engines;
+
+static int params_json(const options *o, const engines *en, char **out, pg_err *e)
+{
+    const pg_mfcc_opts *m = &en->mfcc.o;
+    const pg_onset_opts *on = &en->onset.o;
+    pg_json j;
+    pg_json_init(&j);
+    pg_json_begin_object(&j);
+    pg_json_kv_int(&j, "sample_rate", PG_AUDIO_RATE);
+    pg_json_key(&j, "mfcc");
+    pg_json_begin_object(&j);
+    pg_json_kv_int(&j, "n_fft", m->n_fft);
+    pg_json_kv_int(&j, "hop", m->hop);
+    pg_json_kv_int(&j, "n_mels", m->n_mels);
+    pg_json_kv_int(&j, "n_mfcc", m->n_mfcc);
+    pg_json_kv_num(&j, "top_db", m->top_db);
+    pg_json_end_object(&j);
+    pg_json_key(&j, "onset");
+    pg_json_begin_object(&j);
+    if (o->true_rate)
+        pg_json_kv_str(&j, "assumed_rate", "true");
+    else
+        pg_json_kv_num(&j, "assumed_rate", on->sample_rate);
+    pg_json_kv_int(&j, "n_fft", on->n_fft);
+    pg_json_kv_int(&j, "hop", on->hop);
+    pg_json_kv_int(&j, "n_mels", on->n_mels);
+    pg_json_kv_num(&j, "top_db", on->top_db);
+    pg_json_end_object(&j);
+    pg_json_key(&j, "beats");
+    pg_json_begin_object(&j);
+    pg_json_kv_num(&j, "start_bpm", en->beat.start_bpm);
+    pg_json_kv_num(&j, "tightness", en->beat.tightness);
+    pg_json_key(&j, "trim");
+    pg_json_bool(&j, en->beat.trim);
+    pg_json_end_object(&j);
+    pg_json_kv_int(&j, "silence_min_run", PG_SILENCE_MIN_RUN);
+    pg_json_end_object(&j);
+    if (pg_json_finish(&j, e) != 0) {
+        pg_json_free(&j);
+        return -1;
+    }
+    *out = j.buf;
+    return 0;
+}
+
+static int engines_init(engines *en, const options *o, pg_err *e)
+{
+    memset(en, 0, sizeof *en);
+    pg_mfcc_opts mo;
+    pg_mfcc_opts_default(&mo);
+    pg_onset_opts oo;
+    pg_onset_opts_default(&oo);
+    if (o->true_rate)
+        oo.sample_rate = PG_AUDIO_RATE; /* every accepted file is 44.1 kHz */
+    pg_beat_opts_default(&en->beat);
+    en->beat.sample_rate = oo.sample_rate;
+    if (pg_mfcc_init(&en->mfcc, &mo, e) != 0)
+        return -1;
+    if (pg_onset_init(&en->onset, &oo, e) != 0) {
+        pg_mfcc_free(&en->mfcc);
+        return -1;
+    }
+    return 0;
+}
+
+static void engines_free(engines *en)
+{
+    pg_mfcc_free(&en->mfcc);
+    pg_onset_free(&en->onset);
+}
+
+static int compute(engines *en, const char *path, results *r, pg_err *e)
+{
+    memset(r, 0, sizeof *r);
+    pg_audio_opts ao;
+    pg_audio_opts_default(&ao);
+    if (pg_audio_load(&r->audio, path, &ao, e) != 0)
+        return -1;
+    const float *x = r->audio.samples;
+    size_t n = r->audio.n;
+    if (pg_mfcc_compute(&en->mfcc, x, n, &r->mfcc, e) != 0)
+        return pg_err_prefix(e, "%s", path);
+    size_t T = pg_onset_frames(&en->onset, n);
+    if (pg_mat_init(&r->onset, T, 1, e) != 0 ||
+        pg_onset_envelope(&en->onset, x, n, r->onset.data, e) != 0 ||
+        pg_beats_of_envelope(r->onset.data, T, &en->beat, &r->beats, e) != 0 ||
+        pg_silence_find(x, n, PG_SILENCE_MIN_RUN, &r->silence, e) != 0)
+        return pg_err_prefix(e, "%s", path);
+    r->assumed_rate = en->beat.sample_rate;
+    return 0;
+}
+
+/* The stage's rows (tempo, beat, silence) are replaced as a whole. */
+static int write_rows(pg_store *s, int64_t id, const results *r, int hop, pg_err *e)
+{
+    static const char *const del[] = {"DELETE FROM beat WHERE clip_id = ?1",
+                                      "DELETE FROM tempo WHERE clip_id = ?1",
+                                      "DELETE FROM silence WHERE clip_id = ?1"};
+    sqlite3_stmt *st;
+    for (size_t k = 0; k < sizeof del / sizeof del[0]; k++) {
+        if (pg_store_prepare(s, &st, del[k], e) != 0)
+            return -1;
+        sqlite3_bind_int64(st, 1, id);
+        int rc = sqlite3_step(st);
+        sqlite3_finalize(st);
+        if (rc != SQLITE_DONE)
+            return pg_store_fail(s, e, "deleting the clip's old audio rows");
+    }
+    if (pg_store_prepare(s, &st,
+                         "INSERT INTO tempo (clip_id, bpm, beats, hop, assumed_rate) "
+                         "VALUES (?1, ?2, ?3, ?4, ?5)",
+                         e) != 0)
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    sqlite3_bind_double(st, 2, r->beats.tempo);
+    sqlite3_bind_int64(st, 3, (sqlite3_int64)r->beats.n_beats);
+    sqlite3_bind_int(st, 4, hop);
+    sqlite3_bind_double(st, 5, r->assumed_rate);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE)
+        return pg_store_fail(s, e, "inserting the tempo");
+
+    if (pg_store_prepare(s, &st,
+                         "INSERT INTO beat (clip_id, idx, frame, time_s) VALUES (?1, ?2, ?3, ?4)",
+                         e) != 0)
+        return -1;
+    for (size_t i = 0; i < r->beats.n_beats; i++) {
+        sqlite3_reset(st);
+        sqlite3_bind_int64(st, 1, id);
+        sqlite3_bind_int64(st, 2, (sqlite3_int64)i);
+        sqlite3_bind_int64(st, 3, r->beats.frames[i]);
+        sqlite3_bind_double(st, 4, (double)r->beats.frames[i] * hop / r->audio.sample_rate);
+        if (sqlite3_step(st) != SQLITE_DONE) {
+            sqlite3_finalize(st);
+            return pg_store_fail(s, e, "inserting a beat");
+        }
+    }
+    sqlite3_finalize(st);
+
+    if (pg_store_prepare(s, &st,
+                         "INSERT INTO silence (clip_id, idx, first_sample, last_sample) "
+                         "VALUES (?1, ?2, ?3, ?4)",
+                         e) != 0)
+        return -1;
+    for (size_t i = 0; i < r->silence.n; i++) {
+        sqlite3_reset(st);
+        sqlite3_bind_int64(st, 1, id);
+        sqlite3_bind_int64(st, 2, (sqlite3_int64)i);
+        sqlite3_bind_int64(st, 3, r->silence.first[i]);
+        sqlite3_bind_int64(st, 4, r->silence.last[i]);
+        if (sqlite3_step(st) != SQLITE_DONE) {
+            sqlite3_finalize(st);
+            return pg_store_fail(s, e, "inserting a silence");
+        }
+    }
+    sqlite3_finalize(st);
+    return 0;
+}
+
+/* Writes everything of one clip inside the open transaction. */
+static int write_clip(pg_stage *st, const options *o, const pg_clipname *cn, const char *path,
+                      const char *hash, int64_t bytes, const results *r, int hop, pg_err *e)
+{
+    pg_store *s = st->store;
+    int64_t id;
+    const char *split = o->split ? o->split : (cn->split[0] ? cn->split : NULL);
+    const char *role = o->role ? o->role : (cn->role[0] ? cn->role : NULL);
+    if (pg_store_clip_ensure(s, cn->name, cn->session[0] ? cn->session : NULL, split, role, &id,
+                             e) != 0)
+        return -1;
+    if (id != st->clip) { /* created by another writer meanwhile */
+        st->clip = id;
+        if (pg_store_delete_stage_features(s, id, st->name, e) != 0)
+            return -1;
+    }
+    if (pg_store_source_put(s, id, "wav", path, hash, bytes, e) != 0 ||
+        pg_store_clip_set_audio(s, id, (int64_t)r->audio.n, r->audio.sample_rate, e) != 0)
+        return -1;
+    pg_feature_meta meta = pg_stage_meta(st);
+    pg_labels ml, ol;
+    if (pg_mfcc_labels(&ml, (int)r->mfcc.cols, e) != 0)
+        return -1;
+    if (pg_labels_init(&ol, 1, e) != 0 || pg_labels_setf(&ol, 0, e, "onset") != 0) {
+        pg_labels_free(&ml);
+        return -1;
+    }
+    int rc = pg_store_put_matrix(s, id, "mfcc", &r->mfcc, &ml, &meta, e);
+    if (rc == 0)
+        rc = pg_store_put_matrix(s, id, "onset", &r->onset, &ol, &meta, e);
+    pg_labels_free(&ml);
+    pg_labels_free(&ol);
+    if (rc != 0)
+        return -1;
+    return write_rows(s, id, r, hop, e);
+}
+
+/* 0 done, 1 up to date, -1 failed (message in e). */
+static int run_clip(pg_store *s, engines *en, const options *o, const char *params,
+                    const char *path, pg_err *e)
+{
+    pg_clipname cn;
+    pg_clipname_from_path(&cn, path);
+    if (o->clip)
+        snprintf(cn.name, sizeof cn.name, "%s", o->clip);
+    struct stat sb;
+    if (stat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
+        return pg_fail(e, "%s: cannot read: expected an audio file", path);
+    char hash[17];
+    if (pg_hash_file(path, hash, e) != 0)
+        return -1;
+
+    int64_t id;
+    int found = pg_store_clip_find(s, cn.name, &id, e);
+    if (found < 0)
+        return -1;
+    if (found == 1) { /* a loose file: register the clip (needed to record failures) */
+        const char *split = o->split ? o->split : (cn.split[0] ? cn.split : NULL);
+        const char *role = o->role ? o->role : (cn.role[0] ? cn.role : NULL);
+        if (pg_store_clip_ensure(s, cn.name, cn.session[0] ? cn.session : NULL, split, role, &id,
+                                 e) != 0)
+            return -1;
+    }
+    const char *inputs[1] = {hash};
+    pg_stage st;
+    if (pg_stage_init(&st, s, id, "audio", AUDIO_CODE_VERSION, params, inputs, 1, o->force, e) != 0)
+        return -1;
+    if (st.up_to_date) {
+        fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, cn.name);
+        pg_stage_free(&st);
+        return 1;
+    }
+    results r;
+    if (compute(en, path, &r, e) != 0)
+        goto fail;
+    if (pg_stage_write_begin(&st, e) != 0) {
+        pg_err_prefix(e, "%s", path);
+        goto fail;
+    }
+    if (write_clip(&st, o, &cn, path, hash, (int64_t)sb.st_size, &r, en->onset.o.hop, e) != 0) {
+        pg_store_rollback(s);
+        pg_err_prefix(e, "%s", path);
+        goto fail;
+    }
+    if (pg_stage_write_commit(&st, e) != 0) {
+        pg_err_prefix(e, "%s", path);
+        goto fail;
+    }
+    results_free(&r);
+    pg_stage_free(&st);
+    return 0;
+fail:
+    results_free(&r);
+    pg_stage_abort(&st, o->record_failure, e->msg);
+    pg_stage_free(&st);
+    return -1;
+}
+
+int main(int argc, char **argv)
+{
+    enum { O_CLIP = 256, O_SPLIT, O_ROLE, O_TRUE_RATE, O_FORCE, O_RECORD };
+    static const struct option lopts[] = {
+        {"store", required_argument, NULL, 's'},
+        {"clip", required_argument, NULL, O_CLIP},
+        {"split", required_argument, NULL, O_SPLIT},
+        {"role", required_argument, NULL, O_ROLE},
+        {"true-rate", no_argument, NULL, O_TRUE_RATE},
+        {"force", no_argument, NULL, O_FORCE},
+        {"record-failure", no_argument, NULL, O_RECORD},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0}};
+    options o;
+    memset(&o, 0, sizeof o);
+    int c;
+    while ((c = getopt_long(argc, argv, "s:h", lopts, NULL)) != -1) {
+        switch (c) {
+        case 's': o.store = optarg; break;
+        case O_CLIP: o.clip = optarg; break;
+        case O_SPLIT:
+            if (strcmp(optarg, "trn") && strcmp(optarg, "val") && strcmp(optarg, "tst")) {
+                fprintf(stderr, "%s: --split: expected trn, val or tst, got '%s'\n", prog, optarg);
+                return 2;
+            }
+            o.split = optarg;
+            break;
+        case O_ROLE:
+            if (strcmp(optarg, "main-agent") && strcmp(optarg, "interloctr")) {
+                fprintf(stderr, "%s: --role: expected main-agent or interloctr, got '%s'\n", prog,
+                        optarg);
+                return 2;
+            }
+            o.role = optarg;
+            break;
+        case O_TRUE_RATE: o.true_rate = 1; break;
+        case O_FORCE: o.force = 1; break;
+        case O_RECORD: o.record_failure = 1; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 2;
+        }
+    }
+    if (!o.store) {
+        fprintf(stderr, "%s: expected --store STORE (see --help)\n", prog);
+        return 2;
+    }
+    if (optind >= argc) {
+        fprintf(stderr, "%s: expected at least one audio file (see --help)\n", prog);
+        return 2;
+    }
+    if (o.clip && argc - optind != 1) {
+        fprintf(stderr, "%s: --clip names one clip: expected exactly one FILE, got %d\n", prog,
+                argc - optind);
+        return 2;
+    }
+    pg_err e = {{0}};
+    engines en;
+    if (engines_init(&en, &o, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        return 1;
+    }
+    char *params = NULL;
+    if (params_json(&o, &en, &params, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        engines_free(&en);
+        return 1;
+    }
+    pg_store s;
+    if (pg_store_open(&s, o.store, 0, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        free(params);
+        engines_free(&en);
+        return 1;
+    }
+    size_t n = (size_t)(argc - optind), failed = 0;
+    pg_progress pr;
+    pg_progress_init(&pr, prog, n);
+    for (size_t i = 0; i < n; i++) {
+        const char *path = argv[optind + (int)i];
+        pg_progress_update(&pr, i, path);
+        memset(&e, 0, sizeof e);
+        if (run_clip(&s, &en, &o, params, path, &e) < 0) {
+            pg_progress_done(&pr);
+            fprintf(stderr, "%s: %s\n", prog, e.msg);
+            failed++;
+        }
+    }
+    pg_progress_update(&pr, n, "");
+    pg_progress_done(&pr);
+    pg_store_close(&s);
+    free(params);
+    engines_free(&en);
+    return failed ? 1 : 0;
+}
