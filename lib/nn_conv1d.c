@@ -117,15 +117,17 @@ static void fill_bias(float *out, const float *bias, int B, int C, int T)
         }
 }
 
+/* Summed in double: a bias gathers B·T terms. */
 static void bias_grad(float *dbias, const float *dout, int B, int C, int T)
 {
-    for (int b = 0; b < B; b++)
-        for (int c = 0; c < C; c++) {
+    for (int c = 0; c < C; c++) {
+        double s = 0.0;
+        for (int b = 0; b < B; b++) {
             const float *d = dout + ((size_t)b * C + c) * T;
-            float s = 0.0f;
             for (int t = 0; t < T; t++) s += d[t];
-            dbias[c] += s;
         }
+        dbias[c] += (float)s;
+    }
 }
 
 static float *flip_buffer(float *scratch, int IC, int OC, int T, int K)
