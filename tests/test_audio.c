@@ -596,6 +596,52 @@ static void test_mutations(void)
     CHECK(loaded > 0);
 }
 
+/* Envelopes with a known pulse; the true-rate option on the clip. */
+static void test_synthetic_pulse(void)
+{
+    pg_err err = {{0}};
+    pg_beat_opts bo;
+    pg_beat_opts_default(&bo);
+    float env[300];
+    for (int t = 0; t < 300; t++)
+        env[t] = t % 10 == 3 ? 1.0f : 0.0f;
+    double bpm;
+    CHECK(pg_tempo_of_envelope(env, 300, &bo, &bpm, &err) == 0);
+    CHECK_NEAR(bpm, 90.0, 0); /* 900 / 10 frames */
+    pg_beat_result r;
+    CHECK(pg_beats_of_envelope(env, 300, &bo, &r, &err) == 0);
+    int on_pulse = r.n_beats >= 25;
+    for (size_t i = 0; i < r.n_beats; i++)
+        if (r.frames[i] % 10 != 3)
+            on_pulse = 0;
+    CHECK_MSG(on_pulse, "%zu beats, not all on the pulse", r.n_beats);
+    /* The chain ends 283, 291 (weak), 299 (the last frame, weak); the trim
+     * keeps up to the last strong beat, 283, and librosa 0.10.0's slice
+     * drops that one too. */
+    CHECK(r.n_beats == 28 && r.frames[0] == 3 && r.frames[r.n_beats - 1] == 273);
+    pg_beat_result_free(&r);
+    bo.trim = 0; /* threshold 0: only the zero-score tail goes */
+    CHECK(pg_beats_of_envelope(env, 300, &bo, &r, &err) == 0);
+    CHECK(r.n_beats == 30 && r.frames[28] == 283 && r.frames[29] == 291);
+    bo.trim = 1;
+    pg_beat_result_free(&r);
+    memset(env, 0, sizeof env);
+    CHECK(pg_tempo_of_envelope(env, 300, &bo, &bpm, &err) == 0 && bpm == 0);
+    CHECK(pg_beats_of_envelope(env, 300, &bo, &r, &err) == 0 && r.n_beats == 0);
+
+    /* The corrected option: the true rate. Lags are 1800/k bpm. */
+    bo.sample_rate = 44100;
+    CHECK(pg_beats_of_audio(g_clip.samples, g_clip.n, &bo, &r, &err) == 0);
+    double k = 1800.0 / r.tempo;
+    CHECK_MSG(r.tempo > 0 && r.tempo < 320 && fabs(k - nearbyint(k)) < 1e-9, "tempo %g", r.tempo);
+    int increasing = r.n_beats > 10;
+    for (size_t i = 1; i < r.n_beats; i++)
+        if (r.frames[i] <= r.frames[i - 1] || r.frames[i] >= 601)
+            increasing = 0;
+    CHECK(increasing);
+    pg_beat_result_free(&r);
+}
+
 int main(void)
 {
     test_load_clip();
@@ -611,6 +657,7 @@ int main(void)
         test_silent_and_short();
         test_param_errors();
         test_mutations();
+        test_synthetic_pulse();
     }
     test_mel_scale();
     free(g_env);
