@@ -262,14 +262,20 @@ size_t pg_numfmt(char *buf, double v, int digits)
         return (size_t)(o - buf);
     }
 #ifdef __SIZEOF_INT128__
-    int ex;
-    double fr = frexp(v, &ex); /* v = fr * 2^ex, fr in [0.5, 1) */
-    uint64_t f = (uint64_t)ldexp(fr, 53);
-    int e2 = ex - 53;
     if (v < DBL_MIN)
         goto fallback; /* subnormal: leave it to printf */
-    /* Decimal exponent estimate: never above the true one, at most 1 below. */
-    int X = (int)floor((ex - 1) * 0.30102999566398120);
+    uint64_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    const uint64_t f = (bits & ((1ULL << 52) - 1)) | (1ULL << 52); /* v = f * 2^e2 */
+    const int be = (int)(bits >> 52);
+    const int e2 = be - 1075;
+    /* Decimal exponent estimate: log10(v) with log10(1 + x) ~ x*log10(2)
+     * (the chord); off by one only near powers of ten, fixed below. */
+    double lg = ((double)(be - 1023) + (double)(f - (1ULL << 52)) * 0x1p-52) *
+                0.30102999566398120;
+    int X = (int)lg;
+    if (lg < (double)X)
+        X--;
     uint64_t M = 0;
     const uint64_t lo = pg_pow10_u64[digits - 1], hi = pg_pow10_u64[digits];
     for (int tries = 0;; tries++) {
@@ -283,9 +289,21 @@ size_t pg_numfmt(char *buf, double v, int digits)
             break;
     }
     char d[20];
-    for (int i = digits - 1; i >= 0; i--) {
-        d[i] = (char)('0' + M % 10);
-        M /= 10;
+    {
+        static const char two[201] =
+            "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+            "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+            "8081828384858687888990919293949596979899";
+        int i = digits;
+        while (i >= 2) { /* two digits a step: half the dependent divisions */
+            unsigned r = (unsigned)(M % 100);
+            M /= 100;
+            d[i - 1] = two[2 * r + 1];
+            d[i - 2] = two[2 * r];
+            i -= 2;
+        }
+        if (i == 1)
+            d[0] = (char)('0' + M);
     }
     int nd = digits;
     while (nd > 1 && d[nd - 1] == '0')
