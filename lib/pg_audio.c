@@ -145,10 +145,20 @@ static int read_all(pg_audio *a, SNDFILE *sf, const SF_INFO *info, const char *n
         goto out;
     }
     size_t declared = info->frames == SF_COUNT_MAX ? PG_AUDIO_MAX_FRAMES : (size_t)info->frames;
+    size_t ch_max = PG_AUDIO_MAX_SAMPLES / (size_t)info->channels;
+    if (declared > ch_max) {
+        if (info->frames != SF_COUNT_MAX) {
+            pg_fail(err, "%s: %zu frames of %d channels is more than the supported %zu samples",
+                    name, declared, info->channels, PG_AUDIO_MAX_SAMPLES);
+            goto out;
+        }
+        declared = ch_max;
+    }
     /* Grow with the decoded data rather than trusting the header's count
      * (a corrupt FLAC can claim billions of frames in a few bytes). */
     size_t ch = (size_t)info->channels;
-    size_t cap = declared < ((size_t)1 << 20) ? declared : ((size_t)1 << 20);
+    size_t first = ((size_t)1 << 20) / ch; /* ~4 MB to start with */
+    size_t cap = declared < first ? declared : first;
     size_t got = 0;
     buf = malloc(cap * ch * sizeof *buf);
     if (!buf) {

@@ -20,6 +20,8 @@
 #define PG_AUDIO_RATE 44100
 /* At most 2^31 samples per channel (13.5 h at 44.1 kHz). */
 #define PG_AUDIO_MAX_FRAMES ((size_t)1 << 31)
+/* At most 2^32 samples over all channels (16 GiB of float32). */
+#define PG_AUDIO_MAX_SAMPLES ((size_t)1 << 32)
 
 typedef struct pg_audio_opts {
     int expected_rate; /* 44100; 0 accepts any rate */

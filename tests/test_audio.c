@@ -398,6 +398,27 @@ static void test_not_audio(void)
     write_bytes(p, buf, len);
     CHECK(load(&a, p, &err) == -1);
     CHECK_MSG(strstr(err.msg, "corrupt.flac: ") != NULL, "%s", err.msg);
+    /* A FLAC whose STREAMINFO claims 2^35 samples: refused up front. */
+    {
+        static unsigned char fb[200000];
+        f = fopen(fl, "rb");
+        size_t fl_len = f ? fread(fb, 1, sizeof fb, f) : 0;
+        if (f)
+            fclose(f);
+        CHECK(fl_len > 26 && memcmp(fb, "fLaC", 4) == 0);
+        /* bytes 18..25: rate (20 bits), channels-1 (3), bits-1 (5), total (36) */
+        uint64_t v = 0;
+        for (int i = 18; i < 26; i++)
+            v = v << 8 | fb[i];
+        v = (v & ~((UINT64_C(1) << 36) - 1)) | (UINT64_C(1) << 35);
+        for (int i = 25; i >= 18; i--, v >>= 8)
+            fb[i] = (unsigned char)v;
+        p = tmp_path("huge.flac");
+        write_bytes(p, fb, fl_len);
+        CHECK(load(&a, p, &err) == -1);
+        CHECK_MSG(strstr(err.msg, "huge.flac: 34359738368 frames is more than the supported") !=
+                      NULL, "%s", err.msg);
+    }
     p = tmp_path("head.flac");
     write_bytes(p, buf, 30);
     CHECK(load(&a, p, &err) == -1);
