@@ -698,7 +698,7 @@ static int parse_motion(parser *ps, const pg_bvh_opts *opts)
             continue;
         }
         for (;;) {
-            while (p < end && (*p == ' ' || *p == '\t' || *p == '\r'))
+            while (p < end && (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\v' || *p == '\f'))
                 p++;
             if (p >= end || *p == '\n')
                 break;
@@ -723,8 +723,6 @@ static int parse_motion(parser *ps, const pg_bvh_opts *opts)
                 row[k] = v;
             k++;
             p = q;
-            if (p < end && (*p == '\v' || *p == '\f'))
-                p++;
         }
         if (k == 0) {
             /* A blank line: skipped. */

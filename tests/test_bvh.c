@@ -136,6 +136,8 @@ static void test_small_layout(void)
     pg_bvh_free(&b); /* twice is harmless */
 }
 
+static const char *tiny(const char *tail);
+
 /* The same text with CRLF line ends, tabs, odd spacing and a BOM. */
 static void test_crlf_tabs(void)
 {
@@ -166,6 +168,10 @@ static void test_crlf_tabs(void)
         same = strcmp(a.joints[i].name, b.joints[i].name) == 0;
     CHECK(same);
     CHECK(memcmp(a.motion, b.motion, a.nframes * a.nchannels * sizeof(double)) == 0);
+    pg_bvh_free(&b);
+    /* Any blank between values. */
+    CHECK(parse_s(&b, tiny("Frames: 1\nFrame Time: 0.1\n\v1\f\v2\t \r3 \r\n"), NULL, &err) == 0);
+    CHECK(b.nframes == 1 && b.motion[0] == 1 && b.motion[1] == 2 && b.motion[2] == 3);
     pg_bvh_free(&b);
     /* Without a final newline, and with trailing blanks and blank lines. */
     CHECK(parse_n(&b, small_bvh, n - 1, NULL, &err) == 0 && b.nframes == 2);
