@@ -15,6 +15,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #define RATE 44100
 #define SECONDS 60
@@ -77,6 +78,14 @@ static void synth(float *x, size_t n)
     }
 }
 
+/* CPU time of this process: less sensitive than wall time to other load. */
+static double cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 static int cmp(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -109,11 +118,12 @@ int main(void)
     size_t T = pg_onset_frames(&oc, n);
     float *env = malloc(T * sizeof *env);
 
-    double tm[REPS], to[REPS], tb[REPS], ts[REPS], tt[REPS];
+    double tm[REPS], to[REPS], tb[REPS], ts[REPS], tt[REPS], tc[REPS];
     size_t nbeats = 0, nsil = 0;
     double tempo = 0;
     for (int r = 0; r < REPS; r++) {
         pg_mat m;
+        double ca = cpu_now();
         double a = pg_now();
         pg_mfcc_compute(&mc, x, n, &m, &err);
         double b = pg_now();
@@ -122,6 +132,7 @@ int main(void)
         pg_beat_result br;
         pg_beats_of_envelope(env, T, &bo, &br, &err);
         double d = pg_now();
+        tc[r] = cpu_now() - ca;
         pg_silence s;
         pg_silence_find(x, n, PG_SILENCE_MIN_RUN, &s, &err);
         double e = pg_now();
@@ -142,6 +153,7 @@ int main(void)
     qsort(tb, REPS, sizeof *tb, cmp);
     qsort(ts, REPS, sizeof *ts, cmp);
     qsort(tt, REPS, sizeof *tt, cmp);
+    qsort(tc, REPS, sizeof *tc, cmp);
     printf("bench_audio: %d s of 44.1 kHz audio, %zu frames, median of %d runs, one core\n",
            SECONDS, T, REPS);
     printf("  contexts (FFT plans, filterbanks) %8.2f ms (once)\n", t_init * 1e3);
@@ -152,6 +164,7 @@ int main(void)
     printf("  silences                         %8.2f ms  (%zu runs)\n", ts[REPS / 2] * 1e3, nsil);
     printf("  MFCC + onset + beats             %8.2f ms  (target <= 50 ms; best %.2f)\n",
            tt[REPS / 2] * 1e3, tt[0] * 1e3);
+    printf("  MFCC + onset + beats, CPU time   %8.2f ms\n", tc[REPS / 2] * 1e3);
     free(env);
     free(x);
     pg_mfcc_free(&mc);
