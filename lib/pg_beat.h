@@ -42,8 +42,10 @@ void pg_beat_result_free(pg_beat_result *r);
 /* Tempo and beats of a piece of mono audio (samples at 44.1 kHz, float in
  * [-1, 1)): computes the onset envelope (pg_onset) and tracks it. n may be
  * small (a piece shorter than one hop has one envelope frame: no beats).
- * Plans its own FFT for the call; for many calls, see pg_beats_of_envelope
- * with a reused pg_onset context. */
+ * Plans its own FFT for the call (FFTW's planner is not thread-safe: do not
+ * call this from several threads at once); for many calls, compute the
+ * envelope with one reused pg_onset context (pg_onset_envelope) and call
+ * pg_beats_of_envelope, which is pure computation and thread-safe. */
 int pg_beats_of_audio(const float *samples, size_t n, const pg_beat_opts *opts,
                       pg_beat_result *out, pg_err *err);
 
