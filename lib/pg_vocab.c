@@ -74,18 +74,29 @@ static int rehash(pg_vocab *v, size_t nslot, pg_err *err)
     return 0;
 }
 
+/* Slot of word (hash h) or of the empty slot where it would go. */
+static size_t probe(const pg_vocab *v, const char *word, size_t len, uint64_t h, long *pos)
+{
+    size_t i = (size_t)h & (v->nslot - 1);
+    *pos = -1;
+    while (v->slot[i]) {
+        size_t k = v->slot[i] - 1;
+        if (v->len[k] == len && memcmp(v->text + v->off[k], word, len) == 0) {
+            *pos = (long)k;
+            return i;
+        }
+        i = (i + 1) & (v->nslot - 1);
+    }
+    return i;
+}
+
 long pg_vocab_find(const pg_vocab *v, const char *word, size_t len)
 {
     if (!v->nslot)
         return -1;
-    size_t h = (size_t)pg_hash64(word, len, 0) & (v->nslot - 1);
-    while (v->slot[h]) {
-        size_t i = v->slot[h] - 1;
-        if (v->len[i] == len && memcmp(v->text + v->off[i], word, len) == 0)
-            return (long)i;
-        h = (h + 1) & (v->nslot - 1);
-    }
-    return -1;
+    long pos;
+    probe(v, word, len, pg_hash64(word, len, 0), &pos);
+    return pos;
 }
 
 int pg_vocab_add(pg_vocab *v, const char *word, size_t len, int64_t index, const float *vec,
@@ -93,14 +104,20 @@ int pg_vocab_add(pg_vocab *v, const char *word, size_t len, int64_t index, const
 {
     if (len > UINT32_MAX / 2)
         return pg_fail(err, "word of %zu bytes is too long", len);
-    if (pg_vocab_find(v, word, len) >= 0) {
+    uint64_t h = pg_hash64(word, len, 0);
+    long pos = -1;
+    size_t slot = v->nslot ? probe(v, word, len, h, &pos) : 0;
+    if (pos >= 0) {
         v->duplicates++;
         return 1;
     }
     if (v->n == v->cap && reserve_words(v, v->cap ? v->cap * 2 : 1024, err))
         return -1;
-    if (2 * (v->n + 1) > v->nslot && rehash(v, v->nslot ? v->nslot * 2 : 2048, err))
-        return -1;
+    if (2 * (v->n + 1) > v->nslot) {
+        if (rehash(v, v->nslot ? v->nslot * 2 : 2048, err))
+            return -1;
+        slot = probe(v, word, len, h, &pos);
+    }
     if (v->text_len + len + 1 > v->text_cap) {
         size_t nc = v->text_cap ? v->text_cap * 2 : 16384;
         while (nc < v->text_len + len + 1)
@@ -119,10 +136,7 @@ int pg_vocab_add(pg_vocab *v, const char *word, size_t len, int64_t index, const
     v->text_len += len + 1;
     v->index[i] = index;
     memcpy(v->vec + i * v->dim, vec, v->dim * sizeof *vec);
-    size_t h = (size_t)pg_hash64(word, len, 0) & (v->nslot - 1);
-    while (v->slot[h])
-        h = (h + 1) & (v->nslot - 1);
-    v->slot[h] = (uint32_t)(i + 1);
+    v->slot[slot] = (uint32_t)(i + 1);
     v->n++;
     return 0;
 }

@@ -97,7 +97,8 @@ CREATE TABLE word (
     start_s   REAL NOT NULL,
     end_s     REAL NOT NULL,
     word      TEXT NOT NULL,             -- as written
-    token     TEXT NOT NULL,             -- normalised for lookup
+    missing   INTEGER NOT NULL,          -- 1 when pandas reads the word as NaN (NA, null, empty, ...)
+    token     TEXT NOT NULL,             -- normalised for lookup ("nan" for a missing word)
     vocab_idx INTEGER NOT NULL,          -- 0 padding, 1 unknown, >= 2 a vocabulary word
     known     INTEGER NOT NULL,          -- 1 when the token is in the vocabulary
     start_frame INTEGER NOT NULL,

@@ -10,6 +10,11 @@
 #include "pg_token.h"
 #include "pg_tsv.h"
 #include "pg_vocab.h"
+#include "pg_vocab_store.h"
+
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
 
 #include <math.h>
 #include <stdio.h>
@@ -377,6 +382,96 @@ static void test_vocab(void)
     pg_vocab_free(&v);
 }
 
+static int write_text(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return -1;
+    fputs(text, f);
+    return fclose(f);
+}
+
+static int count_rows(pg_store *s, const char *sql)
+{
+    sqlite3_stmt *st;
+    pg_err e;
+    if (pg_store_prepare(s, &st, sql, &e))
+        return -1;
+    int n = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_int(st, 0) : -1;
+    sqlite3_finalize(st);
+    return n;
+}
+
+static void test_vocab_store(void)
+{
+    pg_err e = {{0}};
+    char db[512], copy[512], vec[512];
+    snprintf(db, sizeof db, "%s/vocab.db", check_tmpdir());
+    snprintf(copy, sizeof copy, "%s/glove_copy.txt", check_tmpdir());
+    snprintf(vec, sizeof vec, "%s/dups.txt", check_tmpdir());
+    pg_store s;
+    CHECK(pg_store_open(&s, db, 0, &e) == 0);
+    pg_vocab_ref r;
+    const char *glove = check_data("parity-inputs/glove50.txt");
+    CHECK(pg_vocab_store_ensure(&s, glove, 0, &r, &e) == 0);
+    CHECK(r.imported == 1 && r.read_file == 1 && r.words == 50 && r.dim == 50);
+    CHECK(count_rows(&s, "SELECT count(*) FROM vocab_word") == 50);
+    /* Later: recognised by path, size and mtime without reading. */
+    pg_vocab_ref r2;
+    CHECK(pg_vocab_store_ensure(&s, glove, 50, &r2, &e) == 0);
+    CHECK(r2.imported == 0 && r2.read_file == 0 && r2.id == r.id && strcmp(r2.hash, r.hash) == 0);
+    CHECK(pg_vocab_store_ensure(&s, glove, 100, &r2, &e) == -1 &&
+          strstr(e.msg, "vectors have dimension 50, expected 100"));
+    /* The same content elsewhere: hashed, not imported again. */
+    pg_file f;
+    CHECK(pg_file_read(&f, glove, 1 << 24, &e) == 0);
+    CHECK(pg_file_write_atomic(copy, f.data, f.size, &e) == 0);
+    pg_file_free(&f);
+    CHECK(pg_vocab_store_ensure(&s, copy, 0, &r2, &e) == 0);
+    CHECK(r2.imported == 0 && r2.read_file == 1 && r2.id == r.id);
+    CHECK(count_rows(&s, "SELECT count(*) FROM vocabulary") == 1);
+
+    /* The aligned parity clip from the store's subset equals the file's. */
+    pg_tsv t;
+    CHECK(pg_tsv_read(&t, check_data("parity-inputs/parity_clip.tsv"), &e) == 0);
+    char **tk;
+    CHECK(pg_glove_tokens(&t, &tk, &e) == 0);
+    pg_vocab sub, full;
+    CHECK(pg_vocab_store_subset(&s, &r, tk, t.n, &sub, &e) == 0);
+    CHECK(sub.n == 10); /* distinct known tokens of the clip */
+    pg_glove_tokens_free(tk, t.n);
+    CHECK(pg_vocab_store_load(&s, &r, &full, &e) == 0 && full.n == 50);
+    CHECK(full.index[0] == 2 && strcmp(pg_vocab_word(&full, 0), "the") == 0);
+    pg_glove a, b;
+    CHECK(pg_glove_align(&t, &sub, 30, "t", &a, &e) == 0);
+    CHECK(pg_glove_align(&t, &full, 30, "t", &b, &e) == 0);
+    CHECK(a.frames.rows == 597 && b.frames.rows == 597 &&
+          memcmp(a.frames.data, b.frames.data, 597 * 50 * sizeof(float)) == 0);
+    int idx_same = 1;
+    for (size_t i = 0; i < a.n; i++)
+        if (a.rows[i].vocab_idx != b.rows[i].vocab_idx)
+            idx_same = 0;
+    CHECK(idx_same);
+    pg_glove_free(&a);
+    pg_glove_free(&b);
+    pg_vocab_free(&sub);
+    pg_vocab_free(&full);
+    pg_tsv_free(&t);
+
+    /* Duplicates are counted; a broken file imports nothing. */
+    CHECK(write_text(vec, "3 2\nx 1 2\ny 3 4\nx 5 6\n") == 0);
+    CHECK(pg_vocab_store_ensure(&s, vec, 0, &r2, &e) == 0);
+    CHECK(r2.imported && r2.words == 2 && r2.duplicates == 1 && r2.dim == 2);
+    CHECK(count_rows(&s, "SELECT duplicates FROM vocabulary WHERE dim = 2") == 1);
+    /* Rewritten (new size): hashed and imported as a new vocabulary. */
+    CHECK(write_text(vec, "x 1 2\ny 3\n") == 0);
+    CHECK(pg_vocab_store_ensure(&s, vec, 0, &r2, &e) == -1 && strstr(e.msg, "dups.txt:2: 1 values for 'y', expected 2"));
+    CHECK(count_rows(&s, "SELECT count(*) FROM vocabulary") == 2);
+    CHECK(pg_vocab_store_ensure(&s, "/nonexistent/v.txt", 0, &r2, &e) == -1 &&
+          strstr(e.msg, "cannot open"));
+    pg_store_close(&s);
+}
+
 int main(void)
 {
     test_tokens();
@@ -385,5 +480,6 @@ int main(void)
     test_tsv_errors();
     test_past_end();
     test_vocab();
+    test_vocab_store();
     return check_report("test_text");
 }

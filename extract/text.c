@@ -1,0 +1,370 @@
+/* pg-text: the text stage. Imports the word-vector file into the store once
+ * (later runs recognise it without reading it), then for each transcript:
+ * reads the TSV, tokenises, looks up only the clip's distinct tokens in the
+ * stored vocabulary, aligns the vectors to motion frames (SPEC §4) and
+ * stores the word rows, the phrase rows and the `glove` feature (T'' x D)
+ * in one transaction per clip. A clip whose transcript, vocabulary,
+ * parameters and code version are unchanged is skipped. */
+#include "pg_clipname.h"
+#include "pg_file.h"
+#include "pg_glove_align.h"
+#include "pg_hash.h"
+#include "pg_json.h"
+#include "pg_phrase.h"
+#include "pg_progress.h"
+#include "pg_stage.h"
+#include "pg_store.h"
+#include "pg_tsv.h"
+#include "pg_vocab_store.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static const char *prog = "pg-text";
+
+/* Bump when what this stage computes for the same inputs changes. */
+#define TEXT_CODE_VERSION "text/1"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "Usage: pg-text --store STORE --vectors FILE [options] FILE.tsv...\n"
+            "       pg-text --store STORE --vectors FILE --import-only\n"
+            "Import a GloVe/word2vec text file into the store (once), then for each\n"
+            "transcript store its words, phrases and the frame-aligned vectors `glove`.\n"
+            "\n"
+            "Options:\n"
+            "  -s, --store STORE      the feature store (created if missing)\n"
+            "  -v, --vectors FILE     word vectors: `word v1 ... vD` lines, optional\n"
+            "                         word2vec header `count dim`\n"
+            "      --dim D            expected vector dimension (default: from the file)\n"
+            "      --import-only      import the vectors and exit\n"
+            "      --clip NAME        clip name (one FILE only; default: the file stem)\n"
+            "      --fps FPS          frames per second of the alignment (default 30)\n"
+            "      --pause S          phrase break: a pause longer than S seconds (default 0.5)\n"
+            "      --force            recompute even when up to date\n"
+            "      --record-failure   record a failed clip in the store (stage_run)\n"
+            "  -h, --help             show this help\n"
+            "Exit status: 0 all clips done or up to date, 1 some clip failed, 2 usage error.\n");
+}
+
+typedef struct options {
+    const char *store, *vectors, *clip;
+    size_t dim;
+    double fps, pause;
+    int import_only, force, record_failure;
+} options;
+
+static int params_json(const options *o, const pg_vocab_ref *ref, char **out, pg_err *e)
+{
+    pg_json j;
+    pg_json_init(&j);
+    pg_json_begin_object(&j);
+    pg_json_kv_num(&j, "fps", o->fps);
+    pg_json_kv_num(&j, "pause_s", o->pause);
+    pg_json_kv_str(&j, "vectors_hash", ref->hash);
+    pg_json_kv_int(&j, "dim", (long long)ref->dim);
+    pg_json_end_object(&j);
+    if (pg_json_finish(&j, e) != 0) {
+        pg_json_free(&j);
+        return -1;
+    }
+    *out = j.buf;
+    return 0;
+}
+
+static int write_words(pg_store *s, int64_t id, const pg_tsv *t, const pg_glove *g, pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "DELETE FROM word WHERE clip_id = ?", e))
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE)
+        return pg_store_fail(s, e, "cannot delete old words");
+    if (pg_store_prepare(s, &st,
+                         "INSERT INTO word(clip_id, row, start_s, end_s, word, missing, token, "
+                         "vocab_idx, known, start_frame, end_frame) "
+                         "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", e))
+        return -1;
+    for (size_t i = 0; i < t->n; i++) {
+        sqlite3_bind_int64(st, 1, id);
+        sqlite3_bind_int64(st, 2, (sqlite3_int64)i);
+        sqlite3_bind_double(st, 3, t->rows[i].start);
+        sqlite3_bind_double(st, 4, t->rows[i].end);
+        sqlite3_bind_text(st, 5, t->rows[i].word, -1, SQLITE_STATIC);
+        sqlite3_bind_int(st, 6, t->rows[i].missing);
+        sqlite3_bind_text(st, 7, g->rows[i].token, -1, SQLITE_STATIC);
+        sqlite3_bind_int64(st, 8, g->rows[i].vocab_idx);
+        sqlite3_bind_int(st, 9, g->rows[i].known);
+        sqlite3_bind_int64(st, 10, g->rows[i].start_frame);
+        sqlite3_bind_int64(st, 11, g->rows[i].end_frame);
+        rc = sqlite3_step(st);
+        sqlite3_reset(st);
+        if (rc != SQLITE_DONE) {
+            sqlite3_finalize(st);
+            return pg_store_fail(s, e, "cannot store a word");
+        }
+    }
+    sqlite3_finalize(st);
+    return 0;
+}
+
+static int write_phrases(pg_store *s, int64_t id, const pg_phrase *ph, size_t n, pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "DELETE FROM phrase WHERE clip_id = ?", e))
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE)
+        return pg_store_fail(s, e, "cannot delete old phrases");
+    if (pg_store_prepare(s, &st, "INSERT INTO phrase(clip_id, idx, start_s, end_s, first_row, "
+                                 "last_row) VALUES (?, ?, ?, ?, ?, ?)", e))
+        return -1;
+    for (size_t i = 0; i < n; i++) {
+        sqlite3_bind_int64(st, 1, id);
+        sqlite3_bind_int64(st, 2, (sqlite3_int64)i);
+        sqlite3_bind_double(st, 3, ph[i].start_s);
+        sqlite3_bind_double(st, 4, ph[i].end_s);
+        sqlite3_bind_int64(st, 5, (sqlite3_int64)ph[i].first_row);
+        sqlite3_bind_int64(st, 6, (sqlite3_int64)ph[i].last_row);
+        rc = sqlite3_step(st);
+        sqlite3_reset(st);
+        if (rc != SQLITE_DONE) {
+            sqlite3_finalize(st);
+            return pg_store_fail(s, e, "cannot store a phrase");
+        }
+    }
+    sqlite3_finalize(st);
+    return 0;
+}
+
+/* 0 done, 1 up to date, -1 failed (message in e). */
+static int run_clip(pg_store *s, const options *o, const pg_vocab_ref *ref, const char *params,
+                    const char *path, pg_err *e)
+{
+    pg_clipname cn;
+    pg_clipname_from_path(&cn, path);
+    if (o->clip)
+        snprintf(cn.name, sizeof cn.name, "%s", o->clip);
+    struct stat sb;
+    if (stat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
+        return pg_fail(e, "%s: cannot read: expected a TSV transcript file", path);
+    pg_file fb;
+    if (pg_file_read(&fb, path, PG_TSV_MAX_BYTES, e) != 0)
+        return -1;
+    char hash[17];
+    pg_hash_hex(pg_hash64(fb.data, fb.size, 0), hash);
+
+    int64_t id;
+    if (pg_store_clip_ensure(s, cn.name, cn.session[0] ? cn.session : NULL,
+                             cn.split[0] ? cn.split : NULL, cn.role[0] ? cn.role : NULL, &id, e)) {
+        pg_file_free(&fb);
+        return -1;
+    }
+    const char *inputs[2] = {hash, ref->hash};
+    pg_stage st;
+    if (pg_stage_init(&st, s, id, "text", TEXT_CODE_VERSION, params, inputs, 2, o->force, e)) {
+        pg_file_free(&fb);
+        return -1;
+    }
+    if (st.up_to_date) {
+        fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, cn.name);
+        pg_stage_free(&st);
+        pg_file_free(&fb);
+        return 1;
+    }
+    pg_tsv t = {0};
+    pg_glove g = {0};
+    pg_vocab v = {0};
+    pg_phrase *ph = NULL;
+    size_t nph = 0;
+    int rc = -1;
+    int prc = pg_tsv_parse(&t, fb.data, fb.size, path, e);
+    pg_file_free(&fb);
+    if (prc)
+        goto fail;
+    /* Tokens first, then only their vectors from the store. */
+    char **toks0;
+    if (pg_glove_tokens(&t, &toks0, e))
+        goto fail;
+    int vrc = pg_vocab_store_subset(s, ref, toks0, t.n, &v, e);
+    pg_glove_tokens_free(toks0, t.n);
+    if (vrc)
+        goto fail;
+    if (pg_glove_align(&t, &v, o->fps, path, &g, e) || pg_phrases(&t, o->pause, &ph, &nph, e))
+        goto fail;
+    pg_labels labels;
+    if (pg_labels_init(&labels, v.dim, e))
+        goto fail;
+    for (size_t k = 0; k < v.dim; k++)
+        if (pg_labels_setf(&labels, k, e, "e%zu", k)) {
+            pg_labels_free(&labels);
+            goto fail;
+        }
+    if (pg_stage_write_begin(&st, e)) {
+        pg_labels_free(&labels);
+        goto fail;
+    }
+    pg_feature_meta meta = pg_stage_meta(&st);
+    if (pg_store_source_put(s, id, "tsv", path, hash, (int64_t)sb.st_size, e) ||
+        write_words(s, id, &t, &g, e) || write_phrases(s, id, ph, nph, e) ||
+        pg_store_put_matrix(s, id, "glove", &g.frames, &labels, &meta, e)) {
+        pg_labels_free(&labels);
+        pg_store_rollback(s);
+        goto fail;
+    }
+    pg_labels_free(&labels);
+    if (pg_stage_write_commit(&st, e))
+        goto fail;
+    fprintf(stderr, "%s: clip %s: %zu words (%zu known), %zu phrases, %zu frames\n", prog,
+            cn.name, t.n, g.known, nph, g.frames.rows);
+    rc = 0;
+    goto done;
+fail:
+    if (strncmp(e->msg, path, strlen(path)) != 0)
+        pg_err_prefix(e, "%s", path);
+    pg_stage_abort(&st, o->record_failure, e->msg);
+done:
+    free(ph);
+    pg_glove_free(&g);
+    pg_vocab_free(&v);
+    pg_tsv_free(&t);
+    pg_stage_free(&st);
+    return rc;
+}
+
+static int parse_positive(const char *s, double *v)
+{
+    char *end;
+    *v = strtod(s, &end);
+    return (*end || end == s || !isfinite(*v) || *v <= 0) ? -1 : 0;
+}
+
+int main(int argc, char **argv)
+{
+    enum { O_DIM = 256, O_IMPORT, O_CLIP, O_FPS, O_PAUSE, O_FORCE, O_RECORD };
+    static const struct option lopts[] = {
+        {"store", required_argument, NULL, 's'},
+        {"vectors", required_argument, NULL, 'v'},
+        {"dim", required_argument, NULL, O_DIM},
+        {"import-only", no_argument, NULL, O_IMPORT},
+        {"clip", required_argument, NULL, O_CLIP},
+        {"fps", required_argument, NULL, O_FPS},
+        {"pause", required_argument, NULL, O_PAUSE},
+        {"force", no_argument, NULL, O_FORCE},
+        {"record-failure", no_argument, NULL, O_RECORD},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0}};
+    options o;
+    memset(&o, 0, sizeof o);
+    o.fps = 30;
+    o.pause = PG_PHRASE_PAUSE;
+    int c;
+    double d;
+    while ((c = getopt_long(argc, argv, "s:v:h", lopts, NULL)) != -1) {
+        switch (c) {
+        case 's': o.store = optarg; break;
+        case 'v': o.vectors = optarg; break;
+        case O_DIM:
+            if (parse_positive(optarg, &d) || d != floor(d) || d > PG_VOCAB_MAX_DIM) {
+                fprintf(stderr, "%s: --dim: expected a whole number 1..%d, got '%s'\n", prog,
+                        PG_VOCAB_MAX_DIM, optarg);
+                return 2;
+            }
+            o.dim = (size_t)d;
+            break;
+        case O_IMPORT: o.import_only = 1; break;
+        case O_CLIP: o.clip = optarg; break;
+        case O_FPS:
+            if (parse_positive(optarg, &o.fps) || o.fps > 1000) {
+                fprintf(stderr, "%s: --fps: expected a frame rate in (0, 1000], got '%s'\n", prog,
+                        optarg);
+                return 2;
+            }
+            break;
+        case O_PAUSE:
+            if (parse_positive(optarg, &o.pause)) {
+                fprintf(stderr, "%s: --pause: expected a positive number of seconds, got '%s'\n",
+                        prog, optarg);
+                return 2;
+            }
+            break;
+        case O_FORCE: o.force = 1; break;
+        case O_RECORD: o.record_failure = 1; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 2;
+        }
+    }
+    if (!o.store || !o.vectors) {
+        fprintf(stderr, "%s: expected --store STORE and --vectors FILE (see --help)\n", prog);
+        return 2;
+    }
+    if (!o.import_only && optind >= argc) {
+        fprintf(stderr, "%s: expected at least one TSV file or --import-only (see --help)\n", prog);
+        return 2;
+    }
+    if (o.import_only && optind < argc) {
+        fprintf(stderr, "%s: --import-only takes no TSV files\n", prog);
+        return 2;
+    }
+    if (o.clip && argc - optind != 1) {
+        fprintf(stderr, "%s: --clip names one clip: expected exactly one FILE, got %d\n", prog,
+                argc - optind);
+        return 2;
+    }
+    pg_err e = {{0}};
+    pg_store s;
+    if (pg_store_open(&s, o.store, 0, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        return 1;
+    }
+    pg_vocab_ref ref;
+    double t0 = pg_now();
+    if (pg_vocab_store_ensure(&s, o.vectors, o.dim, &ref, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        pg_store_close(&s);
+        return 1;
+    }
+    if (ref.imported)
+        fprintf(stderr, "%s: imported %s: %zu words x %zu (%zu duplicates skipped) in %.2f s\n",
+                prog, o.vectors, ref.words, ref.dim, ref.duplicates, pg_now() - t0);
+    if (o.import_only) {
+        if (!ref.imported)
+            fprintf(stderr, "%s: %s: already in the store (vocabulary %lld, %zu words x %zu)\n",
+                    prog, o.vectors, (long long)ref.id, ref.words, ref.dim);
+        pg_store_close(&s);
+        return 0;
+    }
+    char *params = NULL;
+    if (params_json(&o, &ref, &params, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        pg_store_close(&s);
+        return 1;
+    }
+    size_t n = (size_t)(argc - optind), failed = 0;
+    pg_progress pr;
+    pg_progress_init(&pr, prog, n);
+    for (size_t i = 0; i < n; i++) {
+        const char *path = argv[optind + (int)i];
+        pg_progress_update(&pr, i, path);
+        memset(&e, 0, sizeof e);
+        if (run_clip(&s, &o, &ref, params, path, &e) < 0) {
+            pg_progress_done(&pr);
+            fprintf(stderr, "%s: %s\n", prog, e.msg);
+            failed++;
+        }
+    }
+    pg_progress_update(&pr, n, "");
+    pg_progress_done(&pr);
+    pg_store_close(&s);
+    free(params);
+    return failed ? 1 : 0;
+}
