@@ -44,12 +44,14 @@ typedef struct pg_bvh {
 typedef struct pg_bvh_opts {
     int accept_frame_mismatch; /* 1: a Frames: count that disagrees with the data
                                   is a warning and the frames present are used */
-    size_t max_joints;         /* 0 = default bound (65536) */
+    size_t max_joints;         /* 0 = default bound (65536; End Sites count) */
     size_t max_frames;         /* 0 = default bound (10^8 values in all) */
 } pg_bvh_opts;
 
 /* Parses a BVH text of len bytes (need not be NUL-terminated). `name` is
- * used in messages ("name:line: expected ..."). opts may be NULL. */
+ * used in messages ("name:line: expected ..."). opts may be NULL. Memory is
+ * bounded by len whatever the file declares; on failure *b is left empty
+ * (safe to pg_bvh_free). docs/pg-bvh.md lists what is accepted. */
 int pg_bvh_parse(pg_bvh *b, const char *text, size_t len, const char *name,
                  const pg_bvh_opts *opts, pg_err *err);
 int pg_bvh_read(pg_bvh *b, const char *path, const pg_bvh_opts *opts, pg_err *err);
