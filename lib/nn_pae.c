@@ -2,6 +2,7 @@
  * one allocation per slab, and a struct of pointers carved out of it. */
 #include "nn_pae.h"
 
+#include <assert.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -251,8 +252,7 @@ float pg_pae_forward(pg_pae *m, const float *x, int B)
     int C = c->in_channels, H = c->hidden_channels, P = c->phase_channels, T = c->frames;
     pg_pae_acts *a = &m->acts;
     pg_pae_params *p = &m->params;
-    if (B < 1) B = 1;
-    if (B > m->batch_max) B = m->batch_max;
+    assert(B >= 1 && B <= m->batch_max); /* the batch was sized at init */
     m->batch = B;
     size_t nBH = (size_t)B * H, nBP = (size_t)B * P;
 
