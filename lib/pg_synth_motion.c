@@ -12,6 +12,8 @@
 #include "pg_synth_rng.h"
 
 #define PI 3.14159265358979323846
+#define STROKE_W 0.1 /* half the rise of a stroke, s */
+#define STROKE_R 0.5 /* its return, s */
 
 double pg_synth_bump(double u)
 {
@@ -19,6 +21,13 @@ double pg_synth_bump(double u)
         return 0.0;
     double a = 1.0 - u * u;
     return a * a * a;
+}
+
+double pg_synth_stroke(double t)
+{
+    if (t <= STROKE_W)
+        return pg_synth_smoothstep((t + STROKE_W) / (2 * STROKE_W));
+    return 1.0 - pg_synth_smoothstep((t - STROKE_W) / STROKE_R);
 }
 
 double pg_synth_smoothstep(double u)
@@ -89,6 +98,20 @@ static void add_bump(double *x, size_t T, double c, double w, double amp)
         x[(size_t)f] += amp * pg_synth_bump((f / PG_SYNTH_FPS - c) / w);
 }
 
+/* Adds a stroke: amp times a fast C2 rise centred on c (from c - W to
+ * c + W, so the speed peaks at c) and a slower return to 0 over R. */
+static void add_stroke(double *x, size_t T, double c, double amp)
+{
+    double f0 = ceil((c - STROKE_W) * PG_SYNTH_FPS);
+    double f1 = floor((c + STROKE_W + STROKE_R) * PG_SYNTH_FPS);
+    if (f0 < 0)
+        f0 = 0;
+    if (f1 > (double)T - 1)
+        f1 = (double)T - 1;
+    for (double f = f0; f <= f1; f++)
+        x[(size_t)f] += amp * pg_synth_stroke(f / PG_SYNTH_FPS - c);
+}
+
 /* Multiplies prod by (1 - h) for a hold rising over [a0, a1] and falling
  * over [b0, b1] (the OR of holds is 1 - prod). */
 static void or_hold(double *prod, size_t T, double a0, double a1, double b0, double b1)
@@ -131,11 +154,9 @@ static int curves_make(curves *c, const pg_synth_timeline *tl, int role, pg_synt
             int left = ph->hands == PG_SYNTH_HANDS_LEFT || ph->hands == PG_SYNTH_HANDS_BOTH;
             double share = ph->hands == PG_SYNTH_HANDS_BOTH ? 0.85 : 1.0;
             if (right)
-                or_hold(c->hold[0], T, ph->start - 0.25, ph->start + 0.15, ph->end - 0.1,
-                        ph->end + 0.4);
+                or_hold(c->hold[0], T, ph->start - 0.5, ph->start + 0.1, ph->end, ph->end + 1.0);
             if (left)
-                or_hold(c->hold[1], T, ph->start - 0.25, ph->start + 0.15, ph->end - 0.1,
-                        ph->end + 0.4);
+                or_hold(c->hold[1], T, ph->start - 0.5, ph->start + 0.1, ph->end, ph->end + 1.0);
             for (size_t s = w0->first_syl; s < wl->first_syl + wl->nsyl; s++) {
                 const pg_synth_syllable *y = &tl->syls[s];
                 double hw = 0.6 * (y->end - y->start);
@@ -143,9 +164,9 @@ static int curves_make(curves *c, const pg_synth_timeline *tl, int role, pg_synt
                 if (!y->stressed || ph->backchannel)
                     continue;
                 if (right)
-                    add_bump(c->stroke[0], T, y->peak, 0.28, share * y->loud);
+                    add_stroke(c->stroke[0], T, y->peak, share * y->loud);
                 if (left)
-                    add_bump(c->stroke[1], T, y->peak, 0.28, share * y->loud);
+                    add_stroke(c->stroke[1], T, y->peak, share * y->loud);
                 add_bump(c->accent, T, y->peak, 0.2, y->loud);
             }
             add_bump(c->nod, T, ph->end + 0.15, 0.3, pg_synth_rng_range(rng, 0.8, 1.0));
@@ -317,9 +338,9 @@ int pg_synth_motion_make(pg_bvh *out, const pg_bvh *skeleton, const pg_synth_tim
         for (int a = 0; a < 2; a++) {
             double s = a == 0 ? 1.0 : -1.0;
             double H = c.hold[a][f], S = g * c.stroke[a][f];
-            *at(&r, f, arm_z[a]) += s * (72.0 - 14.0 * H - 4.0 * S);
-            *at(&r, f, arm_y[a]) += s * (8.0 + 22.0 * H + 9.0 * S);
-            *at(&r, f, fore_y[a]) += s * (28.0 + 42.0 * H + 22.0 * S);
+            *at(&r, f, arm_z[a]) += s * (72.0 - 10.0 * H - 4.0 * S);
+            *at(&r, f, arm_y[a]) += s * (8.0 + 15.0 * H + 10.0 * S);
+            *at(&r, f, fore_y[a]) += s * (28.0 + 30.0 * H + 24.0 * S);
             *at(&r, f, wrist_z[a]) += s * (5.0 + 12.0 * S);
             *at(&r, f, twist_x[a]) += -25.0 * H;
             *at(&r, f, shoulder_z[a]) += -s * 3.0 * S;

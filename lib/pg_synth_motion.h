@@ -4,8 +4,9 @@
  * The motion depends on the speech so that models can learn it (the rules
  * and their constants are in docs/builtin-dataset.md, and tests check
  * them): the speaker's arms rise into gesture space during its phrases and
- * make a stroke on every stressed syllable (apex at the syllable's
- * loudness peak, amplitude proportional to the syllable's loudness); the
+ * make a stroke on every stressed syllable (the stroke's fastest movement
+ * at the syllable's loudness peak, its apex 0.1 s later, its amplitude
+ * proportional to the syllable's loudness); the
  * head nods at the end of each own phrase; a listener nods 0.4 s after the
  * other's phrase ends; the jaw opens with every syllable; the spine
  * breathes and sways and the body drifts slowly. Every curve is a sum of
@@ -32,6 +33,10 @@ int pg_synth_motion_make(pg_bvh *out, const pg_bvh *skeleton, const pg_synth_tim
 
 /* The smooth bump (1 - u^2)^3 for |u| < 1, else 0: peak 1 at u = 0, C2. */
 double pg_synth_bump(double u);
+/* A stroke's shape over time t (s) from the stressed syllable's peak: a
+ * C2 rise from 0 at t = -0.1 to 1 at t = +0.1 (fastest at t = 0), then a
+ * C2 return to 0 at t = +0.6. */
+double pg_synth_stroke(double t);
 /* The C2 smooth step 6u^5 - 15u^4 + 10u^3 on [0, 1], 0 below, 1 above. */
 double pg_synth_smoothstep(double u);
 

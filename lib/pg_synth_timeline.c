@@ -163,8 +163,8 @@ static int make_phrase(builder *b, int role, double t0, size_t target, double li
                 nucleus = pg_synth_rng_range(&b->rng, 0.25, 0.42);
                 y->onset = PG_SYNTH_ONSET_NONE;
             } else {
-                nucleus = (y->stressed ? pg_synth_rng_range(&b->rng, 0.16, 0.24)
-                                       : pg_synth_rng_range(&b->rng, 0.08, 0.13)) * scale;
+                nucleus = (y->stressed ? pg_synth_rng_range(&b->rng, 0.19, 0.28)
+                                       : pg_synth_rng_range(&b->rng, 0.10, 0.16)) * scale;
                 double u = pg_synth_rng_unit(&b->rng);
                 if (y->stressed)
                     y->onset = u < 0.35 ? PG_SYNTH_ONSET_PLOSIVE
@@ -280,7 +280,7 @@ static int add_backchannels(builder *b, size_t nphrases_turns, double limit)
             continue;
         int listener = 1 - a->role;
         double s = a->end + pg_synth_rng_range(&b->rng, 0.05, 0.2);
-        if (pg_synth_timeline_speaking(tl, listener, s - 0.15, s + 0.8))
+        if (pg_synth_timeline_speaking(tl, listener, s - 0.25, s + 0.85))
             continue;
         int r = make_phrase(b, listener, s, 1, limit, 0, 1);
         if (r < 0)
@@ -294,7 +294,7 @@ static int add_backchannels(builder *b, size_t nphrases_turns, double limit)
             continue;
         int listener = 1 - a->role;
         double s = a->start + pg_synth_rng_range(&b->rng, 0.4, a->end - a->start - 0.6);
-        if (pg_synth_timeline_speaking(tl, listener, s - 0.15, s + 0.8))
+        if (pg_synth_timeline_speaking(tl, listener, s - 0.25, s + 0.85))
             continue;
         if (make_phrase(b, listener, s, 1, limit, 0, 1) < 0)
             return -1;
