@@ -1,0 +1,662 @@
+/* pg-blocks: the blocks stage (SPEC §5). For each clip of the sessions
+ * asked for: its training pieces (phrases cut at silences) with their own
+ * beats and the blocks between corrected beats, for every motion clip of
+ * the session whose frame count matches the audio (the other role's and
+ * the clip's own, as the reference pairs them); and for a main-agent clip,
+ * the inference pieces of its timeline (its phrases and the gaps between
+ * them, beats of the active speaker) cutting the interlocutor's motion.
+ *
+ * Inputs from the store: phrases (pg-text), motion frame counts (pg-motion)
+ * and the WAV paths of clip_source (pg-register / pg-audio); the audio is
+ * read again for the per-piece beats and the silences. One transaction per
+ * clip; a clip whose inputs, parameters and code version are unchanged is
+ * skipped. */
+#include "pg_audio.h"
+#include "pg_beat.h"
+#include "pg_json.h"
+#include "pg_onset.h"
+#include "pg_phrase.h"
+#include "pg_progress.h"
+#include "pg_segment.h"
+#include "pg_silence.h"
+#include "pg_stage.h"
+#include "pg_store.h"
+
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *prog = "pg-blocks";
+
+/* Bump when what this stage computes for the same inputs changes. */
+#define BLOCKS_CODE_VERSION "blocks/1"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "Usage: pg-blocks --store STORE [options] (--session NAME... | --clip NAME... | --all)\n"
+            "VQ-VAE pieces and beat blocks from what the store holds (phrases from\n"
+            "pg-text, motion frame counts from pg-motion, WAV paths from clip_source).\n"
+            "\n"
+            "Options:\n"
+            "  -s, --store STORE      the feature store\n"
+            "      --session NAME     both clips of a session (repeatable)\n"
+            "      --clip NAME        one clip (repeatable)\n"
+            "      --all              every clip in the store\n"
+            "      --kind K           train, infer or both (default both)\n"
+            "      --cut C            reference (default: the reference's overlapping pieces\n"
+            "                         when a phrase holds several silences) or split (the\n"
+            "                         non-overlapping pieces between the silences)\n"
+            "      --true-rate        beats at the file's true rate (the reference lets\n"
+            "                         librosa assume 22050 Hz)\n"
+            "      --force            recompute even when up to date\n"
+            "      --record-failure   record a failed clip in the store (stage_run)\n"
+            "  -h, --help             show this help\n"
+            "Exit status: 0 all clips done or up to date, 1 some clip failed, 2 usage error.\n");
+}
+
+enum { KIND_TRAIN = 1, KIND_INFER = 2 };
+
+typedef struct options {
+    const char *store;
+    int kinds, true_rate, force, record_failure;
+    pg_segment_opts seg;
+} options;
+
+/* ---- the beat tracker, one onset context for all pieces ---- */
+
+typedef struct tracker {
+    pg_onset onset;
+    pg_beat_opts beat;
+} tracker;
+
+static int track(void *ctx, const float *x, size_t n, double *tempo, int64_t **frames,
+                 size_t *nframes, pg_err *err)
+{
+    tracker *t = ctx;
+    size_t nf = pg_onset_frames(&t->onset, n);
+    float *env = malloc(nf * sizeof *env);
+    if (!env)
+        return pg_fail(err, "out of memory for an onset envelope of %zu frames", nf);
+    pg_beat_result r;
+    if (pg_onset_envelope(&t->onset, x, n, env, err) ||
+        pg_beats_of_envelope(env, nf, &t->beat, &r, err)) {
+        free(env);
+        return -1;
+    }
+    free(env);
+    *tempo = r.tempo;
+    *nframes = r.n_beats;
+    *frames = NULL;
+    if (r.n_beats) {
+        *frames = malloc(r.n_beats * sizeof **frames);
+        if (!*frames) {
+            pg_beat_result_free(&r);
+            return pg_fail(err, "out of memory");
+        }
+        memcpy(*frames, r.frames, r.n_beats * sizeof **frames);
+    }
+    pg_beat_result_free(&r);
+    return 0;
+}
+
+/* ---- reading the store ---- */
+
+typedef struct clip_data {
+    pg_clip_info info;
+    int has_wav;
+    char wav[4096];
+    char wav_hash[17];
+    char text_key[17];   /* "" when pg-text has not run */
+    pg_phrase *ph;
+    size_t nph;
+    pg_audio audio;      /* loaded on demand */
+    int loaded;
+} clip_data;
+
+static void clip_data_free(clip_data *c)
+{
+    free(c->ph);
+    if (c->loaded)
+        pg_audio_free(&c->audio);
+    memset(c, 0, sizeof *c);
+}
+
+static int stage_key_of(pg_store *s, int64_t clip, const char *stage, char out[17], pg_err *e)
+{
+    out[0] = '\0';
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "SELECT key FROM stage_run WHERE clip_id = ? AND stage = ? "
+                                 "AND status = 'ok'", e))
+        return -1;
+    sqlite3_bind_int64(st, 1, clip);
+    sqlite3_bind_text(st, 2, stage, -1, SQLITE_STATIC);
+    if (sqlite3_step(st) == SQLITE_ROW && sqlite3_column_text(st, 0))
+        snprintf(out, 17, "%s", (const char *)sqlite3_column_text(st, 0));
+    sqlite3_finalize(st);
+    return 0;
+}
+
+static int read_phrases(pg_store *s, clip_data *c, pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "SELECT start_s, end_s, first_row, last_row FROM phrase "
+                                 "WHERE clip_id = ? ORDER BY idx", e))
+        return -1;
+    sqlite3_bind_int64(st, 1, c->info.id);
+    size_t cap = 0;
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (c->nph == cap) {
+            cap = cap ? cap * 2 : 64;
+            pg_phrase *np = realloc(c->ph, cap * sizeof *np);
+            if (!np) {
+                sqlite3_finalize(st);
+                return pg_fail(e, "out of memory reading phrases");
+            }
+            c->ph = np;
+        }
+        pg_phrase *p = &c->ph[c->nph++];
+        p->start_s = sqlite3_column_double(st, 0);
+        p->end_s = sqlite3_column_double(st, 1);
+        p->first_row = (size_t)sqlite3_column_int64(st, 2);
+        p->last_row = (size_t)sqlite3_column_int64(st, 3);
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE)
+        return pg_store_fail(s, e, "cannot read phrases");
+    return 0;
+}
+
+static int clip_data_read(pg_store *s, int64_t id, clip_data *c, pg_err *e)
+{
+    memset(c, 0, sizeof *c);
+    if (pg_store_clip_get(s, id, &c->info, e))
+        return -1;
+    int rc = pg_store_source_get(s, id, "wav", c->wav, sizeof c->wav, c->wav_hash, e);
+    if (rc < 0)
+        return -1;
+    c->has_wav = rc == 0;
+    if (stage_key_of(s, id, "text", c->text_key, e))
+        return -1;
+    return c->text_key[0] ? read_phrases(s, c, e) : 0;
+}
+
+static int clip_audio(clip_data *c, pg_err *e)
+{
+    if (c->loaded)
+        return 0;
+    if (!c->has_wav)
+        return pg_fail(e, "clip %s: no audio file recorded (run pg-register or pg-audio first)",
+                       c->info.name);
+    pg_audio_opts ao;
+    pg_audio_opts_default(&ao);
+    if (pg_audio_load(&c->audio, c->wav, &ao, e))
+        return -1;
+    c->loaded = 1;
+    return 0;
+}
+
+/* ---- writing ---- */
+
+static char *beats_json(const int64_t *b, size_t n, pg_err *e)
+{
+    pg_json j;
+    pg_json_init(&j);
+    pg_json_begin_array(&j);
+    for (size_t i = 0; i < n; i++)
+        pg_json_int(&j, (long long)b[i]);
+    pg_json_end_array(&j);
+    if (pg_json_finish(&j, e)) {
+        pg_json_free(&j);
+        return NULL;
+    }
+    return j.buf;
+}
+
+static int write_pieces(pg_store *s, int64_t clip, const char *kind, const pg_segments *g,
+                        int64_t self_audio, int64_t other_audio, pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "INSERT INTO piece(clip_id, kind, idx, audio_clip_id, "
+                                 "start_sample, end_sample, start_frame, end_frame, tempo, "
+                                 "raw_beats, beats, status, reason) "
+                                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", e))
+        return -1;
+    int rc = 0;
+    for (size_t i = 0; i < g->n_pieces && rc == 0; i++) {
+        const pg_piece *p = &g->pieces[i];
+        char *raw = beats_json(p->raw, p->n_raw, e);
+        char *cor = raw ? beats_json(p->beats, p->n_beats, e) : NULL;
+        if (!raw || !cor) {
+            free(raw);
+            rc = -1;
+            break;
+        }
+        sqlite3_bind_int64(st, 1, clip);
+        sqlite3_bind_text(st, 2, kind, -1, SQLITE_STATIC);
+        sqlite3_bind_int64(st, 3, (sqlite3_int64)i);
+        sqlite3_bind_int64(st, 4, p->speaker == PG_SPEAKER_SELF ? self_audio : other_audio);
+        sqlite3_bind_int64(st, 5, p->start_sample);
+        sqlite3_bind_int64(st, 6, p->end_sample);
+        sqlite3_bind_int64(st, 7, p->start_frame);
+        sqlite3_bind_int64(st, 8, p->end_frame);
+        sqlite3_bind_double(st, 9, p->tempo);
+        sqlite3_bind_text(st, 10, raw, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(st, 11, cor, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(st, 12, p->skipped ? "skipped" : "ok", -1, SQLITE_STATIC);
+        if (p->skipped)
+            sqlite3_bind_text(st, 13, p->reason, -1, SQLITE_STATIC);
+        else
+            sqlite3_bind_null(st, 13);
+        if (sqlite3_step(st) != SQLITE_DONE)
+            rc = pg_store_fail(s, e, "cannot store a piece");
+        sqlite3_reset(st);
+        free(raw);
+        free(cor);
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int write_blocks(pg_store *s, int64_t motion_clip, const char *kind, int64_t source,
+                        const pg_segments *g, pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "INSERT INTO block(clip_id, kind, source_clip_id, idx, piece, "
+                                 "beat_start, beat_end, start_frame, end_frame) "
+                                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", e))
+        return -1;
+    int rc = 0;
+    for (size_t i = 0; i < g->n_blocks && rc == 0; i++) {
+        const pg_block *b = &g->blocks[i];
+        sqlite3_bind_int64(st, 1, motion_clip);
+        sqlite3_bind_text(st, 2, kind, -1, SQLITE_STATIC);
+        sqlite3_bind_int64(st, 3, source);
+        sqlite3_bind_int64(st, 4, (sqlite3_int64)i);
+        sqlite3_bind_int64(st, 5, (sqlite3_int64)b->piece);
+        sqlite3_bind_int64(st, 6, b->beat_start);
+        sqlite3_bind_int64(st, 7, b->beat_end);
+        sqlite3_bind_int64(st, 8, b->start_frame);
+        sqlite3_bind_int64(st, 9, b->end_frame);
+        if (sqlite3_step(st) != SQLITE_DONE)
+            rc = pg_store_fail(s, e, "cannot store a block");
+        sqlite3_reset(st);
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int delete_rows(pg_store *s, int64_t clip, pg_err *e)
+{
+    static const char *const sql[] = {"DELETE FROM piece WHERE clip_id = ?",
+                                      "DELETE FROM block WHERE source_clip_id = ?"};
+    for (size_t i = 0; i < 2; i++) {
+        sqlite3_stmt *st;
+        if (pg_store_prepare(s, &st, sql[i], e))
+            return -1;
+        sqlite3_bind_int64(st, 1, clip);
+        int rc = sqlite3_step(st);
+        sqlite3_finalize(st);
+        if (rc != SQLITE_DONE)
+            return pg_store_fail(s, e, "cannot delete old pieces and blocks");
+    }
+    return 0;
+}
+
+/* ---- one clip ---- */
+
+static int params_json(const options *o, char **out, pg_err *e)
+{
+    pg_json j;
+    pg_json_init(&j);
+    pg_json_begin_object(&j);
+    pg_json_kv_str(&j, "kind", o->kinds == (KIND_TRAIN | KIND_INFER) ? "both"
+                               : o->kinds == KIND_TRAIN ? "train" : "infer");
+    pg_json_kv_str(&j, "cut", o->seg.cut == PG_CUT_SPLIT ? "split" : "reference");
+    pg_json_kv_num(&j, "sample_rate", o->seg.sample_rate);
+    pg_json_kv_int(&j, "hop", (long long)o->seg.hop);
+    pg_json_kv_int(&j, "min_beat", (long long)o->seg.min_beat);
+    pg_json_kv_int(&j, "max_beat", (long long)o->seg.max_beat);
+    pg_json_kv_int(&j, "min_piece", (long long)o->seg.min_piece);
+    pg_json_kv_int(&j, "silence_min_run", PG_SILENCE_MIN_RUN);
+    pg_json_key(&j, "true_rate");
+    pg_json_bool(&j, o->true_rate);
+    pg_json_end_object(&j);
+    if (pg_json_finish(&j, e)) {
+        pg_json_free(&j);
+        return -1;
+    }
+    *out = j.buf;
+    return 0;
+}
+
+static void report_skipped(const char *clip, const pg_segments *g)
+{
+    for (size_t i = 0; i < g->n_pieces; i++)
+        if (g->pieces[i].skipped)
+            fprintf(stderr, "%s: clip %s: training piece %zu (samples %lld..%lld) skipped: %s\n",
+                    prog, clip, i, (long long)g->pieces[i].start_sample,
+                    (long long)g->pieces[i].end_sample, g->pieces[i].reason);
+}
+
+/* 0 done, 1 up to date, -1 failed. `a` is the clip, `b` its partner (NULL
+ * when it has none). */
+static int run_clip(pg_store *s, const options *o, const char *params, tracker *tr, clip_data *a,
+                    clip_data *b, pg_err *e)
+{
+    char frames_a[32], frames_b[32];
+    snprintf(frames_a, sizeof frames_a, "frames=%lld", (long long)a->info.frames);
+    snprintf(frames_b, sizeof frames_b, "partner_frames=%lld", b ? (long long)b->info.frames : -2);
+    const char *inputs[6] = {a->wav_hash, a->text_key, frames_a, frames_b,
+                             b ? b->wav_hash : "", b ? b->info.name : ""};
+    pg_stage st;
+    if (pg_stage_init(&st, s, a->info.id, "blocks", BLOCKS_CODE_VERSION, params, inputs, 6,
+                      o->force, e))
+        return -1;
+    if (st.up_to_date) {
+        fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, a->info.name);
+        pg_stage_free(&st);
+        return 1;
+    }
+    pg_segments train = {0}, infer = {0};
+    int rc = -1, did_train = 0, did_infer = 0;
+    int64_t hop = o->seg.hop;
+    /* Training: the motion clips whose frames equal samples / hop exactly. */
+    int64_t motions[2];
+    size_t nmotion = 0;
+    if (o->kinds & KIND_TRAIN) {
+        if (!a->text_key[0]) {
+            pg_fail(e, "clip %s: no phrases (run pg-text first)", a->info.name);
+            goto fail;
+        }
+        if (clip_audio(a, e))
+            goto fail;
+        int64_t n = (int64_t)a->audio.n;
+        const clip_data *cand[2] = {b, a}; /* the other role's motion first, as the reference */
+        for (int k = 0; k < 2; k++)
+            if (cand[k] && cand[k]->info.frames >= 0 && n == cand[k]->info.frames * hop)
+                motions[nmotion++] = cand[k]->info.id;
+        if (nmotion) {
+            pg_silence sil;
+            if (pg_silence_find(a->audio.samples, a->audio.n, PG_SILENCE_MIN_RUN, &sil, e))
+                goto fail;
+            int trc = pg_segment_train(a->ph, a->nph, sil.first, sil.last, sil.n,
+                                       a->audio.samples, a->audio.n, n / hop, &o->seg, track, tr,
+                                       &train, e);
+            pg_silence_free(&sil);
+            if (trc)
+                goto fail;
+            did_train = 1;
+            report_skipped(a->info.name, &train);
+        } else {
+            fprintf(stderr, "%s: clip %s: no motion with %lld frames (samples / %lld): no "
+                    "training blocks, as the reference\n", prog, a->info.name,
+                    (long long)(n / hop), (long long)hop);
+        }
+    }
+    /* Inference: a main-agent clip's timeline over the interlocutor's motion. */
+    if ((o->kinds & KIND_INFER) && b && !strcmp(a->info.role, "main-agent") &&
+        !strcmp(b->info.role, "interloctr")) {
+        if (b->info.frames < 0) {
+            pg_fail(e, "clip %s: the interlocutor %s has no motion (run pg-motion first)",
+                    a->info.name, b->info.name);
+            goto fail;
+        }
+        if (!a->text_key[0]) {
+            pg_fail(e, "clip %s: no phrases (run pg-text first)", a->info.name);
+            goto fail;
+        }
+        if (clip_audio(a, e) || clip_audio(b, e))
+            goto fail;
+        if (pg_segment_infer(a->ph, a->nph, a->audio.samples, a->audio.n, b->audio.samples,
+                             b->audio.n, b->info.frames, &o->seg, track, tr, &infer, e)) {
+            pg_err_prefix(e, "clip %s", a->info.name);
+            goto fail;
+        }
+        did_infer = 1;
+    }
+    if (pg_stage_write_begin(&st, e))
+        goto fail;
+    if (delete_rows(s, a->info.id, e))
+        goto fail_tx;
+    if (did_train) {
+        if (write_pieces(s, a->info.id, "train", &train, a->info.id, a->info.id, e))
+            goto fail_tx;
+        for (size_t k = 0; k < nmotion; k++)
+            if (write_blocks(s, motions[k], "train", a->info.id, &train, e))
+                goto fail_tx;
+    }
+    if (did_infer && (write_pieces(s, a->info.id, "infer", &infer, a->info.id, b->info.id, e) ||
+                      write_blocks(s, b->info.id, "infer", a->info.id, &infer, e)))
+        goto fail_tx;
+    if (pg_stage_write_commit(&st, e))
+        goto fail;
+    fprintf(stderr, "%s: clip %s:", prog, a->info.name);
+    if (did_train)
+        fprintf(stderr, " %zu training pieces (%zu skipped), %zu blocks x %zu motions;",
+                train.n_pieces, train.n_skipped, train.n_blocks, nmotion);
+    if (did_infer)
+        fprintf(stderr, " %zu inference pieces, %zu blocks over %s;", infer.n_pieces,
+                infer.n_blocks, b->info.name);
+    if (!did_train && !did_infer)
+        fprintf(stderr, " nothing to cut;");
+    fputc('\n', stderr);
+    rc = 0;
+    goto done;
+fail_tx:
+    pg_store_rollback(s);
+fail:
+    pg_stage_abort(&st, o->record_failure, e->msg);
+done:
+    pg_segments_free(&train);
+    pg_segments_free(&infer);
+    pg_stage_free(&st);
+    return rc;
+}
+
+/* ---- which clips ---- */
+
+typedef struct id_list {
+    int64_t *v;
+    size_t n, cap;
+} id_list;
+
+static int id_push(id_list *l, int64_t id, pg_err *e)
+{
+    for (size_t i = 0; i < l->n; i++)
+        if (l->v[i] == id)
+            return 0;
+    if (l->n == l->cap) {
+        size_t nc = l->cap ? l->cap * 2 : 16;
+        int64_t *nv = realloc(l->v, nc * sizeof *nv);
+        if (!nv)
+            return pg_fail(e, "out of memory");
+        l->v = nv;
+        l->cap = nc;
+    }
+    l->v[l->n++] = id;
+    return 0;
+}
+
+static int select_ids(pg_store *s, const char *sql, const char *arg, id_list *l, size_t *found,
+                      pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, sql, e))
+        return -1;
+    if (arg)
+        sqlite3_bind_text(st, 1, arg, -1, SQLITE_STATIC);
+    int rc;
+    *found = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (id_push(l, sqlite3_column_int64(st, 0), e)) {
+            sqlite3_finalize(st);
+            return -1;
+        }
+        (*found)++;
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE)
+        return pg_store_fail(s, e, "cannot list clips");
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    enum { O_SESSION = 256, O_CLIP, O_ALL, O_KIND, O_CUT, O_TRUE, O_FORCE, O_RECORD };
+    static const struct option lopts[] = {
+        {"store", required_argument, NULL, 's'},
+        {"session", required_argument, NULL, O_SESSION},
+        {"clip", required_argument, NULL, O_CLIP},
+        {"all", no_argument, NULL, O_ALL},
+        {"kind", required_argument, NULL, O_KIND},
+        {"cut", required_argument, NULL, O_CUT},
+        {"true-rate", no_argument, NULL, O_TRUE},
+        {"force", no_argument, NULL, O_FORCE},
+        {"record-failure", no_argument, NULL, O_RECORD},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0}};
+    options o;
+    memset(&o, 0, sizeof o);
+    o.kinds = KIND_TRAIN | KIND_INFER;
+    pg_segment_opts_default(&o.seg);
+    const char **sessions = calloc((size_t)argc, sizeof *sessions);
+    const char **clips = calloc((size_t)argc, sizeof *clips);
+    if (!sessions || !clips) {
+        fprintf(stderr, "%s: out of memory\n", prog);
+        return 1;
+    }
+    size_t nsess = 0, nclips = 0;
+    int all = 0, c;
+    while ((c = getopt_long(argc, argv, "s:h", lopts, NULL)) != -1) {
+        switch (c) {
+        case 's': o.store = optarg; break;
+        case O_SESSION: sessions[nsess++] = optarg; break;
+        case O_CLIP: clips[nclips++] = optarg; break;
+        case O_ALL: all = 1; break;
+        case O_KIND:
+            if (!strcmp(optarg, "train")) o.kinds = KIND_TRAIN;
+            else if (!strcmp(optarg, "infer")) o.kinds = KIND_INFER;
+            else if (!strcmp(optarg, "both")) o.kinds = KIND_TRAIN | KIND_INFER;
+            else {
+                fprintf(stderr, "%s: --kind: expected train, infer or both, got '%s'\n", prog,
+                        optarg);
+                return 2;
+            }
+            break;
+        case O_CUT:
+            if (!strcmp(optarg, "reference")) o.seg.cut = PG_CUT_REFERENCE;
+            else if (!strcmp(optarg, "split")) o.seg.cut = PG_CUT_SPLIT;
+            else {
+                fprintf(stderr, "%s: --cut: expected reference or split, got '%s'\n", prog, optarg);
+                return 2;
+            }
+            break;
+        case O_TRUE: o.true_rate = 1; break;
+        case O_FORCE: o.force = 1; break;
+        case O_RECORD: o.record_failure = 1; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 2;
+        }
+    }
+    if (!o.store) {
+        fprintf(stderr, "%s: expected --store STORE (see --help)\n", prog);
+        return 2;
+    }
+    if (optind < argc) {
+        fprintf(stderr, "%s: unexpected argument '%s' (clips are named with --session, --clip "
+                "or --all)\n", prog, argv[optind]);
+        return 2;
+    }
+    if (!nsess && !nclips && !all) {
+        fprintf(stderr, "%s: expected --session NAME, --clip NAME or --all (see --help)\n", prog);
+        return 2;
+    }
+    pg_err e = {{0}};
+    char *params = NULL;
+    pg_store s;
+    if (params_json(&o, &params, &e) || pg_store_open(&s, o.store, 0, &e)) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        free(params);
+        return 1;
+    }
+    int status = 0;
+    id_list ids = {0};
+    size_t found;
+    for (size_t i = 0; i < nsess && !status; i++) {
+        if (select_ids(&s, "SELECT id FROM clip WHERE session = ? ORDER BY name", sessions[i],
+                       &ids, &found, &e))
+            status = 1;
+        else if (!found) {
+            fprintf(stderr, "%s: no clips of session '%s' in the store\n", prog, sessions[i]);
+            status = 1;
+        }
+    }
+    for (size_t i = 0; i < nclips && !status; i++) {
+        if (select_ids(&s, "SELECT id FROM clip WHERE name = ?", clips[i], &ids, &found, &e))
+            status = 1;
+        else if (!found) {
+            fprintf(stderr, "%s: no clip named '%s' in the store\n", prog, clips[i]);
+            status = 1;
+        }
+    }
+    if (all && !status && select_ids(&s, "SELECT id FROM clip ORDER BY name", NULL, &ids, &found, &e))
+        status = 1;
+    if (status && e.msg[0])
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+
+    tracker tr;
+    pg_onset_opts oo;
+    pg_onset_opts_default(&oo);
+    pg_beat_opts_default(&tr.beat);
+    if (o.true_rate) {
+        oo.sample_rate = PG_AUDIO_RATE;
+        tr.beat.sample_rate = PG_AUDIO_RATE;
+    }
+    int have_onset = 0;
+    if (!status) {
+        if (pg_onset_init(&tr.onset, &oo, &e)) {
+            fprintf(stderr, "%s: %s\n", prog, e.msg);
+            status = 1;
+        } else {
+            have_onset = 1;
+        }
+    }
+    pg_progress pr;
+    pg_progress_init(&pr, prog, ids.n);
+    size_t failed = 0;
+    for (size_t i = 0; i < ids.n && !status; i++) {
+        clip_data a, b;
+        int64_t partner;
+        memset(&e, 0, sizeof e);
+        memset(&b, 0, sizeof b);
+        int rc = clip_data_read(&s, ids.v[i], &a, &e);
+        pg_progress_update(&pr, i, a.info.name);
+        int prc = rc ? -1 : pg_store_clip_partner(&s, ids.v[i], &partner, &e);
+        if (prc == 0)
+            rc = clip_data_read(&s, partner, &b, &e);
+        else if (prc < 0)
+            rc = -1;
+        if (rc == 0)
+            rc = run_clip(&s, &o, params, &tr, &a, prc == 0 ? &b : NULL, &e);
+        if (rc < 0) {
+            pg_progress_done(&pr);
+            fprintf(stderr, "%s: %s\n", prog, e.msg);
+            failed++;
+        }
+        clip_data_free(&a);
+        clip_data_free(&b);
+    }
+    pg_progress_update(&pr, ids.n, "");
+    pg_progress_done(&pr);
+    if (have_onset)
+        pg_onset_free(&tr.onset);
+    pg_store_close(&s);
+    free(ids.v);
+    free(params);
+    free(sessions);
+    free(clips);
+    return status ? status : failed ? 1 : 0;
+}
