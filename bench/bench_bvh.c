@@ -4,6 +4,7 @@
 #include "check.h"
 #include "pg_bvh.h"
 #include "pg_bvh_synth.h"
+#include "pg_file.h"
 #include "pg_numparse.h"
 
 #include <stdio.h>
@@ -134,6 +135,24 @@ int main(void)
         }
         printf("        %7.2f ms  %s over the motion values\n", best * 1e3,
                which == 0 ? "pg_numparse" : "strtod");
+    }
+    /* The real GENEA parity clip (20 s) for comparison. */
+    pg_file pf;
+    if (pg_file_read(&pf, check_data("parity-inputs/parity_clip.bvh"), PG_FILE_MAX_BYTES, &err) == 0) {
+        best = 1e30;
+        for (int r = 0; r < runs; r++) {
+            pg_bvh b;
+            double t0 = now();
+            int rc = pg_bvh_parse(&b, pf.data, pf.size, "parity_clip.bvh", NULL, &err);
+            double t = now() - t0;
+            if (rc == 0)
+                pg_bvh_free(&b);
+            if (t < best)
+                best = t;
+        }
+        printf("parse:  %7.2f ms  %7.1f MB/s  (the real parity clip, %.2f MB)\n", best * 1e3,
+               (double)pf.size / best / 1e6, (double)pf.size / 1e6);
+        pg_file_free(&pf);
     }
     free(text);
     pg_bvh_free(&clip);
