@@ -503,6 +503,14 @@ static int select_ids(pg_store *s, const char *sql, const char *arg, id_list *l,
     return 0;
 }
 
+/* Frees the option lists on the way out of main. */
+static int finish_args(const char **sessions, const char **clips, int code)
+{
+    free(sessions);
+    free(clips);
+    return code;
+}
+
 int main(int argc, char **argv)
 {
     enum { O_SESSION = 256, O_CLIP, O_ALL, O_KIND, O_CUT, O_TRUE, O_FORCE, O_RECORD };
@@ -526,7 +534,7 @@ int main(int argc, char **argv)
     const char **clips = calloc((size_t)argc, sizeof *clips);
     if (!sessions || !clips) {
         fprintf(stderr, "%s: out of memory\n", prog);
-        return 1;
+        return finish_args(sessions, clips, 1);
     }
     size_t nsess = 0, nclips = 0;
     int all = 0, c;
@@ -543,7 +551,7 @@ int main(int argc, char **argv)
             else {
                 fprintf(stderr, "%s: --kind: expected train, infer or both, got '%s'\n", prog,
                         optarg);
-                return 2;
+                return finish_args(sessions, clips, 2);
             }
             break;
         case O_CUT:
@@ -551,28 +559,28 @@ int main(int argc, char **argv)
             else if (!strcmp(optarg, "split")) o.seg.cut = PG_CUT_SPLIT;
             else {
                 fprintf(stderr, "%s: --cut: expected reference or split, got '%s'\n", prog, optarg);
-                return 2;
+                return finish_args(sessions, clips, 2);
             }
             break;
         case O_TRUE: o.true_rate = 1; break;
         case O_FORCE: o.force = 1; break;
         case O_RECORD: o.record_failure = 1; break;
-        case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
+        case 'h': usage(stdout); return finish_args(sessions, clips, 0);
+        default: usage(stderr); return finish_args(sessions, clips, 2);
         }
     }
     if (!o.store) {
         fprintf(stderr, "%s: expected --store STORE (see --help)\n", prog);
-        return 2;
+        return finish_args(sessions, clips, 2);
     }
     if (optind < argc) {
         fprintf(stderr, "%s: unexpected argument '%s' (clips are named with --session, --clip "
                 "or --all)\n", prog, argv[optind]);
-        return 2;
+        return finish_args(sessions, clips, 2);
     }
     if (!nsess && !nclips && !all) {
         fprintf(stderr, "%s: expected --session NAME, --clip NAME or --all (see --help)\n", prog);
-        return 2;
+        return finish_args(sessions, clips, 2);
     }
     pg_err e = {{0}};
     char *params = NULL;
@@ -580,7 +588,7 @@ int main(int argc, char **argv)
     if (params_json(&o, &params, &e) || pg_store_open(&s, o.store, 0, &e)) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         free(params);
-        return 1;
+        return finish_args(sessions, clips, 1);
     }
     int status = 0;
     id_list ids = {0};
