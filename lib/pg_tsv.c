@@ -114,6 +114,9 @@ static int parse_time(parse_ctx *c, const char *f, const char *what, double *out
     if (v < 0)
         return pg_fail(c->err, "%s:%zu: %s time %g is negative, expected seconds >= 0", c->name,
                        c->row_line, what, v);
+    if (v > PG_TSV_MAX_SECONDS)
+        return pg_fail(c->err, "%s:%zu: %s time %g s is beyond %g s (a day): expected seconds "
+                       "within a recording", c->name, c->row_line, what, v, PG_TSV_MAX_SECONDS);
     *out = v;
     return 0;
 }

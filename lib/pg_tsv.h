@@ -8,8 +8,9 @@
  * is flagged `missing`; its lookup token is then "nan" (str(float('nan'))).
  *
  * Where pandas would silently produce something the reference then trips
- * over (a non-numeric or missing time, NaN/Inf, negative times, end before
- * start, extra fields, binary data), this reader fails with
+ * over (a non-numeric or missing time, NaN/Inf, negative times or times
+ * beyond a day, end before start, extra fields, binary data), this reader
+ * fails with
  * "file:line: what was expected". An empty file is valid: zero rows. */
 #ifndef PG_TSV_H
 #define PG_TSV_H
@@ -18,9 +19,11 @@
 #include "pg_err.h"
 
 #define PG_TSV_MAX_BYTES ((size_t)256 << 20) /* a transcript is kilobytes */
+/* Times beyond a day are refused: they would only size a huge frame matrix. */
+#define PG_TSV_MAX_SECONDS 86400.0
 
 typedef struct pg_tsv_row {
-    double start;  /* seconds, finite, >= 0 */
+    double start;  /* seconds, finite, 0 .. PG_TSV_MAX_SECONDS */
     double end;    /* seconds, >= start */
     char *word;    /* as written (UTF-8, NUL-terminated; "" for a missing field) */
     int missing;   /* 1 when pandas reads the word as NaN */

@@ -389,6 +389,14 @@ static void test_skip_long_gap(void)
                            &s, &e) == 0);
     CHECK(fz.calls == 0 && s.n_pieces == 1 && s.pieces[0].start_frame == 300 && s.n_blocks == 0);
     pg_segments_free(&s);
+    /* A phrase running past the end of the audio: numpy-style clipping. */
+    pg_phrase over[1] = {{9.0, 12.0, 0, 0}};
+    fixed fo = {good, 3, 0};
+    CHECK(pg_segment_train(over, 1, NULL, NULL, 0, audio, 44100 * 10, 300, &o, fixed_beats, &fo,
+                           &s, &e) == 0);
+    CHECK(fo.calls == 1 && s.n_pieces == 1 && s.pieces[0].start_frame == 270 &&
+          s.pieces[0].end_frame == 300 && s.pieces[0].end_sample == 529200);
+    pg_segments_free(&s);
     /* A bad interval is an error. */
     memset(&s, 0, sizeof s);
     CHECK(pg_segments_add_piece(&s, PG_SEG_TRAIN, 0, 10, 5, audio, 10, 1, &o, fixed_beats, &fz,
