@@ -44,7 +44,7 @@ BENCHES   := $(patsubst bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 SCHEMAS   := $(sort $(wildcard schemas/[0-9]*.sql))
 
 .SECONDARY:
-.PHONY: all test asan bench deps setup demo clean check-tools
+.PHONY: all test asan bench bench-run deps setup demo clean
 all: $(LIB_A) $(PROGS)
 
 deps setup:
@@ -94,14 +94,18 @@ test: all $(TESTS)
 asan:
 	$(MAKE) BUILD=build-asan SAN=1 OPT=-O1 test
 
-bench: OPT = -O3 -march=native
-bench: all $(BENCHES)
+# Benchmarks get their own optimised build folder (flags are not tracked per
+# object, so sharing build/ would silently benchmark -O2 objects).
+bench:
+	$(MAKE) BUILD=build-bench OPT="-O3 -march=native" bench-run
+
+bench-run: all $(BENCHES)
 	@sh bench/run.sh $(BUILD)
 
 demo: all
 	$(MAKE) -f pipeline.mk
 
 clean:
-	rm -rf build build-asan
+	rm -rf build build-asan build-bench
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

@@ -16,7 +16,8 @@
 # any moment resumes where it stopped.
 
 OUT     ?= out
-BIN     ?= build/bin
+BUILD   ?= build
+BIN     ?= $(BUILD)/bin
 SEED    ?= 1
 GEN_OPTS ?=
 ifeq ($(origin DATA), undefined)
@@ -45,7 +46,7 @@ all: build data
 	@echo "pipeline: done; store $(STORE)"
 
 build:
-	@$(MAKE) --no-print-directory -f Makefile all
+	@$(MAKE) --no-print-directory -f Makefile BUILD=$(BUILD) all
 
 ifdef BUILTIN
 data: $(DATA)/.complete

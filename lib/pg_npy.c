@@ -226,8 +226,8 @@ int pg_npy_encode_i64(void **out, size_t *out_len, int ndim, size_t rows, size_t
 int pg_npy_write_f32(const char *path, int ndim, size_t rows, size_t cols, const float *data,
                      pg_err *err)
 {
-    void *buf;
-    size_t len;
+    void *buf = NULL;
+    size_t len = 0;
     if (pg_npy_encode_f32(&buf, &len, ndim, rows, cols, data, err) != 0)
         return -1;
     int rc = pg_file_write_atomic(path, buf, len, err);
