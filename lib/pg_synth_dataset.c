@@ -210,9 +210,13 @@ static int write_session(writer *w, const pg_synth_vocab *v, const pg_bvh *skele
     return rc;
 }
 
-/* Removes <split>_2023_v0_<NNN>_<role>.<kind> files with NNN >= count. */
+/* Removes <split>_2023_v0_<NNN>_<role>.<kind> files with NNN >= count.
+ * tst/main-agent/bvh is never touched: the generator does not write there,
+ * so what is there (a system's output) is not ours to remove. */
 static int remove_stale(writer *w, int split, int role, int kind, size_t count)
 {
+    if (split == 2 && role == PG_SYNTH_MAIN && kind == 0)
+        return 0;
     char dir[PATH_CAP];
     snprintf(dir, sizeof dir, "%s/%s/%s/%s", w->o->out, pg_synth_split_names[split],
              pg_synth_role_names[role], kinds[kind]);
@@ -234,7 +238,7 @@ static int remove_stale(writer *w, int split, int role, int kind, size_t count)
         if (dg[0] < '0' || dg[0] > '9' || dg[1] < '0' || dg[1] > '9' || dg[2] < '0' || dg[2] > '9')
             continue;
         size_t idx = (size_t)((dg[0] - '0') * 100 + (dg[1] - '0') * 10 + (dg[2] - '0'));
-        if (idx < count && !(split == 2 && role == PG_SYNTH_MAIN && kind == 0))
+        if (idx < count)
             continue;
         char path[PATH_CAP * 2];
         snprintf(path, sizeof path, "%s/%s", dir, nm);

@@ -51,7 +51,8 @@ int pg_synth_session_make(pg_synth_timeline *tl, const pg_synth_vocab *v, uint64
 
 /* Writes the whole dataset. Refuses a non-empty `out` unless force; with
  * force, also removes files of the layout's naming left over from a larger
- * earlier run (and nothing else). report may be NULL. */
+ * earlier run (and nothing else; tst/main-agent/bvh is left alone). report
+ * may be NULL. */
 int pg_synth_dataset_write(const pg_synth_dataset_opts *o, pg_synth_report_fn report, void *ctx,
                            pg_synth_dataset_stats *st, pg_err *err);
 

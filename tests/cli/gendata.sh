@@ -34,6 +34,10 @@ expect_fail "non-empty" "folder is not empty \(use --force" "$G" --out "$T/a" --
 expect_ok "force" "$G" --out "$T/a" --seconds 4 --sessions 1,1,1 --force -q
 grep -q "removed 6 stale files" "$T/err" && ok || bad "stale files: $(cat "$T/err")"
 [ ! -e "$T/a/trn/main-agent/wav/trn_2023_v0_001_main-agent.wav" ] && ok || bad "stale session kept"
+mkdir -p "$T/a/tst/main-agent/bvh" && : > "$T/a/tst/main-agent/bvh/tst_2023_v0_000_main-agent.bvh"
+expect_ok "force again" "$G" --out "$T/a" --seconds 4 --sessions 1,1,1 --force -q
+[ -e "$T/a/tst/main-agent/bvh/tst_2023_v0_000_main-agent.bvh" ] && ok || bad "a system's tst output was removed"
+rm -r "$T/a/tst/main-agent/bvh"
 expect_eq "quiet lists nothing" "$(grep -c 'wrote' "$T/err")" "0"
 expect_fail "out is a file" "exists and is not a folder" "$G" --out "$T/a/glove.synth.50d.txt"
 
