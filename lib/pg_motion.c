@@ -35,18 +35,49 @@ static const char *const VQ18[] = {
 
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
 
+/* A name with its position, sorted by (name, position): duplicate checks and
+ * lookups in O(n log n), so that a "*" set over a skeleton of tens of
+ * thousands of joints does not take minutes (n^2 strcmp). */
+typedef struct named_pos {
+    const char *name;
+    size_t pos;
+} named_pos;
+
+static int cmp_named_pos(const void *a, const void *b)
+{
+    const named_pos *x = a, *y = b;
+    int c = strcmp(x->name, y->name);
+    if (c)
+        return c;
+    return x->pos < y->pos ? -1 : x->pos > y->pos;
+}
+
 int pg_jointset_from_names(pg_jointset *s, const char *const *names, size_t n, pg_err *err)
 {
     s->n = 0;
     s->names = calloc(n ? n : 1, sizeof *s->names);
-    if (!s->names)
+    named_pos *sorted = calloc(n ? n : 1, sizeof *sorted);
+    if (!s->names || !sorted) {
+        free(sorted);
+        pg_jointset_free(s);
         return pg_fail(err, "out of memory for a joint set of %zu names", n);
+    }
+    for (size_t i = 0; i < n; i++)
+        sorted[i] = (named_pos){names[i], i};
+    qsort(sorted, n, sizeof *sorted, cmp_named_pos);
+    /* The duplicate reported is the earliest repeat in list order, as a
+     * forward scan would find it. */
+    size_t dup = n;
+    for (size_t i = 1; i < n; i++)
+        if (strcmp(sorted[i - 1].name, sorted[i].name) == 0 &&
+            (i < 2 || strcmp(sorted[i - 2].name, sorted[i].name) != 0) && sorted[i].pos < dup)
+            dup = sorted[i].pos;
+    free(sorted);
+    if (dup < n) {
+        pg_jointset_free(s);
+        return pg_fail(err, "joint '%s' is listed twice", names[dup]);
+    }
     for (size_t i = 0; i < n; i++) {
-        for (size_t k = 0; k < i; k++)
-            if (strcmp(names[k], names[i]) == 0) {
-                pg_jointset_free(s);
-                return pg_fail(err, "joint '%s' is listed twice", names[i]);
-            }
         s->names[i] = strdup(names[i]);
         if (!s->names[i]) {
             pg_jointset_free(s);
@@ -100,13 +131,31 @@ void pg_jointset_free(pg_jointset *s)
 int pg_jointset_resolve(const pg_jointset *s, const pg_bvh *b, const char *file,
                         const char *what, size_t *idx, pg_err *err)
 {
+    /* the skeleton's joints sorted by (name, index): the first of equal
+     * names wins, as pg_bvh_find would have it */
+    named_pos *sorted = calloc(b->njoints ? b->njoints : 1, sizeof *sorted);
+    if (!sorted)
+        return pg_fail(err, "out of memory");
+    for (size_t j = 0; j < b->njoints; j++)
+        sorted[j] = (named_pos){b->joints[j].name, j};
+    qsort(sorted, b->njoints, sizeof *sorted, cmp_named_pos);
     for (size_t i = 0; i < s->n; i++) {
-        long j = pg_bvh_find(b, s->names[i]);
-        if (j < 0)
+        size_t lo = 0, hi = b->njoints; /* lower bound of the name */
+        while (lo < hi) {
+            size_t mid = lo + (hi - lo) / 2;
+            if (strcmp(sorted[mid].name, s->names[i]) < 0)
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        if (lo == b->njoints || strcmp(sorted[lo].name, s->names[i]) != 0) {
+            free(sorted);
             return pg_fail(err, "%s: joint '%s' of the %s joint set is not in the skeleton", file,
                            s->names[i], what);
-        idx[i] = (size_t)j;
+        }
+        idx[i] = sorted[lo].pos;
     }
+    free(sorted);
     return 0;
 }
 

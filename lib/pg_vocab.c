@@ -252,8 +252,14 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
                 goto fail;
         }
         if (!tmp) {
-            /* Reserve from the file size: each value takes >= 2 bytes. */
+            /* Reserve from the file size: each value takes >= 2 bytes. A
+             * header's count is trusted only as far as the file can hold
+             * that many lines (a 30-byte file announcing 10^11 words must
+             * not reserve gigabytes); the arrays grow if it was short. */
             size_t est = header_count ? header_count : len / (dim * 8 + 8) + 16;
+            size_t fits = len / (2 * dim + 2) + 16;
+            if (est > fits)
+                est = fits;
             if (est > ((size_t)1 << 26))
                 est = (size_t)1 << 26;
             if (reserve_words(v, est, err))

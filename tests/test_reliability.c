@@ -1,0 +1,144 @@
+/* test_reliability: regression tests for what fuzzing and the bad-input
+ * matrix found (docs/reliability.md, "Findings"), one block per finding. */
+#include "check.h"
+#include "pg_bvh.h"
+#include "pg_glove_align.h"
+#include "pg_motion.h"
+#include "pg_tsv.h"
+#include "pg_vocab.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* F1 (fuzz_vocab, out-of-memory): a word2vec header announcing 10^11 words
+ * reserved 2^26 words (1.5 GB) up front from a 40-byte file. The header is
+ * now trusted only as far as the file could hold that many lines. */
+static void header_count_is_bounded(void)
+{
+    const char *text = "100000000000 4\nthe 1 2 3 4\n";
+    pg_vocab v;
+    pg_err e = {{0}};
+    CHECK(pg_vocab_parse(&v, text, strlen(text), "w2v.txt", 0, &e) == 0);
+    CHECK(v.n == 1 && v.dim == 4 && v.header_count == 100000000000ULL);
+    CHECK(v.cap < 4096);
+    pg_vocab_free(&v);
+    /* the header still sizes a real file right: 3000 words, all kept */
+    size_t cap = 3000 * 32 + 32, len = 0;
+    char *big = malloc(cap);
+    len += (size_t)snprintf(big + len, cap - len, "3000 2\n");
+    for (int i = 0; i < 3000; i++)
+        len += (size_t)snprintf(big + len, cap - len, "w%d %d 1\n", i, i);
+    CHECK(pg_vocab_parse(&v, big, len, "w2v.txt", 0, &e) == 0);
+    CHECK(v.n == 3000 && pg_vocab_find(&v, "w2999", 5) == 2999);
+    pg_vocab_free(&v);
+    free(big);
+}
+
+/* F2 (fuzz_tsv, UBSan): a transcript row ending at 4e105 s made the frame
+ * index conversion in pg_glove_align overflow int64 (undefined behaviour);
+ * one ending at 10^6 s asked for gigabytes of frames. The TSV reader now
+ * refuses times beyond a day (PG_TSV_MAX_SECONDS, fixed by the text
+ * stage's owner), so no such row reaches the alignment. */
+static void transcript_times_are_bounded(void)
+{
+    const char *cases[] = {"0\t4e105\tthe\n", "0\t1\tthe\n1\t1000000\tthe\n", "86400.5\t86401\tthe\n"};
+    const char *want[] = {"t.tsv:1: end time 4e+105 s is beyond 86400 s (a day)",
+                          "t.tsv:2: end time 1e+06 s is beyond 86400 s (a day)",
+                          "t.tsv:1: start time 86400.5 s is beyond 86400 s (a day)"};
+    pg_err e = {{0}};
+    for (int k = 0; k < 3; k++) {
+        pg_tsv t;
+        memset(&e, 0, sizeof e);
+        CHECK(pg_tsv_parse(&t, cases[k], strlen(cases[k]), "t.tsv", &e) == -1);
+        CHECK_MSG(strstr(e.msg, want[k]) != NULL, "got '%s'", e.msg);
+    }
+    /* an hour-long transcript aligns (108 000 frames) */
+    pg_vocab v;
+    CHECK(pg_vocab_parse(&v, "the 1 2\n", 8, "v.txt", 0, &e) == 0);
+    pg_tsv t;
+    const char *longer = "0\t1\tthe\n3000\t3600\tthe\n";
+    CHECK(pg_tsv_parse(&t, longer, strlen(longer), "t.tsv", &e) == 0);
+    pg_glove g;
+    CHECK(pg_glove_align(&t, &v, 30.0, "t.tsv", &g, &e) == 0);
+    CHECK(g.frames.rows == 108000);
+    pg_glove_free(&g);
+    pg_tsv_free(&t);
+    pg_vocab_free(&v);
+}
+
+/* F3 (bad-input matrix, "10^6 joints"): joint sets were checked for
+ * duplicates and resolved against the skeleton with n^2 strcmp: a "*" set
+ * over a 60 000-joint BVH took 74 s in pg-motion. Now O(n log n), with the
+ * same messages. */
+static void jointsets_scale(void)
+{
+    pg_jointset s;
+    pg_err e = {{0}};
+    const char *dup[] = {"a", "b", "c", "b", "a"};
+    CHECK(pg_jointset_from_names(&s, dup, 5, &e) == -1);
+    CHECK_MSG(strstr(e.msg, "joint 'b' is listed twice") != NULL, "got '%s'", e.msg);
+    const char *dup2[] = {"x", "y", "y", "x", "x"};
+    CHECK(pg_jointset_from_names(&s, dup2, 5, &e) == -1);
+    CHECK_MSG(strstr(e.msg, "joint 'y' is listed twice") != NULL, "got '%s'", e.msg);
+    const char *ok[] = {"c", "a", "b"};
+    CHECK(pg_jointset_from_names(&s, ok, 3, &e) == 0);
+    CHECK(s.n == 3 && strcmp(s.names[0], "c") == 0 && strcmp(s.names[2], "b") == 0);
+
+    /* names resolve to their joints in the set's order */
+    const char *bvh = "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"
+                      "JOINT d\n{\nOFFSET 0 1 0\nCHANNELS 0\n}\nJOINT b\n{\nOFFSET 0 1 0\nCHANNELS 0\n}\n"
+                      "JOINT c\n{\nOFFSET 0 1 0\nCHANNELS 0\n}\n}\nMOTION\nFrames: 0\nFrame Time: 0.1\n";
+    pg_bvh b;
+    CHECK(pg_bvh_parse(&b, bvh, strlen(bvh), "dup.bvh", NULL, &e) == 0);
+    size_t idx[3];
+    CHECK(pg_jointset_resolve(&s, &b, "dup.bvh", "positions", idx, &e) == 0);
+    CHECK(idx[0] == 3 && idx[1] == 0 && idx[2] == 2);
+    const char *missing[] = {"b", "zz"};
+    pg_jointset s2;
+    CHECK(pg_jointset_from_names(&s2, missing, 2, &e) == 0);
+    CHECK(pg_jointset_resolve(&s2, &b, "dup.bvh", "vq", idx, &e) == -1);
+    CHECK_MSG(strstr(e.msg, "dup.bvh: joint 'zz' of the vq joint set is not in the skeleton") != NULL,
+              "got '%s'", e.msg);
+    pg_jointset_free(&s2);
+    pg_jointset_free(&s);
+    pg_bvh_free(&b);
+
+    /* 65 536 joints (the parser's bound): "*" and resolve in well under a
+     * second; quadratic took minutes */
+    size_t nj = 65535, cap = nj * 48 + 256, len = 0;
+    char *text = malloc(cap);
+    len += (size_t)snprintf(text + len, cap - len, "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n");
+    for (size_t i = 0; i < nj; i++)
+        len += (size_t)snprintf(text + len, cap - len, "JOINT j%zu\n{\nOFFSET 0 1 0\nCHANNELS 0\n}\n", i);
+    len += (size_t)snprintf(text + len, cap - len, "}\nMOTION\nFrames: 0\nFrame Time: 0.1\n");
+    CHECK_MSG(pg_bvh_parse(&b, text, len, "wide.bvh", NULL, &e) == 0, "%s", e.msg);
+    free(text);
+    double t0 = now_s();
+    CHECK(pg_jointset_all(&s, &b, &e) == 0);
+    size_t *all = malloc(s.n * sizeof *all);
+    CHECK(pg_jointset_resolve(&s, &b, "wide.bvh", "positions", all, &e) == 0);
+    double dt = now_s() - t0;
+    CHECK_MSG(dt < 5.0, "65536-joint set took %.1f s", dt);
+    CHECK(s.n == nj + 1 && all[nj] == nj);
+    free(all);
+    pg_jointset_free(&s);
+    pg_bvh_free(&b);
+}
+
+int main(void)
+{
+    setenv("PG_QUIET", "1", 1);
+    header_count_is_bounded();
+    transcript_times_are_bounded();
+    jointsets_scale();
+    return check_report("test_reliability");
+}
