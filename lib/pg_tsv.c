@@ -166,6 +166,12 @@ static void on_row(int term, void *vctx)
         }
         r.missing = 1;
     } else {
+        if (strpbrk(c->field[2], "\r\n")) {
+            c->failed = 1;
+            pg_fail(c->err, "%s:%zu: a quoted word runs past the end of its line (a '\"' "
+                    "without its closing quote?)", c->name, c->row_line);
+            return;
+        }
         r.word = c->field[2];
         c->field[2] = NULL;
         r.missing = pg_tsv_is_na(r.word);

@@ -240,6 +240,7 @@ static void test_tsv_errors(void)
         {"0\t1\tok\n\n1\t2\t\xc3\x28\n", "t.tsv:3: invalid UTF-8 byte 0xc3"},
         {"1,5\t2\tx\n", "t.tsv:1: expected the start time in seconds (a number), found '1,5'"},
         {"0\t1e6\tx\n", "t.tsv:1: end time 1e+06 s is beyond 86400 s (a day)"},
+        {"0\t1\tok\n1\t2\t\"open\n2\t3\tx\n", "t.tsv:2: a quoted word runs past the end of its line"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         pg_err e = {{0}};
