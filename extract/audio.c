@@ -53,6 +53,7 @@ static void usage(FILE *f)
 typedef struct options {
     const char *store, *clip, *split, *role;
     int true_rate, force, record_failure;
+    char *defaults; /* params_json of a run without options */
 } options;
 
 /* What one clip's computation produces. */
@@ -277,6 +278,19 @@ static int write_clip(pg_stage *st, const options *o, const pg_clipname *cn, con
 }
 
 /* 0 done, 1 up to date, -1 failed (message in e). */
+/* The parameters of a run without options, for the store's stage_defaults. */
+static int default_params(char **out, pg_err *e)
+{
+    options d;
+    memset(&d, 0, sizeof d);
+    engines en;
+    if (engines_init(&en, &d, e) != 0)
+        return -1;
+    int rc = params_json(&d, &en, out, e);
+    engines_free(&en);
+    return rc;
+}
+
 static int run_clip(pg_store *s, engines *en, const options *o, const char *params,
                     const char *path, pg_err *e)
 {
@@ -306,6 +320,10 @@ static int run_clip(pg_store *s, engines *en, const options *o, const char *para
     pg_stage st;
     if (pg_stage_init(&st, s, id, "audio", AUDIO_CODE_VERSION, params, inputs, 1, o->force, e) != 0)
         return -1;
+    if (o->defaults && pg_stage_set_defaults(&st, o->defaults, e) != 0) {
+        pg_stage_free(&st);
+        return -1;
+    }
     if (st.up_to_date) {
         fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, cn.name);
         pg_stage_free(&st);
@@ -399,8 +417,10 @@ int main(int argc, char **argv)
         return 1;
     }
     char *params = NULL;
-    if (params_json(&o, &en, &params, &e) != 0) {
+    if (params_json(&o, &en, &params, &e) != 0 || default_params(&o.defaults, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
+        free(params);
+        free(o.defaults);
         engines_free(&en);
         return 1;
     }
@@ -408,6 +428,7 @@ int main(int argc, char **argv)
     if (pg_store_open(&s, o.store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         free(params);
+        free(o.defaults);
         engines_free(&en);
         return 1;
     }
@@ -428,6 +449,7 @@ int main(int argc, char **argv)
     pg_progress_done(&pr);
     pg_store_close(&s);
     free(params);
+    free(o.defaults);
     engines_free(&en);
     return failed ? 1 : 0;
 }

@@ -62,6 +62,7 @@ typedef struct options {
     const char *store;
     int kinds, true_rate, force, record_failure;
     pg_segment_opts seg;
+    char *defaults; /* params_json of a run without options */
 } options;
 
 /* ---- the beat tracker, one onset context for all pieces ---- */
@@ -355,6 +356,10 @@ static int run_clip(pg_store *s, const options *o, const char *params, tracker *
     if (pg_stage_init(&st, s, a->info.id, "blocks", BLOCKS_CODE_VERSION, params, inputs, 6,
                       o->force, e))
         return -1;
+    if (o->defaults && pg_stage_set_defaults(&st, o->defaults, e) != 0) {
+        pg_stage_free(&st);
+        return -1;
+    }
     if (st.up_to_date) {
         fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, a->info.name);
         pg_stage_free(&st);
@@ -585,9 +590,15 @@ int main(int argc, char **argv)
     pg_err e = {{0}};
     char *params = NULL;
     pg_store s;
-    if (params_json(&o, &params, &e) || pg_store_open(&s, o.store, 0, &e)) {
+    options dflt;
+    memset(&dflt, 0, sizeof dflt);
+    dflt.kinds = KIND_TRAIN | KIND_INFER;
+    pg_segment_opts_default(&dflt.seg);
+    if (params_json(&o, &params, &e) || params_json(&dflt, &o.defaults, &e) ||
+        pg_store_open(&s, o.store, 0, &e)) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         free(params);
+        free(o.defaults);
         return finish_args(sessions, clips, 1);
     }
     int status = 0;
@@ -664,6 +675,7 @@ int main(int argc, char **argv)
     pg_store_close(&s);
     free(ids.v);
     free(params);
+    free(o.defaults);
     free(sessions);
     free(clips);
     return status ? status : failed ? 1 : 0;

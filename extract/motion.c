@@ -61,6 +61,7 @@ typedef struct options {
     pg_jointsets js;
     double smooth_fps;
     int with_rootvel, force, record_failure, accept_mismatch;
+    char *defaults; /* params_json of a run without options */
 } options;
 
 static int parse_conv(const char *s, pg_rot_conv *c)
@@ -123,6 +124,19 @@ static int params_json(const options *o, char **out, pg_err *e)
     }
     *out = j.buf;
     return 0;
+}
+
+/* The parameters of a run without options, for the store's stage_defaults. */
+static int default_params(char **out, pg_err *e)
+{
+    options d;
+    memset(&d, 0, sizeof d);
+    pg_motion_opts_default(&d.mopts);
+    if (pg_jointsets_default(&d.js, e) != 0)
+        return -1;
+    int rc = params_json(&d, out, e);
+    pg_jointsets_free(&d.js);
+    return rc;
 }
 
 /* Writes everything of one clip inside the open transaction. */
@@ -204,6 +218,11 @@ static int run_clip(pg_store *s, const options *o, const char *params, const cha
     const char *inputs[1] = {hash};
     pg_stage st;
     if (pg_stage_init(&st, s, id, "motion", MOTION_CODE_VERSION, params, inputs, 1, o->force, e) != 0) {
+        pg_file_free(&fb);
+        return -1;
+    }
+    if (o->defaults && pg_stage_set_defaults(&st, o->defaults, e) != 0) {
+        pg_stage_free(&st);
         pg_file_free(&fb);
         return -1;
     }
@@ -359,8 +378,9 @@ int main(int argc, char **argv)
         }
     }
     char *params = NULL;
-    if (params_json(&o, &params, &e) != 0) {
+    if (params_json(&o, &params, &e) != 0 || default_params(&o.defaults, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
+        free(params);
         pg_jointsets_free(&o.js);
         return 1;
     }
@@ -388,6 +408,7 @@ int main(int argc, char **argv)
     pg_progress_done(&pr);
     pg_store_close(&s);
     free(params);
+    free(o.defaults);
     pg_jointsets_free(&o.js);
     return failed ? 1 : 0;
 }

@@ -57,6 +57,7 @@ typedef struct options {
     size_t dim;
     double fps, pause;
     int import_only, force, record_failure;
+    char *defaults; /* params_json of a run without options (same vectors) */
 } options;
 
 static int params_json(const options *o, const pg_vocab_ref *ref, char **out, pg_err *e)
@@ -172,6 +173,11 @@ static int run_clip(pg_store *s, const options *o, const pg_vocab_ref *ref, cons
     const char *inputs[2] = {hash, ref->hash};
     pg_stage st;
     if (pg_stage_init(&st, s, id, "text", TEXT_CODE_VERSION, params, inputs, 2, o->force, e)) {
+        pg_file_free(&fb);
+        return -1;
+    }
+    if (o->defaults && pg_stage_set_defaults(&st, o->defaults, e) != 0) {
+        pg_stage_free(&st);
         pg_file_free(&fb);
         return -1;
     }
@@ -344,8 +350,12 @@ int main(int argc, char **argv)
         return 0;
     }
     char *params = NULL;
-    if (params_json(&o, &ref, &params, &e) != 0) {
+    options dflt = {0};
+    dflt.fps = 30;
+    dflt.pause = PG_PHRASE_PAUSE;
+    if (params_json(&o, &ref, &params, &e) != 0 || params_json(&dflt, &ref, &o.defaults, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
+        free(params);
         pg_store_close(&s);
         return 1;
     }
@@ -366,5 +376,6 @@ int main(int argc, char **argv)
     pg_progress_done(&pr);
     pg_store_close(&s);
     free(params);
+    free(o.defaults);
     return failed ? 1 : 0;
 }

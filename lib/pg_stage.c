@@ -44,6 +44,32 @@ void pg_stage_free(pg_stage *st)
         return;
     free(st->params_json);
     st->params_json = NULL;
+    free(st->defaults_json);
+    st->defaults_json = NULL;
+}
+
+int pg_stage_set_defaults(pg_stage *st, const char *defaults_json, pg_err *err)
+{
+    free(st->defaults_json);
+    st->defaults_json = strdup(defaults_json);
+    return st->defaults_json ? 0 : pg_fail(err, "out of memory");
+}
+
+static int write_defaults(pg_stage *st, pg_err *err)
+{
+    if (!st->defaults_json)
+        return 0;
+    sqlite3_stmt *q;
+    if (pg_store_prepare(st->store, &q,
+                         "INSERT OR REPLACE INTO stage_defaults(stage, code_version, params) "
+                         "VALUES (?, ?, ?)", err) != 0)
+        return -1;
+    sqlite3_bind_text(q, 1, st->name, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(q, 2, st->code_version, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(q, 3, st->defaults_json, -1, SQLITE_TRANSIENT);
+    int rc = sqlite3_step(q);
+    sqlite3_finalize(q);
+    return rc == SQLITE_DONE ? 0 : pg_store_fail(st->store, err, "cannot record stage defaults");
 }
 
 int pg_stage_write_begin(pg_stage *st, pg_err *err)
@@ -59,7 +85,8 @@ int pg_stage_write_begin(pg_stage *st, pg_err *err)
 
 int pg_stage_write_commit(pg_stage *st, pg_err *err)
 {
-    if (pg_store_stage_mark(st->store, st->clip, st->name, st->key, st->params_json,
+    if (write_defaults(st, err) != 0 ||
+        pg_store_stage_mark(st->store, st->clip, st->name, st->key, st->params_json,
                             st->code_version, "ok", NULL, err) != 0) {
         pg_store_rollback(st->store);
         return -1;

@@ -22,12 +22,18 @@ typedef struct pg_stage {
     char *params_json;         /* owned copy */
     char key[17];
     int up_to_date;
+    char *defaults_json;       /* owned; the stage's parameters without options */
 } pg_stage;
 
 int pg_stage_init(pg_stage *st, pg_store *s, int64_t clip, const char *name,
                   const char *code_version, const char *params_json,
                   const char *const *input_hashes, size_t ninputs, int force, pg_err *err);
 void pg_stage_free(pg_stage *st);
+
+/* Records the parameters this stage uses when given no options (written to
+ * stage_defaults at commit), so that features made otherwise are a query
+ * away (view feature_nondefault). */
+int pg_stage_set_defaults(pg_stage *st, const char *defaults_json, pg_err *err);
 
 int pg_stage_write_begin(pg_stage *st, pg_err *err);
 int pg_stage_write_commit(pg_stage *st, pg_err *err);
