@@ -7,3 +7,8 @@ for b in "$build"/bench/*; do
   echo "== $(basename "$b")"
   "$b" || echo "$(basename "$b"): exited $?"
 done
+for b in bench/*.sh; do
+  [ -f "$b" ] || continue
+  echo "== $(basename "$b" .sh)"
+  sh "$b" "$build" || echo "$(basename "$b"): exited $?"
+done
