@@ -1,0 +1,22 @@
+# Helpers of the bad-input matrix tests (tests/cli/badinput_*.sh); source
+# after _lib.sh. Each matrix row is one `row` call:
+#   row INPUT CODE PATTERN CMD...
+# CMD must exit with exactly CODE (never a signal, never a hang) with a
+# stderr line matching PATTERN. With PG_MATRIX=FILE set, each row also appends
+# a markdown table row "| input | command | message | exit |" to FILE, with
+# the scratch folder and the bin folder stripped: that is how the tables of
+# docs/reliability.md are made (tests/cli/badinput-table.sh).
+row() {
+  input=$1; code=$2; pat=$3; shift 3
+  expect_exit "$input" "$code" "$pat" "$@"
+  [ -n "${PG_MATRIX:-}" ] || return 0
+  cmd=$(printf '%s ' "$@" | sed -e "s|$T/||g" -e "s|$BIN/||g" -e 's/ $//')
+  msg=$( { [ -n "$pat" ] && grep -E -m 1 -- "$pat" "$T/err"; } | sed -e "s|$T/||g" -e 's/|/\\|/g' | cut -c1-220)
+  [ -n "$msg" ] && msg="\`$msg\`" || msg="(accepted)"
+  printf '| %s | `%s` | %s | %s |\n' "$input" "$cmd" "$msg" "$rc" >> "$PG_MATRIX"
+}
+# matrix_title TEXT: starts a table in the PG_MATRIX file
+matrix_title() {
+  [ -n "${PG_MATRIX:-}" ] || return 0
+  printf '\n### %s\n\n| input | command | message (stderr) | exit |\n|---|---|---|---|\n' "$1" >> "$PG_MATRIX"
+}
