@@ -207,6 +207,17 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
     size_t dup_warned = 0;
     int64_t next_index = 2;
 
+    /* A NUL byte means binary data (or UTF-16): say so, rather than report
+     * a value cut short at the NUL. */
+    const char *nul = len ? memchr(buf, '\0', len) : NULL;
+    if (nul) {
+        size_t nl = 1;
+        for (const char *c = buf; c < nul; c++)
+            nl += *c == '\n';
+        return pg_fail(err, "%s:%zu: NUL byte at offset %zu: expected a text vector file, found "
+                       "binary data", name, nl, (size_t)(nul - buf));
+    }
+
     while (p < end) {
         const char *eol = memchr(p, '\n', (size_t)(end - p));
         if (!eol)

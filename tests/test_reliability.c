@@ -43,6 +43,20 @@ static void header_count_is_bounded(void)
     free(big);
 }
 
+/* F4 (bad-input matrix, vectors): a NUL byte in a vector file was reported
+ * as "value 2 of 'the' is not a finite number: '2'" (the value printed up to
+ * the NUL). Binary data is now named as such, with its line. */
+static void vectors_with_nul(void)
+{
+    pg_vocab v;
+    pg_err e = {{0}};
+    CHECK(pg_vocab_parse(&v, "the 1 2\nof 3 4\0\n", 16, "v.txt", 0, &e) == -1);
+    CHECK_MSG(strstr(e.msg, "v.txt:2: NUL byte at offset 14: expected a text vector file, found binary data") != NULL,
+              "got '%s'", e.msg);
+    CHECK(pg_vocab_parse(&v, "\xff\xfet\0h\0e\0", 8, "u16.txt", 0, &e) == -1);
+    CHECK_MSG(strstr(e.msg, "u16.txt:1: NUL byte at offset 3") != NULL, "got '%s'", e.msg);
+}
+
 /* F2 (fuzz_tsv, UBSan): a transcript row ending at 4e105 s made the frame
  * index conversion in pg_glove_align overflow int64 (undefined behaviour);
  * one ending at 10^6 s asked for gigabytes of frames. The TSV reader now
@@ -139,6 +153,7 @@ int main(void)
     setenv("PG_QUIET", "1", 1);
     header_count_is_bounded();
     transcript_times_are_bounded();
+    vectors_with_nul();
     jointsets_scale();
     return check_report("test_reliability");
 }
