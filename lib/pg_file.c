@@ -85,7 +85,61 @@ void pg_file_free(pg_file *f)
     f->size = 0;
 }
 
+static int write_atomic_regular(const char *path, const void *data, size_t size, pg_err *err);
+
+/* Writes everything to fd; 0 or errno. */
+static int write_all(int fd, const void *data, size_t size)
+{
+    const char *p = data;
+    while (size > 0) {
+        ssize_t w = write(fd, p, size);
+        if (w < 0) {
+            if (errno == EINTR)
+                continue;
+            return errno;
+        }
+        p += w;
+        size -= (size_t)w;
+    }
+    return 0;
+}
+
+/* A target that is not a regular file (/dev/stdout, /dev/null, a FIFO, a
+ * terminal) is written in place: renaming a temporary file over it would
+ * replace the device node or the symlink itself (as root, /dev/full would
+ * become a regular file and the write would "succeed"). */
+static int write_in_place(const char *path, const void *data, size_t size, pg_err *err)
+{
+    int fd = open(path, O_WRONLY);
+    if (fd < 0)
+        return pg_fail(err, "%s: cannot open for writing: %s", path, strerror(errno));
+    int e = write_all(fd, data, size);
+    if (close(fd) != 0 && e == 0)
+        e = errno;
+    if (e)
+        return pg_fail(err, "%s: write error: %s", path, strerror(e));
+    return 0;
+}
+
 int pg_file_write_atomic(const char *path, const void *data, size_t size, pg_err *err)
+{
+    struct stat st;
+    if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
+        if (S_ISDIR(st.st_mode))
+            return pg_fail(err, "%s: is a directory, expected a file to write", path);
+        return write_in_place(path, data, size, err);
+    }
+    /* A symlink to a regular file: replace its target, keep the link. */
+    char *resolved = NULL;
+    struct stat lst;
+    if (lstat(path, &lst) == 0 && S_ISLNK(lst.st_mode) && (resolved = realpath(path, NULL)) != NULL)
+        path = resolved;
+    int rc = write_atomic_regular(path, data, size, err);
+    free(resolved);
+    return rc;
+}
+
+static int write_atomic_regular(const char *path, const void *data, size_t size, pg_err *err)
 {
     size_t len = strlen(path);
     char *tmp = malloc(len + 16);
@@ -98,21 +152,12 @@ int pg_file_write_atomic(const char *path, const void *data, size_t size, pg_err
         free(tmp);
         return pg_fail(err, "%s: cannot create: %s", path, strerror(e));
     }
-    const char *p = data;
-    size_t left = size;
-    while (left > 0) {
-        ssize_t w = write(fd, p, left);
-        if (w < 0) {
-            if (errno == EINTR)
-                continue;
-            int e = errno;
-            close(fd);
-            unlink(tmp);
-            free(tmp);
-            return pg_fail(err, "%s: write error: %s", path, strerror(e));
-        }
-        p += w;
-        left -= (size_t)w;
+    int we = write_all(fd, data, size);
+    if (we) {
+        close(fd);
+        unlink(tmp);
+        free(tmp);
+        return pg_fail(err, "%s: write error: %s", path, strerror(we));
     }
     if (fchmod(fd, 0644) != 0 || fsync(fd) != 0 || close(fd) != 0) {
         int e = errno;

@@ -218,6 +218,11 @@ int pg_metadata_parse(pg_metadata *m, const char *text, size_t len, const char *
         pos += n;
         line++;
     }
+    /* A quote still open at the end (libcsv: field begun (2), quoted) would
+     * swallow the rest of the file into one field; pandas refuses it too. */
+    if (!ps.failed && p.pstate == 2 && p.quoted)
+        ps.failed = pg_fail(err, "%s:%zu: a quoted field runs to the end of the file (a '\"' "
+                            "without its closing quote?)", name, ps.line);
     if (!ps.failed)
         csv_fini(&p, on_field, on_record, &ps);
     csv_free(&p);

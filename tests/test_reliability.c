@@ -2,7 +2,9 @@
  * matrix found (docs/reliability.md, "Findings"), one block per finding. */
 #include "check.h"
 #include "pg_bvh.h"
+#include "pg_file.h"
 #include "pg_glove_align.h"
+#include "pg_metadata.h"
 #include "pg_motion.h"
 #include "pg_tsv.h"
 #include "pg_vocab.h"
@@ -10,7 +12,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 static double now_s(void)
 {
@@ -55,6 +59,54 @@ static void vectors_with_nul(void)
               "got '%s'", e.msg);
     CHECK(pg_vocab_parse(&v, "\xff\xfet\0h\0e\0", 8, "u16.txt", 0, &e) == -1);
     CHECK_MSG(strstr(e.msg, "u16.txt:1: NUL byte at offset 3") != NULL, "got '%s'", e.msg);
+}
+
+/* F5 (bad-input matrix, metadata.csv): a quote left open swallowed the rest
+ * of the file into one session name ("x,1\ny,2\n..."), silently. */
+static void metadata_open_quote(void)
+{
+    pg_metadata m;
+    pg_err e = {{0}};
+    const char *t = "prefix,a\nok,1\n\"x,1\ny,2\n";
+    CHECK(pg_metadata_parse(&m, t, strlen(t), "metadata.csv", &e) == -1);
+    CHECK_MSG(strstr(e.msg, "metadata.csv:3: a quoted field runs to the end of the file") != NULL,
+              "got '%s'", e.msg);
+    const char *q = "prefix,a\n\"x\ny\",1\nz,\"2\"\n";
+    CHECK(pg_metadata_parse(&m, q, strlen(q), "metadata.csv", &e) == 0);
+    CHECK(m.nrows == 2 && strcmp(m.rows[0].session, "x\ny") == 0 && m.rows[1].line == 4);
+    pg_metadata_free(&m);
+}
+
+/* F6 (bad-input matrix, full disk): `pg-store export ... -o /dev/full`
+ * succeeded: the atomic write renamed its temporary file over the device
+ * node (as root, /dev/full became a regular file). Targets that are not
+ * regular files are now written in place, so the error shows; a symlink to
+ * a regular file keeps being a symlink. */
+static void atomic_write_targets(void)
+{
+    pg_err e = {{0}};
+    struct stat st;
+    if (stat("/dev/full", &st) == 0 && S_ISCHR(st.st_mode)) {
+        CHECK(pg_file_write_atomic("/dev/full", "abc", 3, &e) == -1);
+        CHECK_MSG(strstr(e.msg, "/dev/full: write error: No space left on device") != NULL, "got '%s'", e.msg);
+        CHECK(stat("/dev/full", &st) == 0 && S_ISCHR(st.st_mode));
+    }
+    CHECK(pg_file_write_atomic("/dev/null", "abc", 3, &e) == 0);
+    CHECK(stat("/dev/null", &st) == 0 && S_ISCHR(st.st_mode));
+    char real[512], link[512], dir[512];
+    snprintf(real, sizeof real, "%s/real.txt", check_tmpdir());
+    snprintf(link, sizeof link, "%s/link.txt", check_tmpdir());
+    snprintf(dir, sizeof dir, "%s/adir", check_tmpdir());
+    CHECK(pg_file_write_atomic(real, "old", 3, &e) == 0);
+    CHECK(symlink(real, link) == 0);
+    CHECK(pg_file_write_atomic(link, "new!", 4, &e) == 0);
+    CHECK(lstat(link, &st) == 0 && S_ISLNK(st.st_mode));
+    pg_file f;
+    CHECK(pg_file_read(&f, real, 100, &e) == 0 && f.size == 4 && memcmp(f.data, "new!", 4) == 0);
+    pg_file_free(&f);
+    CHECK(mkdir(dir, 0755) == 0);
+    CHECK(pg_file_write_atomic(dir, "x", 1, &e) == -1);
+    CHECK_MSG(strstr(e.msg, "adir: is a directory, expected a file to write") != NULL, "got '%s'", e.msg);
 }
 
 /* F2 (fuzz_tsv, UBSan): a transcript row ending at 4e105 s made the frame
@@ -154,6 +206,8 @@ int main(void)
     header_count_is_bounded();
     transcript_times_are_bounded();
     vectors_with_nul();
+    metadata_open_quote();
+    atomic_write_targets();
     jointsets_scale();
     return check_report("test_reliability");
 }
