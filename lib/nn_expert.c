@@ -24,7 +24,15 @@ void pg_expert_forward(float *out, float *xa, const float *inp, const float *alp
             for (int j = 0; j < IC; j++) row[j] = a * x[j];
         }
     }
-    /* out = α · bias, then += xa · weight */
+    /* out = α · bias, then += xa · weight; one sample (generation) as a
+     * matrix-vector product, which streams the weights once instead of
+     * packing them for a GEMM */
+    if (B == 1) {
+        cblas_sgemv(CblasRowMajor, CblasTrans, K, OC, 1.0f, bias, OC, alpha, 1, 0.0f, out, 1);
+        cblas_sgemv(CblasRowMajor, CblasTrans, (int)KI, OC, 1.0f, weight, OC, xa, 1, 1.0f, out,
+                    1);
+        return;
+    }
     cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, OC, K, 1.0f, alpha, K, bias, OC,
                 0.0f, out, OC);
     cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, OC, (int)KI, 1.0f, xa, (int)KI,

@@ -103,6 +103,9 @@ static void step_range(const pg_gru_shape *s, int l, int d, int *t0, int *t1)
 }
 
 static float sigmoidf(float x) { return 1.0f / (1.0f + expf(-x)); }
+/* tanh through expf: glibc's tanhf (via expm1f) costs three times as much,
+ * and the absolute error stays at float rounding (< 2e-7). */
+static float tanh_fast(float x) { return 1.0f - 2.0f / (expf(2.0f * x) + 1.0f); }
 
 static void direction_forward(float *y, float *gates, float *hn, float *gh, const float *x,
                               const float *w_ih, const float *w_hh, const float *b_ih,
@@ -137,7 +140,7 @@ static void direction_forward(float *y, float *gates, float *hn, float *gh, cons
                     hj += q[2 * H + j];
                 }
                 float r = sigmoidf(ar), z = sigmoidf(az);
-                float nn = tanhf(g[2 * H + j] + b_ih[2 * H + j] + r * hj);
+                float nn = tanh_fast(g[2 * H + j] + b_ih[2 * H + j] + r * hj);
                 float hprev = hpb ? hpb[j] : 0.0f;
                 g[j] = r;
                 g[H + j] = z;
