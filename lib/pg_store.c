@@ -8,10 +8,12 @@
 #include "pg_hash.h"
 #include "pg_json.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 extern const char *const pg_schema_migrations[];
 extern const size_t pg_schema_migration_count;
@@ -20,17 +22,36 @@ extern const size_t pg_schema_migration_count;
 
 int pg_store_schema_version(void) { return (int)pg_schema_migration_count; }
 
+/* The operating system's reason behind an I/O failure, e.g. " (No space
+ * left on device)" or " (File too large)": SQLite's own message is only
+ * "disk I/O error". Empty for other errors. */
+static const char *os_reason(sqlite3 *db, char *buf, size_t cap)
+{
+    buf[0] = '\0';
+    if (!db)
+        return buf;
+    int ext = sqlite3_extended_errcode(db), code = ext & 0xff, se = sqlite3_system_errno(db);
+    if ((code == SQLITE_IOERR || code == SQLITE_FULL || code == SQLITE_CANTOPEN) && se > 0)
+        snprintf(buf, cap, " (%s)", strerror(se));
+    else if (ext == SQLITE_IOERR_WRITE) /* at COMMIT SQLite keeps no errno */
+        snprintf(buf, cap, " (a write failed: disk full or file size limit?)");
+    return buf;
+}
+
 int pg_store_fail(pg_store *s, pg_err *err, const char *what)
 {
-    return pg_fail(err, "%s: %s: %s", s->path ? s->path : "store", what,
-                   s->db ? sqlite3_errmsg(s->db) : "not open");
+    char why[128];
+    return pg_fail(err, "%s: %s: %s%s", s->path ? s->path : "store", what,
+                   s->db ? sqlite3_errmsg(s->db) : "not open", os_reason(s->db, why, sizeof why));
 }
 
 int pg_store_exec(pg_store *s, const char *sql, pg_err *err)
 {
     char *msg = NULL;
     if (sqlite3_exec(s->db, sql, NULL, NULL, &msg) != SQLITE_OK) {
-        pg_fail(err, "%s: %s", s->path, msg ? msg : sqlite3_errmsg(s->db));
+        char why[128];
+        pg_fail(err, "%s: %s%s", s->path, msg ? msg : sqlite3_errmsg(s->db),
+                os_reason(s->db, why, sizeof why));
         sqlite3_free(msg);
         return -1;
     }
@@ -95,6 +116,52 @@ fail:
     return -1;
 }
 
+/* Why a store cannot be written, or NULL: the file (or, for the WAL's side
+ * files, its folder) is not writable (permissions, a read-only mount). */
+static const char *unwritable(const char *path, char *buf, size_t cap)
+{
+    if (access(path, W_OK) != 0 && errno != ENOENT) {
+        snprintf(buf, cap, "%s", strerror(errno));
+        return buf;
+    }
+    char *dir = strdup(path);
+    if (!dir)
+        return NULL;
+    char *slash = strrchr(dir, '/');
+    const char *d = slash ? (slash == dir ? "/" : (*slash = '\0', dir)) : ".";
+    const char *out = NULL;
+    if (access(d, W_OK) != 0) {
+        snprintf(buf, cap, "its folder: %s", strerror(errno));
+        out = buf;
+    }
+    free(dir);
+    return out;
+}
+
+/* Reopens a read-only store as immutable: a WAL store on read-only media
+ * (no -shm can be created) is otherwise unreadable. */
+static int reopen_immutable(pg_store *s, const char *path)
+{
+    sqlite3_close_v2(s->db);
+    s->db = NULL;
+    size_t n = strlen(path);
+    char *uri = malloc(3 * n + 32);
+    if (!uri)
+        return -1;
+    char *o = uri + sprintf(uri, "file:");
+    for (const char *c = path; *c; c++) /* percent-encode what URIs reserve */
+        o += (*c == '%' || *c == '?' || *c == '#') ? sprintf(o, "%%%02X", (unsigned char)*c)
+                                                   : (*o = *c, 1);
+    sprintf(o, "?immutable=1");
+    int rc = sqlite3_open_v2(uri, &s->db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI |
+                             SQLITE_OPEN_NOMUTEX, NULL);
+    free(uri);
+    if (rc != SQLITE_OK)
+        return -1;
+    sqlite3_extended_result_codes(s->db, 1);
+    return 0;
+}
+
 int pg_store_open(pg_store *s, const char *path, int flags, pg_err *err)
 {
     memset(s, 0, sizeof *s);
@@ -104,8 +171,14 @@ int pg_store_open(pg_store *s, const char *path, int flags, pg_err *err)
     int oflags = (flags & PG_STORE_READONLY) ? SQLITE_OPEN_READONLY
                                              : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
     if (sqlite3_open_v2(path, &s->db, oflags | SQLITE_OPEN_NOMUTEX, NULL) != SQLITE_OK) {
-        pg_fail(err, "%s: cannot open store: %s", path,
-                s->db ? sqlite3_errmsg(s->db) : "out of memory");
+        char why[160];
+        if (!(flags & PG_STORE_READONLY) && access(path, F_OK) != 0 &&
+            unwritable(path, why, sizeof why))
+            pg_fail(err, "%s: cannot open store: cannot create it (%s)", path, why);
+        else
+            pg_fail(err, "%s: cannot open store: %s%s", path,
+                    s->db ? sqlite3_errmsg(s->db) : "out of memory",
+                    os_reason(s->db, why, sizeof why));
         pg_store_close(s);
         return -1;
     }
@@ -113,10 +186,31 @@ int pg_store_open(pg_store *s, const char *path, int flags, pg_err *err)
     sqlite3_busy_timeout(s->db, BUSY_TIMEOUT_MS);
     /* A damaged or foreign file shows up on the first read. */
     int v;
-    if (user_version(s, &v, err) != 0) {
-        pg_fail(err, "%s: not a phasegest store (or damaged): %s", path, sqlite3_errmsg(s->db));
+    int rc = user_version(s, &v, err);
+    int first = sqlite3_extended_errcode(s->db) & 0xff;
+    if (rc != 0 && (first == SQLITE_CANTOPEN || first == SQLITE_READONLY)) {
+        char why[160];
+        if (!(flags & PG_STORE_READONLY) && unwritable(path, why, sizeof why)) {
+            pg_fail(err, "%s: cannot write to the store: %s (stages need a writable store and "
+                         "folder)", path, why);
+            pg_store_close(s);
+            return -1;
+        }
+        if ((flags & PG_STORE_READONLY) && reopen_immutable(s, path) == 0)
+            rc = user_version(s, &v, err);
+    }
+    if (rc != 0) {
+        char why[128];
+        pg_fail(err, "%s: not a phasegest store (or damaged): %s%s", path, sqlite3_errmsg(s->db),
+                os_reason(s->db, why, sizeof why));
         pg_store_close(s);
         return -1;
+    }
+    if (!(flags & PG_STORE_READONLY) && sqlite3_db_readonly(s->db, "main") == 1) {
+        char why[160];
+        pg_fail(err, "%s: cannot write to the store: %s (stages need a writable store and "
+                     "folder)", path, unwritable(path, why, sizeof why) ? why : "opened read-only");
+        goto fail;
     }
     if (pg_store_exec(s, "PRAGMA foreign_keys = ON", err) != 0)
         goto fail;

@@ -6,6 +6,7 @@
 #include "pg_glove_align.h"
 #include "pg_metadata.h"
 #include "pg_motion.h"
+#include "pg_store.h"
 #include "pg_tsv.h"
 #include "pg_vocab.h"
 
@@ -109,6 +110,39 @@ static void atomic_write_targets(void)
     CHECK_MSG(strstr(e.msg, "adir: is a directory, expected a file to write") != NULL, "got '%s'", e.msg);
 }
 
+/* F7 (bad-input matrix, read-only store / missing folder): a WAL store on
+ * read-only media could not even be read ("not a phasegest store (or
+ * damaged): unable to open database file"), a stage on it or a store in a
+ * missing folder got the same puzzling message. Now: read-only opens fall
+ * back to an immutable open, writers are told what is not writable. (The
+ * read-only mount itself is exercised by tests/cli/badinput_store.sh.) */
+static void store_open_messages(void)
+{
+    pg_store st;
+    pg_err e = {{0}};
+    char path[512];
+    snprintf(path, sizeof path, "%s/no/such/folder/s.db", check_tmpdir());
+    CHECK(pg_store_open(&st, path, 0, &e) == -1);
+    CHECK_MSG(strstr(e.msg, "s.db: cannot open store: cannot create it (its folder: No such file or directory)") != NULL,
+              "got '%s'", e.msg);
+    if (geteuid() == 0)
+        return; /* root writes anywhere: the folder case needs another user */
+    char dir[400];
+    snprintf(dir, sizeof dir, "%.300s/rostore", check_tmpdir());
+    snprintf(path, sizeof path, "%s/s.db", dir);
+    CHECK(mkdir(dir, 0755) == 0);
+    CHECK(pg_store_open(&st, path, 0, &e) == 0);
+    pg_store_close(&st); /* WAL: -wal and -shm are removed on the last close */
+    CHECK(chmod(path, 0444) == 0 && chmod(dir, 0555) == 0);
+    CHECK(pg_store_open(&st, path, 0, &e) == -1);
+    CHECK_MSG(strstr(e.msg, "s.db: cannot write to the store: Permission denied") != NULL, "got '%s'", e.msg);
+    CHECK_MSG(pg_store_open(&st, path, PG_STORE_READONLY, &e) == 0, "%s", e.msg);
+    int64_t id;
+    CHECK(pg_store_clip_find(&st, "none", &id, &e) == 1);
+    pg_store_close(&st);
+    chmod(dir, 0755);
+}
+
 /* F2 (fuzz_tsv, UBSan): a transcript row ending at 4e105 s made the frame
  * index conversion in pg_glove_align overflow int64 (undefined behaviour);
  * one ending at 10^6 s asked for gigabytes of frames. The TSV reader now
@@ -208,6 +242,7 @@ int main(void)
     vectors_with_nul();
     metadata_open_quote();
     atomic_write_targets();
+    store_open_messages();
     jointsets_scale();
     return check_report("test_reliability");
 }
