@@ -1,7 +1,7 @@
 /* test_pae_twin: the C periodic autoencoder against its PyTorch twin.
  *
  * tests/twin/pae_twin.py (run by hand with PyTorch; the fixtures it wrote
- * are committed under tests/data/twin) builds the PAE from the SPEC in
+ * are committed under tests/data/twin/pae) builds the PAE from the SPEC in
  * float32 with torch's Conv1d, rfft and autograd. Here the same weights and
  * batch go through the C model: outputs, phase parameters, loss and every
  * parameter gradient must agree to a norm-relative error below 1e-4 (max|c -
@@ -28,7 +28,7 @@ static int load(pg_npy *a, const char *name, size_t rows, size_t cols)
 {
     char rel[128];
     pg_err err = {{0}};
-    snprintf(rel, sizeof rel, "twin/%s.npy", name);
+    snprintf(rel, sizeof rel, "twin/pae/%s.npy", name);
     if (pg_npy_read(a, check_data(rel), &err) != 0) {
         CHECK_MSG(0, "%s", err.msg);
         return -1;

@@ -29,7 +29,7 @@ restarts, rewritten every batch, driven the way the reference's trainer
 drives it (the epoch start computes batch 0 and may restart the period after
 computing it; every later batch uses t = epoch-in-period + j/batches).
 
-Usage: /usr/bin/python3 tests/twin/pae_twin.py [OUTDIR]  (default tests/data/twin)
+Usage: /usr/bin/python3 tests/twin/pae_twin.py [OUTDIR]  (default tests/data/twin/pae)
 """
 import json
 import math
@@ -163,7 +163,7 @@ def save(outdir, name, a):
 
 
 def main():
-    outdir = sys.argv[1] if len(sys.argv) > 1 else os.path.join("tests", "data", "twin")
+    outdir = sys.argv[1] if len(sys.argv) > 1 else os.path.join("tests", "data", "twin", "pae")
     os.makedirs(outdir, exist_ok=True)
     torch.manual_seed(20230801)
     torch.set_num_threads(1)
