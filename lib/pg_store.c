@@ -531,8 +531,9 @@ int pg_store_get_matrix(pg_store *s, int64_t clip, const char *name, pg_mat *m,
     int rc = sqlite3_step(st);
     if (rc == SQLITE_DONE) {
         sqlite3_finalize(st);
-        return pg_fail(err, "%s: clip %lld has no feature '%s' (run its stage first)", s->path,
-                       (long long)clip, name), 1;
+        pg_fail(err, "%s: clip %lld has no feature '%s' (run its stage first)", s->path,
+                (long long)clip, name);
+        return 1;
     }
     if (rc != SQLITE_ROW) {
         sqlite3_finalize(st);
