@@ -105,6 +105,14 @@ bench-run: all $(BENCHES)
 demo: all
 	$(MAKE) -f pipeline.mk
 
+# Fuzzing: every reader of outside data under libFuzzer (clang, ASan + UBSan)
+# for FUZZ_SECONDS each, two at a time with -j2 (tests/fuzz/fuzz.mk; results
+# in build-fuzz/results.txt, figures in docs/reliability.md).
+.PHONY: fuzz
+FUZZ_SECONDS ?= 60
+fuzz:
+	$(MAKE) -f tests/fuzz/fuzz.mk FUZZ_SECONDS=$(FUZZ_SECONDS)
+
 clean:
 	rm -rf build build-asan build-bench
 

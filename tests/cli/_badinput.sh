@@ -5,7 +5,7 @@
 # stderr line matching PATTERN. With PG_MATRIX=FILE set, each row also appends
 # a markdown table row "| input | command | message | exit |" to FILE, with
 # the scratch folder and the bin folder stripped: that is how the tables of
-# docs/reliability.md are made (tests/cli/badinput-table.sh).
+# docs/reliability.md are made (scripts/badinput-table.sh).
 row() {
   input=$1; code=$2; pat=$3; shift 3
   expect_exit "$input" "$code" "$pat" "$@"
