@@ -277,7 +277,6 @@ static int write_clip(pg_stage *st, const options *o, const pg_clipname *cn, con
     return write_rows(s, id, r, hop, e);
 }
 
-/* 0 done, 1 up to date, -1 failed (message in e). */
 /* The parameters of a run without options, for the store's stage_defaults. */
 static int default_params(char **out, pg_err *e)
 {
@@ -291,6 +290,7 @@ static int default_params(char **out, pg_err *e)
     return rc;
 }
 
+/* 0 done, 1 up to date, -1 failed (message in e). */
 static int run_clip(pg_store *s, engines *en, const options *o, const char *params,
                     const char *path, pg_err *e)
 {
