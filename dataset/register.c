@@ -100,7 +100,8 @@ static int register_folder(pg_store *s, const char *dir, const char *split, cons
         names[n++] = strdup(de->d_name);
     }
     closedir(d);
-    qsort(names, n, sizeof *names, cmp_str);
+    if (n) /* qsort(NULL, 0) is undefined behaviour (UBSan) */
+        qsort(names, n, sizeof *names, cmp_str);
     int rc = 0;
     for (size_t i = 0; i < n && rc == 0; i++) {
         char path[4096];

@@ -10,6 +10,8 @@ meta() { rm -rf "$D"; mkdir -p "$D/trn/main-agent/bvh"; printf "$1" > "$D/trn/me
 matrix_title "Dataset layout and metadata.csv (pg-register)"
 meta 'prefix,main-agent_id,main-agent_has_fingers\ntrn_2023_v0_000,12,finger_incl\n'
 expect_ok "the reference file" $R "$D"
+rm -rf "$D"; mkdir -p "$D/trn/main-agent/bvh" "$D/trn/interloctr/wav"
+row "empty bvh/ and wav/ folders (accepted; was undefined behaviour, qsort of none)" 0 "d/trn/metadata.csv: missing" $R "$D"
 row "the dataset folder missing" 1 "nope: expected a dataset folder" $R "$T/nope"
 rm -rf "$D"; mkdir -p "$D"
 row "a folder without trn/ val/ tst/ (accepted, noted)" 0 "d/trn: no such split folder, skipped" $R "$D"
