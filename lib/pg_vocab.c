@@ -11,6 +11,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__SSE2__) && defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#include <emmintrin.h>
+#define PG_VOCAB_SSE2 1
+#endif
 
 #define MAX_DUP_WARNINGS 5
 
@@ -57,16 +61,26 @@ static int reserve_words(pg_vocab *v, size_t want, pg_err *err)
     return 0;
 }
 
+/* A slot holds the word's position + 1 (low 32 bits) and the high 32 bits
+ * of its hash, so a probe compares words only when the tags match: a
+ * 400 000-word table is larger than the caches, and comparing a word means
+ * touching two more arrays. */
+static inline uint64_t slot_entry(uint64_t h, size_t pos)
+{
+    return (h & 0xFFFFFFFF00000000ull) | (uint64_t)(pos + 1);
+}
+
 static int rehash(pg_vocab *v, size_t nslot, pg_err *err)
 {
-    uint32_t *ns = calloc(nslot, sizeof *ns);
+    uint64_t *ns = calloc(nslot, sizeof *ns);
     if (!ns)
         return pg_fail(err, "out of memory for a hash table of %zu slots", nslot);
     for (size_t i = 0; i < v->n; i++) {
-        size_t h = (size_t)pg_hash64(v->text + v->off[i], v->len[i], 0) & (nslot - 1);
+        uint64_t hv = pg_hash64(v->text + v->off[i], v->len[i], 0);
+        size_t h = (size_t)hv & (nslot - 1);
         while (ns[h])
             h = (h + 1) & (nslot - 1);
-        ns[h] = (uint32_t)(i + 1);
+        ns[h] = slot_entry(hv, i);
     }
     free(v->slot);
     v->slot = ns;
@@ -78,12 +92,16 @@ static int rehash(pg_vocab *v, size_t nslot, pg_err *err)
 static size_t probe(const pg_vocab *v, const char *word, size_t len, uint64_t h, long *pos)
 {
     size_t i = (size_t)h & (v->nslot - 1);
+    uint64_t tag = h & 0xFFFFFFFF00000000ull;
+    uint64_t e;
     *pos = -1;
-    while (v->slot[i]) {
-        size_t k = v->slot[i] - 1;
-        if (v->len[k] == len && memcmp(v->text + v->off[k], word, len) == 0) {
-            *pos = (long)k;
-            return i;
+    while ((e = v->slot[i]) != 0) {
+        if ((e & 0xFFFFFFFF00000000ull) == tag) {
+            size_t k = (size_t)(uint32_t)e - 1;
+            if (v->len[k] == len && memcmp(v->text + v->off[k], word, len) == 0) {
+                *pos = (long)k;
+                return i;
+            }
         }
         i = (i + 1) & (v->nslot - 1);
     }
@@ -99,20 +117,20 @@ long pg_vocab_find(const pg_vocab *v, const char *word, size_t len)
     return pos;
 }
 
-int pg_vocab_add(pg_vocab *v, const char *word, size_t len, int64_t index, const float *vec,
-                 pg_err *err)
+/* Adds a word (hash h) whose vector is already in row v->n (capacity
+ * reserved). 0 added, 1 already present (row v->n is left to be
+ * overwritten). */
+static int add_row(pg_vocab *v, const char *word, size_t len, uint64_t h, int64_t index,
+                   pg_err *err)
 {
     if (len > UINT32_MAX / 2)
         return pg_fail(err, "word of %zu bytes is too long", len);
-    uint64_t h = pg_hash64(word, len, 0);
     long pos = -1;
     size_t slot = v->nslot ? probe(v, word, len, h, &pos) : 0;
     if (pos >= 0) {
         v->duplicates++;
         return 1;
     }
-    if (v->n == v->cap && reserve_words(v, v->cap ? v->cap * 2 : 1024, err))
-        return -1;
     if (2 * (v->n + 1) > v->nslot) {
         if (rehash(v, v->nslot ? v->nslot * 2 : 2048, err))
             return -1;
@@ -135,16 +153,85 @@ int pg_vocab_add(pg_vocab *v, const char *word, size_t len, int64_t index, const
     v->len[i] = (uint32_t)len;
     v->text_len += len + 1;
     v->index[i] = index;
-    memcpy(v->vec + i * v->dim, vec, v->dim * sizeof *vec);
-    v->slot[slot] = (uint32_t)(i + 1);
+    v->slot[slot] = slot_entry(h, i);
     v->n++;
     return 0;
+}
+
+int pg_vocab_add(pg_vocab *v, const char *word, size_t len, int64_t index, const float *vec,
+                 pg_err *err)
+{
+    if (len > UINT32_MAX / 2)
+        return pg_fail(err, "word of %zu bytes is too long", len);
+    if (pg_vocab_find(v, word, len) >= 0) {
+        v->duplicates++;
+        return 1;
+    }
+    if (v->n == v->cap && reserve_words(v, v->cap ? v->cap * 2 : 1024, err))
+        return -1;
+    memcpy(v->vec + v->n * v->dim, vec, v->dim * sizeof *vec);
+    return add_row(v, word, len, pg_hash64(word, len, 0), index, err);
 }
 
 static inline int is_space(char c)
 {
     return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
 }
+
+#ifdef PG_VOCAB_SSE2
+static const double pow10_frac[9] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8};
+
+/* The value of the n (1..8) digits at p (8 bytes readable). */
+static inline uint64_t digits8(const char *p, int n)
+{
+    uint64_t v;
+    memcpy(&v, p, sizeof v);
+    v = (v ^ 0x3030303030303030ull) << (8 * (8 - n)); /* leading zeros fill the word */
+    v = v * 10 + (v >> 8);
+    v = (((v & 0x000000FF000000FFull) * (100 + (1000000ull << 32))) +
+         (((v >> 16) & 0x000000FF000000FFull) * (1 + (10000ull << 32)))) >> 32;
+    return v;
+}
+
+/* The common shape of a vector value, [-]d{1,8}.d{1,8} followed by a
+ * space or newline, read from one 16-byte load: the field's end, digits
+ * and point come from byte masks, so the next field's position does not
+ * wait for this one's digits (pg_numparse finds the end digit run by digit
+ * run, which made every value wait for the one before). m / 10^f with both
+ * exact is the correctly rounded double, as in pg_numparse; anything else
+ * returns NULL for the general path. 24 bytes must be readable at p. */
+static inline const char *parse_plain(const char *p, float *out)
+{
+    __m128i x = _mm_loadu_si128((const __m128i *)(const void *)p);
+    __m128i t = _mm_sub_epi8(x, _mm_set1_epi8(9)); /* \t \n \v \f \r -> 0..4 */
+    __m128i sp = _mm_or_si128(_mm_cmpeq_epi8(x, _mm_set1_epi8(' ')),
+                              _mm_cmpeq_epi8(_mm_min_epu8(t, _mm_set1_epi8(4)), t));
+    unsigned ends = (unsigned)_mm_movemask_epi8(sp);
+    if (!ends)
+        return NULL;
+    int len = __builtin_ctz(ends);
+    __m128i d = _mm_sub_epi8(x, _mm_set1_epi8('0'));
+    unsigned digits = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_min_epu8(d, _mm_set1_epi8(9)), d));
+    unsigned dots = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(x, _mm_set1_epi8('.')));
+    int neg = p[0] == '-';
+    unsigned field = (1u << len) - 1;
+    dots &= field;
+    if (((digits | dots | (unsigned)neg) & field) != field || !dots || (dots & (dots - 1)))
+        return NULL;
+    int point = __builtin_ctz(dots);
+    int nd = point - neg, fd = len - point - 1;
+    if (nd < 1 || fd < 1 || nd > 8 || fd > 8)
+        return NULL;
+    uint64_t m = digits8(p + neg, nd) * (uint64_t)pow10_frac[fd] + digits8(p + point + 1, fd);
+    double v = (double)m / pow10_frac[fd];
+    uint64_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    bits |= (uint64_t)neg << 63; /* a sign branch mispredicts on random signs */
+    memcpy(&v, &bits, sizeof v);
+    *out = (float)v; /* < 1e8: finite */
+    return p + len;
+}
+#endif
 
 int pg_vocab_parse_value(const char **pp, const char *end, float *out)
 {
@@ -203,7 +290,7 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
     size_t line = 0;
     size_t header_count = 0;
     int first = 1;
-    float *tmp = NULL;
+    int reserved = 0;
     size_t dup_warned = 0;
     int64_t next_index = 2;
 
@@ -262,7 +349,7 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
             if (pg_vocab_init(v, dim, err))
                 goto fail;
         }
-        if (!tmp) {
+        if (!reserved) {
             /* Reserve from the file size: each value takes >= 2 bytes. A
              * header's count is trusted only as far as the file can hold
              * that many lines (a 30-byte file announcing 10^11 words must
@@ -280,16 +367,23 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
                 ns *= 2;
             if (rehash(v, ns, err))
                 goto fail;
-            tmp = malloc(dim * sizeof *tmp);
-            if (!tmp) {
-                pg_fail(err, "%s: out of memory", name);
-                goto fail;
-            }
+            reserved = 1;
         }
         const char *w = q;
         while (q < eol && !is_space(*q))
             q++;
         size_t wlen = (size_t)(q - w);
+        /* The values go straight into the next row; a duplicate's row is
+         * overwritten by the next line. */
+        if (v->n == v->cap && reserve_words(v, v->cap * 2, err)) {
+            pg_err_prefix(err, "%s:%zu", name, line);
+            goto fail;
+        }
+        /* The word's slot is a cache miss (the table outgrows the caches):
+         * fetch it while the values are parsed. */
+        uint64_t wh = pg_hash64(w, wlen, 0);
+        __builtin_prefetch(&v->slot[(size_t)wh & (v->nslot - 1)]);
+        float *row = v->vec + v->n * dim;
         size_t k = 0;
         for (;;) {
             while (q < eol && is_space(*q))
@@ -303,8 +397,23 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
                         (int)(wlen > 60 ? 60 : wlen), w, dim);
                 goto fail;
             }
+#ifdef PG_VOCAB_SSE2
+            if (end - q >= 24) {
+                const char *r = parse_plain(q, &row[k]);
+                if (r) {
+                    k++;
+                    q = r;
+                    continue;
+                }
+            }
+#endif
+            /* Numbers cannot span a newline, so the parser may look past
+             * eol (its fast path wants a few bytes of slack). */
             const char *vs = q;
-            if (pg_vocab_parse_value(&q, eol, &tmp[k])) {
+            double d;
+            const char *r = pg_numparse(q, end, &d);
+            float f = r ? (float)d : 0.0f; /* the float nearest the double Python reads */
+            if (!r || r > eol || (r < eol && !is_space(*r)) || !isfinite(f)) {
                 const char *ve = vs;
                 while (ve < eol && !is_space(*ve))
                     ve++;
@@ -313,14 +422,15 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
                         (int)(ve - vs > 40 ? 40 : ve - vs), vs);
                 goto fail;
             }
-            k++;
+            row[k++] = f;
+            q = r;
         }
         if (k != dim) {
             pg_fail(err, "%s:%zu: %zu values for '%.*s', expected %zu", name, line, k,
                     (int)(wlen > 60 ? 60 : wlen), w, dim);
             goto fail;
         }
-        int rc = pg_vocab_add(v, w, wlen, next_index, tmp, err);
+        int rc = add_row(v, w, wlen, wh, next_index, err);
         if (rc < 0) {
             pg_err_prefix(err, "%s:%zu", name, line);
             goto fail;
@@ -339,7 +449,6 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
         }
         p = eol + 1;
     }
-    free(tmp);
     if (first) {
         if (!dim) {
             pg_fail(err, "%s: no word vectors (empty file)", name);
@@ -364,7 +473,6 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
 fail_dim_header:
     pg_fail(err, "%s:%zu: header dimension out of range (1..%d)", name, line, PG_VOCAB_MAX_DIM);
 fail:
-    free(tmp);
     pg_vocab_free(v);
     return -1;
 }

@@ -37,7 +37,7 @@ typedef struct pg_vocab {
     uint32_t *len;      /* n word lengths in bytes */
     char *text;         /* the words, each NUL-terminated */
     size_t text_len, text_cap;
-    uint32_t *slot;     /* nslot entries: 0 empty, else word position + 1 */
+    uint64_t *slot;     /* nslot entries: 0 empty, else hash tag | word position + 1 */
     size_t nslot;       /* a power of two, >= 2 * n */
     size_t duplicates;  /* words pg_vocab_add refused because present */
     size_t header_count;/* the word2vec header's count, 0 without a header */

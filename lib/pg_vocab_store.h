@@ -1,12 +1,13 @@
 /* pg_vocab_store: word-vector vocabularies kept in the store.
  *
  * A 400 000-word GloVe file is 171 MB of text; parsing it on every run
- * would dominate the text stage. It is imported once (tables vocabulary
- * and vocab_word, keyed by the file's content hash), and later runs
- * recognise the file by path, size and modification time without reading
- * it, then fetch only the words a clip needs, one indexed SELECT per
- * distinct token. A changed file (other size or mtime) is hashed again;
- * identical content is not imported twice. */
+ * would dominate the text stage. It is imported once (tables vocabulary,
+ * vocab_word: word -> index, and vocab_vector: the vectors in index
+ * order, a page-sized run of them per row; keyed by the file's content
+ * hash), and later runs recognise the file by path, size and modification
+ * time without reading it, then fetch only the words a clip needs, one
+ * indexed SELECT per distinct token. A changed file (other size or mtime)
+ * is hashed again; identical content is not imported twice. */
 #ifndef PG_VOCAB_STORE_H
 #define PG_VOCAB_STORE_H
 
@@ -22,6 +23,7 @@ typedef struct pg_vocab_ref {
     size_t dim;
     size_t words;        /* distinct words */
     size_t duplicates;   /* skipped repeats */
+    size_t row_vectors;  /* vectors per vocab_vector row */
     int imported;        /* 1 when this call parsed and imported the file */
     int read_file;       /* 1 when this call read the file (hash or import) */
 } pg_vocab_ref;

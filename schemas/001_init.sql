@@ -190,6 +190,7 @@ CREATE TABLE vocabulary (
     dim       INTEGER NOT NULL,
     words     INTEGER NOT NULL,          -- distinct words (indices 2 .. words+1)
     duplicates INTEGER NOT NULL,         -- repeated words skipped (first occurrence kept)
+    row_vectors INTEGER NOT NULL,        -- vectors per vocab_vector row (>= 1)
     imported_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
 );
 CREATE INDEX vocabulary_file ON vocabulary(path, bytes, mtime_ns);
@@ -197,9 +198,18 @@ CREATE TABLE vocab_word (
     vocabulary_id INTEGER NOT NULL REFERENCES vocabulary(id) ON DELETE CASCADE,
     word      TEXT NOT NULL,
     idx       INTEGER NOT NULL,          -- >= 2; 0 and 1 are padding and unknown
-    vector    BLOB NOT NULL,             -- dim float32
     PRIMARY KEY (vocabulary_id, word)
 ) WITHOUT ROWID;
+-- The vectors in index order, row_vectors of them per row (a row about fills
+-- a page; a vector per word row made the import twice as slow). Word idx is in
+-- the row with first_idx = idx - (idx - 2) % row_vectors, at float offset
+-- (idx - first_idx) * dim.
+CREATE TABLE vocab_vector (
+    vocabulary_id INTEGER NOT NULL REFERENCES vocabulary(id) ON DELETE CASCADE,
+    first_idx INTEGER NOT NULL,          -- idx of the row's first vector
+    vectors   BLOB NOT NULL,             -- up to row_vectors * dim float32
+    PRIMARY KEY (vocabulary_id, first_idx)
+);
 
 -- Normalisation statistics of a feature over a split.
 CREATE TABLE norm_stats (
