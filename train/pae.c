@@ -1,0 +1,1618 @@
+/* pg-pae: the periodic autoencoder (DeepPhase, SPEC §7) over the store.
+ *
+ *   train   trains a PAE on the smoothed joint velocities of a split, with
+ *           a checkpoint in the store after every epoch (parameters, AdamW
+ *           state, trainer state, log), resumable bit for bit; --init-from
+ *           starts from an earlier model (incremental retraining).
+ *   phases  the phase features of clips (a stage: skipped when the model's
+ *           weights and the clip's velocities are unchanged).
+ *   plot    an SVG of a clip's phase channels, or of the training loss.
+ *
+ * Windows are gathered per batch from the clips' matrices (pg_pae_windows);
+ * inputs are raw velocities, as in the reference (no normalisation). */
+#include "nn_optim.h"
+#include "nn_pae.h"
+#include "nn_rng.h"
+#include "pg_ckpt.h"
+#include "pg_hash.h"
+#include "pg_json.h"
+#include "pg_pae_ckpt.h"
+#include "pg_pae_phase.h"
+#include "pg_pae_windows.h"
+#include "pg_progress.h"
+#include "pg_stage.h"
+#include "pg_store.h"
+#include "pg_svg.h"
+
+#include <cblas.h>
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static const char *prog = "pg-pae";
+
+#define PHASES_CODE_VERSION "phases/1"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+        "Usage: pg-pae train  --store STORE --name NAME [options]\n"
+        "       pg-pae phases --store STORE --model NAME [--clip NAME]... [--split SPLIT] [options]\n"
+        "       pg-pae plot   --store STORE --model NAME --clip NAME [--start S] [--seconds S] -o FILE.svg\n"
+        "       pg-pae plot   --store STORE --model NAME --loss -o FILE.svg\n"
+        "\n"
+        "train: the periodic autoencoder on the velocities of a split; a checkpoint in the store\n"
+        "after every epoch. Defaults are the paper's/reference's.\n"
+        "  -s, --store STORE        the feature store\n"
+        "  -n, --name NAME          model name\n"
+        "      --split SPLIT        training split (trn)\n"
+        "      --val-split SPLIT    validation split (val; 'none': no validation)\n"
+        "      --role ROLE          main-agent or interloctr (default: both)\n"
+        "      --feature NAME       input feature (velocities)\n"
+        "      --epochs N           epochs (150; with --early-stopping: at most)\n"
+        "      --batch N            batch size (512)\n"
+        "      --lr X               learning rate at the top of the cosine (1e-4)\n"
+        "      --lr-min X           learning rate at its bottom (1e-7)\n"
+        "      --wd X               weight decay (1e-4; scaled as in AdamWR)\n"
+        "      --restart-period N   epochs of the first cosine period (10)\n"
+        "      --restart-mult X     period factor at each restart (2)\n"
+        "      --seed N             seed of initialisation and shuffles (1)\n"
+        "      --threads N          OpenBLAS threads (default: the processors online)\n"
+        "      --early-stopping N   stop after N epochs without a lower validation loss\n"
+        "                           (the reference code's rule, patience 20; default off)\n"
+        "      --phase-mode MODE    reference (fc[1] for every channel, atan2(v0, v1)) or\n"
+        "                           deepphase (one linear per channel, atan2(v1, v0))\n"
+        "      --phases N           phase channels (8)\n"
+        "      --hidden N           intermediate channels (input channels / 3)\n"
+        "      --window SECONDS     window length (2.0); frames = fps * window + 1\n"
+        "      --fps FPS            frame rate of the data (30)\n"
+        "      --kernel N           convolution kernel, odd (the window's frames)\n"
+        "      --max-batches N      at most N batches per epoch (tests, quick looks)\n"
+        "      --log-every SECONDS  progress line interval within an epoch (10)\n"
+        "      --resume             continue the interrupted or finished run NAME\n"
+        "                           (--epochs may extend it; its other options are kept)\n"
+        "      --update             train only if needed: nothing when NAME is complete with\n"
+        "                           the same options and data, resume when it was interrupted,\n"
+        "                           else train it again (for pipelines)\n"
+        "      --replace            delete an existing model NAME first\n"
+        "      --init-from MODEL    start from MODEL's weights (incremental retraining; the\n"
+        "                           new model records MODEL as its parent)\n"
+        "\n"
+        "phases: phase (T x 2P), phase_vel (T x 2P) and phase_params (T x 4P) per clip.\n"
+        "  -m, --model NAME         the trained model\n"
+        "  -c, --clip NAME          a clip (repeatable); default: every clip with the feature\n"
+        "      --split SPLIT        only clips of this split\n"
+        "      --role ROLE          only clips of this role\n"
+        "      --weights W          final (the last checkpoint, default) or best (lowest\n"
+        "                           validation loss)\n"
+        "      --batch N            windows per forward (512)\n"
+        "      --threads N          OpenBLAS threads (1)\n"
+        "      --smooth-cutoff HZ   Butterworth cut-off for phase_vel (3.25)\n"
+        "      --force              recompute even when up to date\n"
+        "      --record-failure     record a failed clip in the store (stage_run)\n"
+        "\n"
+        "plot: an SVG picture.\n"
+        "  -o, --out FILE.svg       the picture\n"
+        "      --loss               the training and validation loss per epoch\n"
+        "      --clip NAME          the phase channels of this clip\n"
+        "      --start S            first second shown (0)\n"
+        "      --seconds S          seconds shown (10)\n"
+        "  -h, --help               show this help\n"
+        "Exit status: 0 done, 1 failure (bad input, a clip failed), 2 usage error.\n");
+}
+
+/* ---------------------------------------------------------------- options */
+
+typedef struct train_opts {
+    char name[256], feature[64], split[16], val_split[16], role[32], init_from[256];
+    int epochs, batch, restart_period, early_stopping, max_batches, threads;
+    int hidden, phases, kernel, phase_mode, in_channels, frames;
+    double lr, lr_min, wd, restart_mult, window, fps, log_every;
+    long long seed;
+    int resume, update, replace;
+} train_opts;
+
+static void train_defaults(train_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    snprintf(o->feature, sizeof o->feature, "velocities");
+    snprintf(o->split, sizeof o->split, "trn");
+    snprintf(o->val_split, sizeof o->val_split, "val");
+    o->epochs = 150;
+    o->batch = 512;
+    o->restart_period = 10;
+    o->restart_mult = 2.0;
+    o->lr = 1e-4;
+    o->lr_min = 1e-7;
+    o->wd = 1e-4;
+    o->window = 2.0;
+    o->fps = 30.0;
+    o->phases = 8;
+    o->seed = 1;
+    o->log_every = 10.0;
+    o->phase_mode = PG_PHASE_SHARED;
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    o->threads = n < 1 ? 1 : n > 64 ? 64 : (int)n;
+}
+
+static int parse_int(const char *s, long lo, long hi, int *v)
+{
+    char *end;
+    errno = 0;
+    long x = strtol(s, &end, 10);
+    if (*end || end == s || errno || x < lo || x > hi)
+        return -1;
+    *v = (int)x;
+    return 0;
+}
+
+static int parse_num(const char *s, double lo, double hi, double *v)
+{
+    char *end;
+    errno = 0;
+    double x = strtod(s, &end);
+    if (*end || end == s || errno || !isfinite(x) || x < lo || x > hi)
+        return -1;
+    *v = x;
+    return 0;
+}
+
+static int valid_split(const char *s)
+{
+    return !strcmp(s, "trn") || !strcmp(s, "val") || !strcmp(s, "tst");
+}
+
+static int valid_role(const char *s) { return !strcmp(s, "main-agent") || !strcmp(s, "interloctr"); }
+
+static int copy_opt(char *dst, size_t cap, const char *src, const char *opt)
+{
+    if (strlen(src) >= cap) {
+        fprintf(stderr, "%s: --%s: value too long (at most %zu characters)\n", prog, opt, cap - 1);
+        return -1;
+    }
+    snprintf(dst, cap, "%s", src);
+    return 0;
+}
+
+enum {
+    O_SPLIT = 256, O_VAL, O_ROLE, O_FEATURE, O_EPOCHS, O_BATCH, O_LR, O_LRMIN, O_WD, O_PERIOD,
+    O_MULT, O_SEED, O_THREADS, O_EARLY, O_PMODE, O_PHASES, O_HIDDEN, O_WINDOW, O_FPS, O_KERNEL,
+    O_MAXB, O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT, O_WEIGHTS, O_CUTOFF, O_FORCE,
+    O_RECORD, O_LOSS, O_START, O_SECONDS
+};
+
+static const struct option train_lopts[] = {
+    {"store", required_argument, NULL, 's'},     {"name", required_argument, NULL, 'n'},
+    {"split", required_argument, NULL, O_SPLIT}, {"val-split", required_argument, NULL, O_VAL},
+    {"role", required_argument, NULL, O_ROLE},   {"feature", required_argument, NULL, O_FEATURE},
+    {"epochs", required_argument, NULL, O_EPOCHS}, {"batch", required_argument, NULL, O_BATCH},
+    {"lr", required_argument, NULL, O_LR},       {"lr-min", required_argument, NULL, O_LRMIN},
+    {"wd", required_argument, NULL, O_WD},       {"restart-period", required_argument, NULL, O_PERIOD},
+    {"restart-mult", required_argument, NULL, O_MULT}, {"seed", required_argument, NULL, O_SEED},
+    {"threads", required_argument, NULL, O_THREADS},
+    {"early-stopping", required_argument, NULL, O_EARLY},
+    {"phase-mode", required_argument, NULL, O_PMODE}, {"phases", required_argument, NULL, O_PHASES},
+    {"hidden", required_argument, NULL, O_HIDDEN}, {"window", required_argument, NULL, O_WINDOW},
+    {"fps", required_argument, NULL, O_FPS},     {"kernel", required_argument, NULL, O_KERNEL},
+    {"max-batches", required_argument, NULL, O_MAXB},
+    {"log-every", required_argument, NULL, O_LOGEVERY},
+    {"resume", no_argument, NULL, O_RESUME},     {"update", no_argument, NULL, O_UPDATE},
+    {"replace", no_argument, NULL, O_REPLACE},   {"init-from", required_argument, NULL, O_INIT},
+    {"help", no_argument, NULL, 'h'},            {NULL, 0, NULL, 0}};
+
+/* Applies argv's options on top of o (so a resumed run can re-apply them
+ * over its stored configuration). Returns 0, or the exit code. */
+static int parse_train(int argc, char **argv, train_opts *o, const char **store)
+{
+    int c;
+    optind = 0; /* GNU: full re-initialisation, so argv can be parsed twice */
+    while ((c = getopt_long(argc, argv, "s:n:h", train_lopts, NULL)) != -1) {
+        const char *bad = NULL;
+        switch (c) {
+        case 's': *store = optarg; break;
+        case 'n':
+            if (!*optarg) bad = "name: expected a model name";
+            else if (copy_opt(o->name, sizeof o->name, optarg, "name")) return 2;
+            break;
+        case O_SPLIT:
+            if (!valid_split(optarg)) bad = "split: expected trn, val or tst";
+            else snprintf(o->split, sizeof o->split, "%s", optarg);
+            break;
+        case O_VAL:
+            if (!valid_split(optarg) && strcmp(optarg, "none")) bad = "val-split: expected trn, val, tst or none";
+            else snprintf(o->val_split, sizeof o->val_split, "%s", optarg);
+            break;
+        case O_ROLE:
+            if (!valid_role(optarg)) bad = "role: expected main-agent or interloctr";
+            else snprintf(o->role, sizeof o->role, "%s", optarg);
+            break;
+        case O_FEATURE:
+            if (!*optarg) bad = "feature: expected a feature name";
+            else if (copy_opt(o->feature, sizeof o->feature, optarg, "feature")) return 2;
+            break;
+        case O_EPOCHS: if (parse_int(optarg, 1, 1000000, &o->epochs)) bad = "epochs: expected 1..1000000"; break;
+        case O_BATCH: if (parse_int(optarg, 1, 65536, &o->batch)) bad = "batch: expected 1..65536"; break;
+        case O_LR: if (parse_num(optarg, 0, 10, &o->lr)) bad = "lr: expected a number in 0..10"; break;
+        case O_LRMIN: if (parse_num(optarg, 0, 10, &o->lr_min)) bad = "lr-min: expected a number in 0..10"; break;
+        case O_WD: if (parse_num(optarg, 0, 1, &o->wd)) bad = "wd: expected a number in 0..1"; break;
+        case O_PERIOD: if (parse_int(optarg, 1, 1000000, &o->restart_period)) bad = "restart-period: expected 1..1000000 epochs"; break;
+        case O_MULT: if (parse_num(optarg, 1, 100, &o->restart_mult)) bad = "restart-mult: expected a factor in 1..100"; break;
+        case O_SEED: {
+            char *end;
+            errno = 0;
+            long long v = strtoll(optarg, &end, 10);
+            if (*end || end == optarg || errno || v < 0) bad = "seed: expected a non-negative integer";
+            else o->seed = v;
+            break;
+        }
+        case O_THREADS: if (parse_int(optarg, 1, 256, &o->threads)) bad = "threads: expected 1..256"; break;
+        case O_EARLY: if (parse_int(optarg, 0, 1000000, &o->early_stopping)) bad = "early-stopping: expected a patience in epochs (0: off)"; break;
+        case O_PMODE:
+            if (!strcmp(optarg, "reference")) o->phase_mode = PG_PHASE_SHARED;
+            else if (!strcmp(optarg, "deepphase")) o->phase_mode = PG_PHASE_PER_CHANNEL;
+            else bad = "phase-mode: expected reference or deepphase";
+            break;
+        case O_PHASES: if (parse_int(optarg, 1, 256, &o->phases)) bad = "phases: expected 1..256"; break;
+        case O_HIDDEN: if (parse_int(optarg, 1, 4096, &o->hidden)) bad = "hidden: expected 1..4096"; break;
+        case O_WINDOW: if (parse_num(optarg, 1e-3, 60, &o->window)) bad = "window: expected seconds in 0.001..60"; break;
+        case O_FPS: if (parse_num(optarg, 1, 1000, &o->fps)) bad = "fps: expected 1..1000"; break;
+        case O_KERNEL:
+            if (parse_int(optarg, 1, 4095, &o->kernel) || o->kernel % 2 == 0) bad = "kernel: expected an odd number 1..4095";
+            break;
+        case O_MAXB: if (parse_int(optarg, 0, 100000000, &o->max_batches)) bad = "max-batches: expected a count (0: all)"; break;
+        case O_LOGEVERY: if (parse_num(optarg, 0, 1e6, &o->log_every)) bad = "log-every: expected seconds >= 0"; break;
+        case O_RESUME: o->resume = 1; break;
+        case O_UPDATE: o->update = 1; break;
+        case O_REPLACE: o->replace = 1; break;
+        case O_INIT:
+            if (!*optarg) bad = "init-from: expected a model name";
+            else if (copy_opt(o->init_from, sizeof o->init_from, optarg, "init-from")) return 2;
+            break;
+        case 'h': usage(stdout); return -1;
+        default: usage(stderr); return 2;
+        }
+        if (bad) {
+            fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
+            return 2;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
+        return 2;
+    }
+    return 0;
+}
+
+/* The options that shape the weights, as canonical JSON (the training key
+ * is its hash with the data's). Epochs, threads and the log interval are
+ * left out: a longer run passes through the same weights, and --resume may
+ * extend a run. */
+static void key_json(const train_opts *o, pg_json *j)
+{
+    pg_pae_config c = {o->in_channels, o->hidden, o->phases, o->frames, o->kernel, o->window, o->phase_mode};
+    pg_pae_config_json(&c, j);
+    pg_json_kv_num(j, "fps", o->fps);
+    pg_json_kv_str(j, "feature", o->feature);
+    pg_json_kv_str(j, "split", o->split);
+    pg_json_kv_str(j, "val_split", o->val_split);
+    pg_json_kv_str(j, "role", o->role);
+    pg_json_kv_int(j, "batch", o->batch);
+    pg_json_kv_num(j, "lr", o->lr);
+    pg_json_kv_num(j, "lr_min", o->lr_min);
+    pg_json_kv_num(j, "wd", o->wd);
+    pg_json_kv_int(j, "restart_period", o->restart_period);
+    pg_json_kv_num(j, "restart_mult", o->restart_mult);
+    pg_json_kv_int(j, "seed", o->seed);
+    pg_json_kv_int(j, "early_stopping", o->early_stopping);
+    pg_json_kv_int(j, "max_batches", o->max_batches);
+    pg_json_kv_str(j, "init_from", o->init_from);
+}
+
+static const char *const key_names[] = {
+    "in_channels", "hidden_channels", "phase_channels", "frames", "kernel", "window",
+    "phase_mode", "fps", "feature", "split", "val_split", "role", "batch", "lr", "lr_min", "wd",
+    "restart_period", "restart_mult", "seed", "early_stopping", "max_batches", "init_from"};
+
+static int config_json(const train_opts *o, const char *train_key, const char *parent_hash,
+                       char **out, pg_err *e)
+{
+    pg_json j;
+    pg_json_init(&j);
+    pg_json_begin_object(&j);
+    key_json(o, &j);
+    pg_json_kv_int(&j, "epochs", o->epochs);
+    pg_json_kv_int(&j, "threads", o->threads);
+    pg_json_kv_str(&j, "train_key", train_key);
+    pg_json_kv_str(&j, "parent_hash", parent_hash);
+    pg_json_end_object(&j);
+    if (pg_json_finish(&j, e) != 0) {
+        pg_json_free(&j);
+        return -1;
+    }
+    *out = j.buf;
+    return 0;
+}
+
+/* A stored configuration back into options. */
+static int opts_from_json(train_opts *o, const char *json, pg_err *e)
+{
+    pg_pae_config c;
+    if (pg_pae_config_parse(&c, json, e) != 0)
+        return -1;
+    o->in_channels = c.in_channels;
+    o->hidden = c.hidden_channels;
+    o->phases = c.phase_channels;
+    o->frames = c.frames;
+    o->kernel = c.kernel;
+    o->window = c.window;
+    o->phase_mode = c.phase_mode;
+    struct { const char *key; char *dst; size_t cap; } strs[] = {
+        {"feature", o->feature, sizeof o->feature}, {"split", o->split, sizeof o->split},
+        {"val_split", o->val_split, sizeof o->val_split}, {"role", o->role, sizeof o->role},
+        {"init_from", o->init_from, sizeof o->init_from}};
+    for (size_t i = 0; i < sizeof strs / sizeof strs[0]; i++)
+        if (pg_json_get(json, strs[i].key, strs[i].dst, strs[i].cap) != 0)
+            return pg_fail(e, "model configuration: no '%s'", strs[i].key);
+    struct { const char *key; int *dst; } ints[] = {
+        {"batch", &o->batch}, {"restart_period", &o->restart_period},
+        {"early_stopping", &o->early_stopping}, {"max_batches", &o->max_batches},
+        {"epochs", &o->epochs}, {"threads", &o->threads}};
+    char buf[64];
+    for (size_t i = 0; i < sizeof ints / sizeof ints[0]; i++)
+        if (pg_json_get(json, ints[i].key, buf, sizeof buf) != 0 ||
+            parse_int(buf, 0, 100000000, ints[i].dst) != 0)
+            return pg_fail(e, "model configuration: no valid '%s'", ints[i].key);
+    struct { const char *key; double *dst; } nums[] = {
+        {"fps", &o->fps}, {"lr", &o->lr}, {"lr_min", &o->lr_min}, {"wd", &o->wd},
+        {"restart_mult", &o->restart_mult}};
+    for (size_t i = 0; i < sizeof nums / sizeof nums[0]; i++)
+        if (pg_json_get(json, nums[i].key, buf, sizeof buf) != 0 ||
+            parse_num(buf, 0, 1e9, nums[i].dst) != 0)
+            return pg_fail(e, "model configuration: no valid '%s'", nums[i].key);
+    char *end;
+    if (pg_json_get(json, "seed", buf, sizeof buf) != 0 || (o->seed = strtoll(buf, &end, 10), *end))
+        return pg_fail(e, "model configuration: no valid 'seed'");
+    return 0;
+}
+
+/* -------------------------------------------------------------- data */
+
+typedef struct split_data {
+    pg_pae_windows w;
+    uint64_t key;       /* hash of the clips' names and data hashes */
+    size_t skipped;     /* clips of the split without the feature */
+} split_data;
+
+static int load_split(pg_store *s, const train_opts *o, const char *split, split_data *d, pg_err *e)
+{
+    memset(d, 0, sizeof *d);
+    if (pg_pae_windows_init(&d->w, o->frames, e) != 0)
+        return -1;
+    const char *role = o->role[0] ? o->role : NULL;
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st,
+                         "SELECT c.id, c.name, c.fps, f.data_hash FROM clip c JOIN feature f "
+                         "ON f.clip_id = c.id AND f.name = ?3 WHERE c.split = ?1 "
+                         "AND (?2 IS NULL OR c.role = ?2) ORDER BY c.name", e) != 0)
+        return -1;
+    sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
+    if (role) sqlite3_bind_text(st, 2, role, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 3, o->feature, -1, SQLITE_TRANSIENT);
+    int r, rc = 0;
+    uint64_t key = 0x73706c6974ull;
+    while (rc == 0 && (r = sqlite3_step(st)) == SQLITE_ROW) {
+        int64_t id = sqlite3_column_int64(st, 0);
+        char name[256];
+        snprintf(name, sizeof name, "%s", (const char *)sqlite3_column_text(st, 1));
+        double fps = sqlite3_column_double(st, 2);
+        const char *h = (const char *)sqlite3_column_text(st, 3);
+        key = pg_hash64(name, strlen(name) + 1, key);
+        key = pg_hash64(h ? h : "", h ? strlen(h) : 0, key);
+        if (fps > 0 && fabs(fps - o->fps) > 1e-3) {
+            rc = pg_fail(e, "clip %s is at %g fps, the model's window is %d frames at %g fps "
+                            "(pass --fps, or resample the motion)", name, fps, o->frames, o->fps);
+            break;
+        }
+        pg_mat m;
+        if (pg_store_get_matrix(s, id, o->feature, &m, NULL, e) != 0) {
+            rc = -1;
+            break;
+        }
+        if (pg_pae_windows_add(&d->w, &m, name, e) != 0) {
+            pg_mat_free(&m);
+            rc = -1;
+        }
+    }
+    if (rc == 0 && r != SQLITE_DONE)
+        rc = pg_store_fail(s, e, "cannot list clips");
+    sqlite3_finalize(st);
+    if (rc != 0)
+        return -1;
+    d->key = key;
+    if (pg_store_prepare(s, &st,
+                         "SELECT count(*) FROM clip c WHERE c.split = ?1 AND (?2 IS NULL OR c.role = ?2) "
+                         "AND NOT EXISTS (SELECT 1 FROM feature f WHERE f.clip_id = c.id AND f.name = ?3)",
+                         e) != 0)
+        return -1;
+    sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
+    if (role) sqlite3_bind_text(st, 2, role, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 3, o->feature, -1, SQLITE_TRANSIENT);
+    if (sqlite3_step(st) == SQLITE_ROW)
+        d->skipped = (size_t)sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    return 0;
+}
+
+static void split_free(split_data *d) { pg_pae_windows_free(&d->w); }
+
+/* -------------------------------------------------------------- training */
+
+typedef struct trainer {
+    pg_pae m;
+    pg_adam opt;
+    float *best;           /* [n_params] parameters of the best validation epoch */
+    pg_pae_train_state st;
+    pg_pae_tensors tt;     /* what a checkpoint holds */
+    float *x;              /* [batch][C][T] */
+    size_t *perm;          /* [train samples] */
+} trainer;
+
+static void trainer_free(trainer *t)
+{
+    pg_pae_free(&t->m);
+    pg_adam_free(&t->opt);
+    free(t->best);
+    free(t->x);
+    free(t->perm);
+    memset(t, 0, sizeof *t);
+}
+
+static int trainer_init(trainer *t, const train_opts *o, size_t nsamples, int validate, pg_err *e)
+{
+    memset(t, 0, sizeof *t);
+    pg_pae_config c = {o->in_channels, o->hidden, o->phases, o->frames, o->kernel, o->window,
+                       o->phase_mode};
+    if (pg_pae_init(&t->m, &c, o->batch, e) != 0 || pg_adam_init(&t->opt, t->m.n_params, e) != 0)
+        return -1;
+    t->best = calloc(t->m.n_params, sizeof *t->best);
+    t->x = malloc((size_t)o->batch * (size_t)c.in_channels * (size_t)c.frames * sizeof *t->x);
+    t->perm = malloc((nsamples ? nsamples : 1) * sizeof *t->perm);
+    if (!t->best || !t->x || !t->perm)
+        return pg_fail(e, "out of memory for training buffers");
+    pg_pae_tensors_add(&t->tt, &t->m, "param/", t->m.params_mem);
+    pg_pae_tensors_add(&t->tt, &t->m, "adam_m/", t->opt.m);
+    pg_pae_tensors_add(&t->tt, &t->m, "adam_v/", t->opt.v);
+    if (validate)
+        pg_pae_tensors_add(&t->tt, &t->m, "best/", t->best);
+    t->st.best_val = NAN;
+    return 0;
+}
+
+/* Mean squared error over every sample of a split, in batches, in order. */
+static double validate(trainer *t, const pg_pae_windows *w, int batch)
+{
+    size_t n = pg_pae_windows_count(w), idx_cap = (size_t)batch;
+    size_t *idx = malloc(idx_cap * sizeof *idx);
+    if (!idx)
+        return NAN;
+    double sum = 0;
+    for (size_t i = 0; i < n; i += (size_t)batch) {
+        size_t B = n - i < (size_t)batch ? n - i : (size_t)batch;
+        for (size_t b = 0; b < B; b++)
+            idx[b] = i + b;
+        pg_pae_windows_batch(w, idx, B, t->x);
+        sum += (double)pg_pae_forward(&t->m, t->x, (int)B) * (double)B;
+    }
+    free(idx);
+    return sum / (double)n;
+}
+
+static int model_has_children(pg_store *s, int64_t id, char *child, size_t cap, pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "SELECT name FROM model WHERE parent_id = ? ORDER BY id LIMIT 1", e) != 0)
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    int r = sqlite3_step(st), rc = 0;
+    if (r == SQLITE_ROW) {
+        snprintf(child, cap, "%s", (const char *)sqlite3_column_text(st, 0));
+        rc = 1;
+    } else if (r != SQLITE_DONE) {
+        rc = pg_store_fail(s, e, "cannot look up models");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int model_delete(pg_store *s, const pg_model_info *info, pg_err *e)
+{
+    char child[256];
+    int r = model_has_children(s, info->id, child, sizeof child, e);
+    if (r < 0)
+        return -1;
+    if (r == 1)
+        return pg_fail(e, "model '%s' is the parent of model '%s' (--init-from) and cannot be "
+                          "replaced; train under another --name", info->name, child);
+    if (pg_store_begin(s, e) != 0)
+        return -1;
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "DELETE FROM model WHERE id = ?", e) != 0) {
+        pg_store_rollback(s);
+        return -1;
+    }
+    sqlite3_bind_int64(st, 1, info->id);
+    int ok = sqlite3_step(st) == SQLITE_DONE;
+    sqlite3_finalize(st);
+    if (!ok) {
+        pg_store_fail(s, e, "cannot delete the old model");
+        pg_store_rollback(s);
+        return -1;
+    }
+    return pg_store_commit(s, e);
+}
+
+/* Loads a model's parameters (prefix "param/" or "best/") into m. */
+static int load_params(pg_store *s, int64_t id, pg_pae *m, const char *prefix, pg_err *e)
+{
+    pg_pae_tensors tt;
+    memset(&tt, 0, sizeof tt);
+    pg_pae_tensors_add(&tt, m, prefix, m->params_mem);
+    return pg_ckpt_load_prefix(s, id, tt.t, tt.n, prefix, e);
+}
+
+/* The training key: the options that shape the weights, the data of both
+ * splits and the parent's weights. Equal keys: the same run. */
+static int compute_key(const train_opts *o, uint64_t trn_key, uint64_t val_key,
+                       uint64_t parent_hash, char out[17], pg_err *e)
+{
+    pg_json j;
+    pg_json_init(&j);
+    pg_json_begin_object(&j);
+    key_json(o, &j);
+    pg_json_end_object(&j);
+    if (pg_json_finish(&j, e) != 0) {
+        pg_json_free(&j);
+        return -1;
+    }
+    uint64_t k = pg_hash64(j.buf, j.len, 0x7061656b6579ull);
+    pg_json_free(&j);
+    uint64_t parts[3] = {trn_key, val_key, parent_hash};
+    pg_hash_hex(pg_hash64(parts, sizeof parts, k), out);
+    return 0;
+}
+
+static int set_config(pg_store *s, int64_t id, const char *cfg, pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "UPDATE model SET config = ? WHERE id = ?", e) != 0)
+        return -1;
+    sqlite3_bind_text(st, 1, cfg, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(st, 2, id);
+    int ok = sqlite3_step(st) == SQLITE_DONE;
+    sqlite3_finalize(st);
+    return ok ? 0 : pg_store_fail(s, e, "cannot update the model's configuration");
+}
+
+/* Runs (or continues) a training: epochs from the model's checkpoint (or
+ * 0) to o->epochs, a checkpoint after each. */
+static int train_run(pg_store *s, const train_opts *o, const pg_model_info *info, int resume,
+                     int64_t parent_id, uint64_t parent_hash, const char *keyhex,
+                     const split_data *trn, const split_data *val, pg_err *e)
+{
+    trainer t;
+    size_t n = pg_pae_windows_count(&trn->w);
+    size_t per_epoch = n;
+    if (o->max_batches > 0 && (size_t)o->max_batches * (size_t)o->batch < n)
+        per_epoch = (size_t)o->max_batches * (size_t)o->batch;
+    if (per_epoch > (size_t)0x7fffffff)
+        return pg_fail(e, "%zu training samples per epoch (at most %d; use --max-batches)",
+                       per_epoch, 0x7fffffff);
+    pg_cosine_wr sched;
+    if (pg_cosine_wr_init(&sched, o->lr, o->lr_min, o->wd, o->batch, (int)per_epoch,
+                          o->restart_period, o->restart_mult, e) != 0)
+        return -1;
+    if (trainer_init(&t, o, n, val != NULL, e) != 0) {
+        trainer_free(&t);
+        return -1;
+    }
+    openblas_set_num_threads(o->threads);
+    char phex[17] = "", *cfg = NULL;
+    if (parent_id > 0)
+        pg_hash_hex(parent_hash, phex);
+    int rc = -1, epoch0 = 0;
+    int64_t id = 0;
+    if (config_json(o, keyhex, phex, &cfg, e) != 0)
+        goto done;
+    if (!resume || info->epoch == 0) {
+        if (resume) {
+            id = info->id;
+            if (set_config(s, id, cfg, e) != 0)
+                goto done;
+        } else if (pg_model_create(s, o->name, "pae", cfg, parent_id, &id, e) != 0) {
+            goto done;
+        }
+        pg_rng_seed(&t.st.rng, (uint64_t)o->seed);
+        pg_pae_init_params(&t.m, &t.st.rng);
+        if (parent_id > 0) {
+            if (load_params(s, parent_id, &t.m, "param/", e) != 0)
+                goto done;
+            if (pg_pae_params_hash(&t.m) != parent_hash) {
+                pg_fail(e, "the parent model's weights changed since this run started; start "
+                           "again with --replace");
+                goto done;
+            }
+        }
+        memcpy(t.best, t.m.params_mem, t.m.n_params * sizeof(float));
+    } else {
+        id = info->id;
+        unsigned char blob[PG_PAE_STATE_BYTES];
+        if (pg_ckpt_load(s, id, t.tt.t, t.tt.n, blob, sizeof blob, e) != 0 ||
+            pg_pae_state_decode(&t.st, blob, e) != 0) {
+            pg_err_prefix(e, "cannot resume model '%s'", o->name);
+            goto done;
+        }
+        t.opt.t = (long)t.st.adam_t;
+        epoch0 = info->epoch;
+        if (set_config(s, id, cfg, e) != 0)
+            goto done;
+        fprintf(stderr, "%s: model %s: resuming after epoch %d\n", prog, o->name, epoch0);
+    }
+    fprintf(stderr, "%s: model %s: %zu training windows from %zu clips (%zu per epoch, %d batches "
+                    "of %d), %zu validation windows, %d threads\n",
+            prog, o->name, n, trn->w.nclips, per_epoch, sched.batches, o->batch,
+            val ? pg_pae_windows_count(&val->w) : 0, o->threads);
+    const char *kill_env = getenv("PG_PAE_TEST_KILL_AFTER_EPOCH"); /* test hook: a hard kill */
+    int kill_after = kill_env ? atoi(kill_env) : 0;
+    for (int ep = epoch0; ep < o->epochs; ep++) {
+        for (size_t i = 0; i < n; i++)
+            t.perm[i] = i;
+        pg_rng_shuffle_size(&t.st.rng, t.perm, n);
+        double t0 = pg_now(), last_log = t0, sum = 0, lr = 0, wd = 0, lr0 = 0, wd0 = 0;
+        size_t seen = 0;
+        for (int j = 0; j < sched.batches; j++) {
+            size_t off = (size_t)j * (size_t)o->batch;
+            size_t B = per_epoch - off < (size_t)o->batch ? per_epoch - off : (size_t)o->batch;
+            pg_pae_windows_batch(&trn->w, t.perm + off, B, t.x);
+            pg_cosine_wr_at(&sched, ep, j, &lr, &wd);
+            if (j == 0)
+                lr0 = lr, wd0 = wd;
+            float loss = pg_pae_forward(&t.m, t.x, (int)B);
+            if (!isfinite(loss)) {
+                pg_fail(e, "epoch %d, batch %d: the loss is not finite (training diverged; try "
+                           "a lower --lr)", ep + 1, j + 1);
+                goto done;
+            }
+            pg_pae_zero_grad(&t.m);
+            pg_pae_backward(&t.m);
+            pg_adamw_step(&t.opt, t.m.params_mem, t.m.grads_mem, (float)lr, (float)wd);
+            sum += (double)loss * (double)B;
+            seen += B;
+            double now = pg_now();
+            if (o->log_every > 0 && now - last_log >= o->log_every && j + 1 < sched.batches) {
+                fprintf(stderr, "%s: epoch %d/%d batch %d/%d loss %.6g %.0f samples/s\n", prog,
+                        ep + 1, o->epochs, j + 1, sched.batches, sum / (double)seen,
+                        (double)seen / (now - t0));
+                last_log = now;
+            }
+        }
+        double secs = pg_now() - t0, train_loss = sum / (double)seen;
+        double val_loss = val ? validate(&t, &val->w, o->batch) : NAN;
+        int improved = 0;
+        if (val) {
+            if (!isfinite(val_loss)) {
+                pg_fail(e, "epoch %d: the validation loss is not finite", ep + 1);
+                goto done;
+            }
+            if (isnan(t.st.best_val) || val_loss < t.st.best_val) {
+                t.st.best_val = val_loss;
+                t.st.best_epoch = ep + 1;
+                t.st.bad_epochs = 0;
+                improved = 1;
+                memcpy(t.best, t.m.params_mem, t.m.n_params * sizeof(float));
+            } else {
+                t.st.bad_epochs++;
+            }
+        }
+        int stop = o->early_stopping > 0 && t.st.bad_epochs >= o->early_stopping;
+        int last = stop || ep + 1 == o->epochs;
+        t.st.adam_t = t.opt.t;
+        t.st.stopped = stop;
+        unsigned char blob[PG_PAE_STATE_BYTES];
+        pg_pae_state_encode(&t.st, blob);
+        char extra[256];
+        snprintf(extra, sizeof extra,
+                 "{\"wd\":%.9g,\"lr_last\":%.9g,\"seconds\":%.3f,\"samples_per_s\":%.1f,"
+                 "\"batches\":%d,\"samples\":%zu}", wd0, lr, secs, (double)seen / secs,
+                 sched.batches, seen);
+        pg_train_log lg = {ep + 1, train_loss, val_loss, lr0, extra};
+        if (pg_ckpt_save(s, id, ep + 1, last ? "done" : "training", t.tt.t, t.tt.n, blob,
+                         sizeof blob, &lg, e) != 0)
+            goto done;
+        if (val)
+            fprintf(stderr, "%s: epoch %d/%d: train loss %.6g, val loss %.6g%s, lr %.3g (%.1f s, "
+                            "%.0f samples/s)\n", prog, ep + 1, o->epochs, train_loss, val_loss,
+                    improved ? " (best)" : "", lr0, secs, (double)seen / secs);
+        else
+            fprintf(stderr, "%s: epoch %d/%d: train loss %.6g, lr %.3g (%.1f s, %.0f samples/s)\n",
+                    prog, ep + 1, o->epochs, train_loss, lr0, secs, (double)seen / secs);
+        if (kill_after > 0 && ep + 1 == kill_after)
+            raise(SIGKILL);
+        if (stop) {
+            fprintf(stderr, "%s: early stopping: no lower validation loss for %d epochs (best %.6g "
+                            "after epoch %d)\n", prog, o->early_stopping, t.st.best_val,
+                    t.st.best_epoch);
+            break;
+        }
+    }
+    fprintf(stderr, "%s: model %s: done\n", prog, o->name);
+    rc = 0;
+done:
+    free(cfg);
+    trainer_free(&t);
+    return rc;
+}
+
+static int cmd_train(int argc, char **argv)
+{
+    train_opts o;
+    train_defaults(&o);
+    const char *store = NULL;
+    int prc = parse_train(argc, argv, &o, &store);
+    if (prc)
+        return prc < 0 ? 0 : prc;
+    if (!store || !o.name[0]) {
+        fprintf(stderr, "%s: train needs --store STORE and --name NAME (see --help)\n", prog);
+        return 2;
+    }
+    if (o.resume + o.update + o.replace > 1) {
+        fprintf(stderr, "%s: --resume, --update and --replace exclude each other\n", prog);
+        return 2;
+    }
+    if (o.resume && o.init_from[0]) {
+        fprintf(stderr, "%s: --init-from starts a new run; a resumed run keeps its own start\n", prog);
+        return 2;
+    }
+    if (o.init_from[0] && !strcmp(o.init_from, o.name)) {
+        fprintf(stderr, "%s: --init-from names the model being trained ('%s'); use another --name\n",
+                prog, o.name);
+        return 2;
+    }
+    if (o.early_stopping && !strcmp(o.val_split, "none")) {
+        fprintf(stderr, "%s: --early-stopping needs a validation split (--val-split)\n", prog);
+        return 2;
+    }
+    pg_err e = {{0}};
+    pg_store s;
+    if (pg_store_open(&s, store, 0, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        return 1;
+    }
+    int rc = 1, resume = o.resume;
+    pg_model_info info, parent;
+    memset(&info, 0, sizeof info);
+    memset(&parent, 0, sizeof parent);
+    split_data trn, val;
+    memset(&trn, 0, sizeof trn);
+    memset(&val, 0, sizeof val);
+    uint64_t parent_hash = 0;
+    int64_t parent_id = 0;
+    char keyhex[17];
+
+    int have = pg_model_find(&s, o.name, &info, &e) == 0;
+    if (!have && strstr(e.msg, "no model named") == NULL)
+        goto fail;
+    if (have && strcmp(info.kind, "pae") != 0) {
+        pg_fail(&e, "model '%s' is a %s model, not a pae", o.name, info.kind);
+        goto fail;
+    }
+    if (resume) {
+        if (!have) {
+            pg_fail(&e, "%s: no model named '%s' to resume (train it without --resume first)",
+                    store, o.name);
+            goto fail;
+        }
+        /* the stored configuration, with the command line applied over it:
+         * only options outside the key (epochs, threads, ...) may change */
+        train_opts stored;
+        train_defaults(&stored);
+        if (opts_from_json(&stored, info.config_json, &e) != 0) {
+            pg_err_prefix(&e, "model '%s'", o.name);
+            goto fail;
+        }
+        train_opts merged = stored;
+        const char *ignored = NULL;
+        parse_train(argc, argv, &merged, &ignored);
+        for (size_t k = 0; k < sizeof key_names / sizeof key_names[0]; k++) {
+            pg_json a, b;
+            pg_json_init(&a);
+            pg_json_init(&b);
+            pg_json_begin_object(&a);
+            key_json(&stored, &a);
+            pg_json_end_object(&a);
+            pg_json_begin_object(&b);
+            key_json(&merged, &b);
+            pg_json_end_object(&b);
+            char va[256] = "?", vb[256] = "?";
+            if (a.buf) pg_json_get(a.buf, key_names[k], va, sizeof va);
+            if (b.buf) pg_json_get(b.buf, key_names[k], vb, sizeof vb);
+            pg_json_free(&a);
+            pg_json_free(&b);
+            if (strcmp(va, vb)) {
+                fprintf(stderr, "%s: --resume keeps the run's configuration: its %s is '%s', the "
+                                "command line asks for '%s' (start a new run with --replace or "
+                                "another --name)\n", prog, key_names[k], va, vb);
+                rc = 2;
+                goto out;
+            }
+        }
+        /* threads: the run's own unless given again */
+        o = merged;
+        o.resume = 1;
+        char ph[32] = "";
+        pg_json_get(info.config_json, "parent_hash", ph, sizeof ph);
+        parent_hash = ph[0] ? strtoull(ph, NULL, 16) : 0;
+        parent_id = info.parent_id;
+    } else {
+        o.frames = (int)(o.fps * o.window) + 1;
+        if (o.frames % 2 == 0) {
+            fprintf(stderr, "%s: a window of %g s at %g fps is %d frames; a centred window needs "
+                            "an odd count (change --window or --fps)\n",
+                    prog, o.window, o.fps, o.frames);
+            rc = 2;
+            goto out;
+        }
+    }
+
+    /* the data */
+    int validate_on = strcmp(o.val_split, "none") != 0;
+    if (load_split(&s, &o, o.split, &trn, &e) != 0)
+        goto fail;
+    if (pg_pae_windows_count(&trn.w) == 0) {
+        pg_fail(&e, "%s: no clip of split %s%s%s has feature '%s' (run the motion stage first)",
+                store, o.split, o.role[0] ? " and role " : "", o.role, o.feature);
+        goto fail;
+    }
+    if (trn.skipped)
+        fprintf(stderr, "%s: %zu clip%s of split %s without '%s' left out\n", prog, trn.skipped,
+                trn.skipped > 1 ? "s" : "", o.split, o.feature);
+    if (validate_on) {
+        if (load_split(&s, &o, o.val_split, &val, &e) != 0)
+            goto fail;
+        if (pg_pae_windows_count(&val.w) == 0) {
+            pg_fail(&e, "%s: no clip of validation split %s has feature '%s' (run the motion "
+                        "stage first, or pass --val-split none)", store, o.val_split, o.feature);
+            goto fail;
+        }
+        if ((int)val.w.cols != (int)trn.w.cols) {
+            pg_fail(&e, "'%s' has %zu columns in split %s but %zu in %s", o.feature, val.w.cols,
+                    o.val_split, trn.w.cols, o.split);
+            goto fail;
+        }
+    }
+    if (!resume) {
+        o.in_channels = (int)trn.w.cols;
+        if (!o.hidden)
+            o.hidden = o.in_channels / 3 > 0 ? o.in_channels / 3 : 1;
+        if (!o.kernel)
+            o.kernel = o.frames;
+        if (o.kernel > 2 * o.frames - 1) {
+            fprintf(stderr, "%s: --kernel %d is longer than twice the window (%d frames)\n", prog,
+                    o.kernel, o.frames);
+            rc = 2;
+            goto out;
+        }
+    } else if ((int)trn.w.cols != o.in_channels) {
+        pg_fail(&e, "model '%s': '%s' now has %zu columns, the run started with %d", o.name,
+                o.feature, trn.w.cols, o.in_channels);
+        goto fail;
+    }
+
+    /* the parent of a new run (incremental retraining) */
+    if (!resume && o.init_from[0]) {
+        if (pg_model_find(&s, o.init_from, &parent, &e) != 0) {
+            pg_err_prefix(&e, "--init-from");
+            goto fail;
+        }
+        if (strcmp(parent.kind, "pae") != 0) {
+            pg_fail(&e, "--init-from: model '%s' is a %s model, not a pae", o.init_from, parent.kind);
+            goto fail;
+        }
+        if (parent.epoch == 0) {
+            pg_fail(&e, "--init-from: model '%s' has no checkpoint yet", o.init_from);
+            goto fail;
+        }
+        pg_pae_config pc = {o.in_channels, o.hidden, o.phases, o.frames, o.kernel, o.window,
+                            o.phase_mode};
+        pg_pae tmp;
+        if (pg_pae_init(&tmp, &pc, 1, &e) != 0)
+            goto fail;
+        if (load_params(&s, parent.id, &tmp, "param/", &e) != 0) {
+            pg_pae_free(&tmp);
+            pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.init_from);
+            goto fail;
+        }
+        parent_hash = pg_pae_params_hash(&tmp);
+        parent_id = parent.id;
+        pg_pae_free(&tmp);
+    }
+    if (compute_key(&o, trn.key, validate_on ? val.key : 0, parent_hash, keyhex, &e) != 0)
+        goto fail;
+    char stored_key[64] = "";
+    if (have)
+        pg_json_get(info.config_json, "train_key", stored_key, sizeof stored_key);
+
+    /* an existing model: resume, skip, replace or refuse */
+    if (resume) {
+        if (strcmp(stored_key, keyhex) != 0) {
+            pg_fail(&e, "model '%s': its training data changed since the run started (the clips "
+                        "of %s/%s or their '%s'); start again with --replace or --update",
+                    o.name, o.split, validate_on ? o.val_split : "-", o.feature);
+            goto fail;
+        }
+    } else if (have) {
+        int same = strcmp(stored_key, keyhex) == 0;
+        if (o.update && same) {
+            train_opts so;
+            train_defaults(&so);
+            if (opts_from_json(&so, info.config_json, &e) != 0)
+                goto fail;
+            /* done before its epochs: early stopping ended it */
+            int stopped = !strcmp(info.status, "done") && info.epoch < so.epochs;
+            if (info.epoch == o.epochs || (stopped && info.epoch < o.epochs)) {
+                fprintf(stderr, "%s: model %s: up to date (%d epochs), skipped\n", prog, o.name,
+                        info.epoch);
+                rc = 0;
+                goto out;
+            }
+            if (info.epoch < o.epochs)
+                resume = 1;
+        }
+        if (!resume) {
+            if (!o.update && !o.replace) {
+                pg_fail(&e, "%s: a model named '%s' exists already (use --resume, --update, "
+                            "--replace, or another --name)", store, o.name);
+                goto fail;
+            }
+            if (model_delete(&s, &info, &e) != 0)
+                goto fail;
+            fprintf(stderr, "%s: model %s: replaced (%s)\n", prog, o.name,
+                    o.replace ? "--replace" : "its options or data changed");
+        }
+    }
+    if (resume && info.epoch >= o.epochs) {
+        fprintf(stderr, "%s: model %s has completed %d epochs; nothing to do (pass --epochs N > %d "
+                        "to train further)\n", prog, o.name, info.epoch, info.epoch);
+        rc = 0;
+        goto out;
+    }
+    if (train_run(&s, &o, &info, resume, parent_id, parent_hash, keyhex, &trn,
+                  validate_on ? &val : NULL, &e) == 0) {
+        rc = 0;
+        goto out;
+    }
+fail:
+    fprintf(stderr, "%s: %s\n", prog, e.msg);
+    rc = 1;
+out:
+    split_free(&trn);
+    split_free(&val);
+    pg_model_info_free(&info);
+    pg_model_info_free(&parent);
+    pg_store_close(&s);
+    return rc;
+}
+
+/* ------------------------------------------------------------ the model */
+
+typedef struct loaded_model {
+    pg_pae m;
+    pg_model_info info;
+    char hash[17];       /* of the weights in use */
+    char feature[64];    /* its input feature */
+    double fps;
+} loaded_model;
+
+static void loaded_free(loaded_model *lm)
+{
+    pg_pae_free(&lm->m);
+    pg_model_info_free(&lm->info);
+}
+
+static int load_model(pg_store *s, const char *name, const char *weights, int batch,
+                      loaded_model *lm, pg_err *e)
+{
+    memset(lm, 0, sizeof *lm);
+    int r = pg_model_find(s, name, &lm->info, e);
+    if (r != 0) {
+        if (r == 1)
+            pg_err_prefix(e, "--model");
+        return -1;
+    }
+    if (strcmp(lm->info.kind, "pae") != 0)
+        return pg_fail(e, "model '%s' is a %s model, not a pae", name, lm->info.kind);
+    if (lm->info.epoch == 0)
+        return pg_fail(e, "model '%s' has no checkpoint yet (its training has not finished an "
+                          "epoch)", name);
+    pg_pae_config c;
+    if (pg_pae_config_parse(&c, lm->info.config_json, e) != 0)
+        return pg_err_prefix(e, "model '%s'", name);
+    char buf[64];
+    if (pg_json_get(lm->info.config_json, "feature", lm->feature, sizeof lm->feature) != 0)
+        snprintf(lm->feature, sizeof lm->feature, "velocities");
+    lm->fps = pg_json_get(lm->info.config_json, "fps", buf, sizeof buf) == 0 ? atof(buf) : 30.0;
+    if (pg_pae_init(&lm->m, &c, batch, e) != 0)
+        return -1;
+    const char *prefix = !strcmp(weights, "best") ? "best/" : "param/";
+    if (load_params(s, lm->info.id, &lm->m, prefix, e) != 0) {
+        if (!strcmp(weights, "best") && strstr(e->msg, "has no tensor"))
+            return pg_fail(e, "model '%s' has no best weights (it was trained without "
+                              "validation); use --weights final", name);
+        return -1;
+    }
+    if (strcmp(lm->info.status, "done") != 0)
+        pg_warn("%s: model %s is still training (epoch %d); its latest checkpoint is used", prog,
+                name, lm->info.epoch);
+    pg_hash_hex(pg_pae_params_hash(&lm->m), lm->hash);
+    return 0;
+}
+
+/* ------------------------------------------------------------- phases */
+
+typedef struct phase_opts {
+    const char *store, *model, *split, *role, *weights;
+    const char **clips;
+    size_t nclips;
+    int batch, threads, force, record_failure;
+    double cutoff;
+} phase_opts;
+
+static int feature_hash(pg_store *s, int64_t clip, const char *name, char out[17], pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "SELECT data_hash FROM feature WHERE clip_id = ? AND name = ?", e) != 0)
+        return -1;
+    sqlite3_bind_int64(st, 1, clip);
+    sqlite3_bind_text(st, 2, name, -1, SQLITE_TRANSIENT);
+    int r = sqlite3_step(st), rc = 1;
+    if (r == SQLITE_ROW) {
+        snprintf(out, 17, "%s", (const char *)sqlite3_column_text(st, 0));
+        rc = 0;
+    } else if (r != SQLITE_DONE) {
+        rc = pg_store_fail(s, e, "cannot read feature");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+static int phase_params_json(const phase_opts *o, const char *weights, double cutoff,
+                             const char *feature, char **out, pg_err *e)
+{
+    pg_json j;
+    pg_json_init(&j);
+    pg_json_begin_object(&j);
+    pg_json_kv_str(&j, "model", o->model);
+    pg_json_kv_str(&j, "weights", weights);
+    pg_json_kv_str(&j, "feature", feature);
+    pg_json_kv_num(&j, "smooth_cutoff_hz", cutoff);
+    pg_json_end_object(&j);
+    if (pg_json_finish(&j, e) != 0) {
+        pg_json_free(&j);
+        return -1;
+    }
+    *out = j.buf;
+    return 0;
+}
+
+/* Smoothing filter for a clip's rate (the motion stage's snapping: whole
+ * frames per second). */
+static int clip_filter(const pg_clip_info *ci, double cutoff, pg_butter *bw, pg_err *e)
+{
+    double fps = ci->fps > 0 ? floor(ci->fps + 0.5) : 30.0;
+    if (pg_butter_design(bw, cutoff, 1.0 / fps, e) != 0)
+        return pg_err_prefix(e, "clip %s at %g fps", ci->name, fps);
+    return 0;
+}
+
+/* 0 done, 1 up to date, -1 failed. */
+static int phases_clip(pg_store *s, const phase_opts *o, loaded_model *lm, const char *params,
+                       const char *defaults, int64_t clip, pg_err *e)
+{
+    pg_clip_info ci;
+    if (pg_store_clip_get(s, clip, &ci, e) != 0)
+        return -1;
+    char vh[17];
+    int r = feature_hash(s, clip, lm->feature, vh, e);
+    if (r != 0) {
+        if (r == 1)
+            pg_fail(e, "clip %s has no feature '%s' (run the motion stage first)", ci.name,
+                    lm->feature);
+        return -1;
+    }
+    const char *inputs[2] = {lm->hash, vh};
+    pg_stage st;
+    if (pg_stage_init(&st, s, clip, "phases", PHASES_CODE_VERSION, params, inputs, 2, o->force, e) != 0)
+        return -1;
+    if (pg_stage_set_defaults(&st, defaults, e) != 0) {
+        pg_stage_free(&st);
+        return -1;
+    }
+    if (st.up_to_date) {
+        fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, ci.name);
+        pg_stage_free(&st);
+        return 1;
+    }
+    pg_mat vel;
+    pg_pae_phases ph;
+    pg_butter bw;
+    memset(&ph, 0, sizeof ph);
+    if (ci.fps > 0 && fabs(ci.fps - lm->fps) > 1e-3) {
+        pg_fail(e, "clip %s is at %g fps, model %s was trained at %g fps", ci.name, ci.fps,
+                lm->info.name, lm->fps);
+        goto fail;
+    }
+    if (clip_filter(&ci, o->cutoff, &bw, e) != 0)
+        goto fail;
+    if (pg_store_get_matrix(s, clip, lm->feature, &vel, NULL, e) != 0)
+        goto fail;
+    r = pg_pae_clip_phases(&lm->m, &vel, &bw, &ph, e);
+    pg_mat_free(&vel);
+    if (r != 0) {
+        pg_err_prefix(e, "clip %s", ci.name);
+        goto fail;
+    }
+    if (pg_stage_write_begin(&st, e) != 0)
+        goto fail;
+    pg_feature_meta meta = pg_stage_meta(&st);
+    if (pg_store_put_matrix(s, clip, "phase", &ph.phase, &ph.phase_labels, &meta, e) != 0 ||
+        pg_store_put_matrix(s, clip, "phase_vel", &ph.phase_vel, &ph.vel_labels, &meta, e) != 0 ||
+        pg_store_put_matrix(s, clip, "phase_params", &ph.params, &ph.params_labels, &meta, e) != 0) {
+        pg_store_rollback(s);
+        goto fail;
+    }
+    if (pg_stage_write_commit(&st, e) != 0)
+        goto fail;
+    fprintf(stderr, "%s: clip %s: %zu frames of phases\n", prog, ci.name, ph.phase.rows);
+    pg_pae_phases_free(&ph);
+    pg_stage_free(&st);
+    return 0;
+fail:
+    pg_pae_phases_free(&ph);
+    pg_stage_abort(&st, o->record_failure, e->msg);
+    pg_stage_free(&st);
+    return -1;
+}
+
+static int list_clips(pg_store *s, const char *split, const char *role, const char *feature,
+                      int64_t **ids, size_t *n, pg_err *e)
+{
+    *ids = NULL;
+    *n = 0;
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st,
+                         "SELECT c.id FROM clip c WHERE (?1 IS NULL OR c.split = ?1) AND "
+                         "(?2 IS NULL OR c.role = ?2) AND EXISTS (SELECT 1 FROM feature f WHERE "
+                         "f.clip_id = c.id AND f.name = ?3) ORDER BY c.name", e) != 0)
+        return -1;
+    if (split) sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
+    if (role) sqlite3_bind_text(st, 2, role, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 3, feature, -1, SQLITE_TRANSIENT);
+    size_t cap = 0;
+    int r;
+    while ((r = sqlite3_step(st)) == SQLITE_ROW) {
+        if (*n == cap) {
+            cap = cap ? 2 * cap : 64;
+            int64_t *ni = realloc(*ids, cap * sizeof *ni);
+            if (!ni) {
+                sqlite3_finalize(st);
+                return pg_fail(e, "out of memory");
+            }
+            *ids = ni;
+        }
+        (*ids)[(*n)++] = sqlite3_column_int64(st, 0);
+    }
+    sqlite3_finalize(st);
+    return r == SQLITE_DONE ? 0 : pg_store_fail(s, e, "cannot list clips");
+}
+
+static const struct option phase_lopts[] = {
+    {"store", required_argument, NULL, 's'},     {"model", required_argument, NULL, 'm'},
+    {"clip", required_argument, NULL, 'c'},      {"split", required_argument, NULL, O_SPLIT},
+    {"role", required_argument, NULL, O_ROLE},   {"weights", required_argument, NULL, O_WEIGHTS},
+    {"batch", required_argument, NULL, O_BATCH}, {"threads", required_argument, NULL, O_THREADS},
+    {"smooth-cutoff", required_argument, NULL, O_CUTOFF}, {"force", no_argument, NULL, O_FORCE},
+    {"record-failure", no_argument, NULL, O_RECORD}, {"help", no_argument, NULL, 'h'},
+    {NULL, 0, NULL, 0}};
+
+static int cmd_phases(int argc, char **argv)
+{
+    phase_opts o;
+    memset(&o, 0, sizeof o);
+    o.weights = "final";
+    o.batch = 512;
+    o.threads = 1;
+    o.cutoff = PG_BUTTER_FC;
+    o.clips = calloc((size_t)argc, sizeof *o.clips);
+    if (!o.clips) {
+        fprintf(stderr, "%s: out of memory\n", prog);
+        return 1;
+    }
+    int c, rc = 2;
+    optind = 0;
+    while ((c = getopt_long(argc, argv, "s:m:c:h", phase_lopts, NULL)) != -1) {
+        const char *bad = NULL;
+        switch (c) {
+        case 's': o.store = optarg; break;
+        case 'm': o.model = optarg; break;
+        case 'c': o.clips[o.nclips++] = optarg; break;
+        case O_SPLIT: if (!valid_split(optarg)) bad = "split: expected trn, val or tst"; else o.split = optarg; break;
+        case O_ROLE: if (!valid_role(optarg)) bad = "role: expected main-agent or interloctr"; else o.role = optarg; break;
+        case O_WEIGHTS:
+            if (strcmp(optarg, "final") && strcmp(optarg, "best")) bad = "weights: expected final or best";
+            else o.weights = optarg;
+            break;
+        case O_BATCH: if (parse_int(optarg, 1, 65536, &o.batch)) bad = "batch: expected 1..65536"; break;
+        case O_THREADS: if (parse_int(optarg, 1, 256, &o.threads)) bad = "threads: expected 1..256"; break;
+        case O_CUTOFF: if (parse_num(optarg, 1e-6, 1e6, &o.cutoff)) bad = "smooth-cutoff: expected a positive number of Hz"; break;
+        case O_FORCE: o.force = 1; break;
+        case O_RECORD: o.record_failure = 1; break;
+        case 'h': usage(stdout); rc = 0; goto out_opts;
+        default: usage(stderr); goto out_opts;
+        }
+        if (bad) {
+            fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
+            goto out_opts;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
+        goto out_opts;
+    }
+    if (!o.store || !o.model) {
+        fprintf(stderr, "%s: phases needs --store STORE and --model NAME (see --help)\n", prog);
+        goto out_opts;
+    }
+    if (o.nclips && (o.split || o.role)) {
+        fprintf(stderr, "%s: --clip names clips; --split/--role select them (use one or the other)\n",
+                prog);
+        goto out_opts;
+    }
+    openblas_set_num_threads(o.threads);
+    pg_err e = {{0}};
+    pg_store s;
+    if (pg_store_open(&s, o.store, 0, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        rc = 1;
+        goto out_opts;
+    }
+    rc = 1;
+    loaded_model lm;
+    int64_t *ids = NULL;
+    size_t n = 0, failed = 0, done = 0, skipped = 0;
+    char *params = NULL, *defaults = NULL;
+    if (load_model(&s, o.model, o.weights, o.batch, &lm, &e) != 0)
+        goto fail;
+    if (phase_params_json(&o, o.weights, o.cutoff, lm.feature, &params, &e) != 0 ||
+        phase_params_json(&o, "final", PG_BUTTER_FC, lm.feature, &defaults, &e) != 0)
+        goto fail;
+    if (o.nclips) {
+        ids = calloc(o.nclips, sizeof *ids);
+        if (!ids) {
+            pg_fail(&e, "out of memory");
+            goto fail;
+        }
+        for (size_t i = 0; i < o.nclips; i++) {
+            int r = pg_store_clip_find(&s, o.clips[i], &ids[i], &e);
+            if (r < 0)
+                goto fail;
+            if (r == 1) {
+                pg_fail(&e, "%s: no clip named '%s'", o.store, o.clips[i]);
+                goto fail;
+            }
+        }
+        n = o.nclips;
+    } else {
+        if (list_clips(&s, o.split, o.role, lm.feature, &ids, &n, &e) != 0)
+            goto fail;
+        if (n == 0) {
+            pg_fail(&e, "%s: no clip%s%s%s%s has feature '%s' (run the motion stage first)", o.store,
+                    o.split ? " of split " : "", o.split ? o.split : "",
+                    o.role ? " and role " : "", o.role ? o.role : "", lm.feature);
+            goto fail;
+        }
+    }
+    for (size_t i = 0; i < n; i++) {
+        memset(&e, 0, sizeof e);
+        int r = phases_clip(&s, &o, &lm, params, defaults, ids[i], &e);
+        if (r < 0) {
+            fprintf(stderr, "%s: %s\n", prog, e.msg);
+            failed++;
+        } else if (r == 1) {
+            skipped++;
+        } else {
+            done++;
+        }
+    }
+    if (n > 1)
+        fprintf(stderr, "%s: phases of model %s: %zu clips done, %zu up to date, %zu failed\n", prog,
+                o.model, done, skipped, failed);
+    rc = failed ? 1 : 0;
+    goto out;
+fail:
+    fprintf(stderr, "%s: %s\n", prog, e.msg);
+    rc = 1;
+out:
+    free(params);
+    free(defaults);
+    free(ids);
+    loaded_free(&lm);
+    pg_store_close(&s);
+out_opts:
+    free(o.clips);
+    return rc;
+}
+
+/* --------------------------------------------------------------- plots */
+
+static const char *const palette[8] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728",
+                                       "#9467bd", "#8c564b", "#e377c2", "#17becf"};
+
+/* The training (and validation) loss per epoch, log scale. */
+static int plot_loss(pg_store *s, const pg_model_info *info, const char *out, pg_err *e)
+{
+    pg_train_log *rows;
+    size_t n;
+    if (pg_ckpt_log(s, info->id, &rows, &n, e) != 0)
+        return -1;
+    if (n == 0) {
+        free(rows);
+        return pg_fail(e, "model '%s' has no training log yet", info->name);
+    }
+    double *x = malloc(n * sizeof *x), *yt = malloc(n * sizeof *yt), *yv = malloc(n * sizeof *yv);
+    if (!x || !yt || !yv) {
+        free(x), free(yt), free(yv), free(rows);
+        return pg_fail(e, "out of memory");
+    }
+    double lo = INFINITY, hi = -INFINITY;
+    int has_val = 0;
+    for (size_t i = 0; i < n; i++) {
+        x[i] = rows[i].epoch;
+        yt[i] = rows[i].train_loss;
+        yv[i] = rows[i].val_loss;
+        for (int k = 0; k < 2; k++) {
+            double v = k ? yv[i] : yt[i];
+            if (isfinite(v) && v > 0) {
+                lo = v < lo ? v : lo;
+                hi = v > hi ? v : hi;
+                has_val |= k;
+            }
+        }
+    }
+    if (!(lo <= hi)) {
+        lo = 1e-3;
+        hi = 1;
+    }
+    pg_svg g;
+    pg_svg_init(&g, 720, 440);
+    char title[400];
+    snprintf(title, sizeof title, "PAE %s: loss per epoch (MSE, log scale)", info->name);
+    pg_svg_text(&g, 360, 22, title, 14, "middle", "#000000", 0);
+    pg_svg_panel p = {80, 40, 600, 340, x[0] - 0.5, x[n - 1] + 0.5, lo / 1.15, hi * 1.15, 1};
+    if (n == 1)
+        p.x0 = x[0] - 1, p.x1 = x[0] + 1;
+    pg_svg_axes(&g, &p, 10, 6, "epoch", "loss");
+    pg_svg_plot(&g, &p, x, yt, n, palette[0], 1.8);
+    if (has_val)
+        pg_svg_plot(&g, &p, x, yv, n, palette[1], 1.8);
+    pg_svg_line(&g, 560, 56, 584, 56, palette[0], 2, NULL);
+    pg_svg_text(&g, 590, 60, "training", 11, "start", "#000000", 0);
+    if (has_val) {
+        pg_svg_line(&g, 560, 74, 584, 74, palette[1], 2, NULL);
+        pg_svg_text(&g, 590, 78, "validation", 11, "start", "#000000", 0);
+    }
+    int rc = pg_svg_write(&g, out, e);
+    pg_svg_free(&g);
+    free(x), free(yt), free(yv), free(rows);
+    return rc;
+}
+
+/* The phase channels of a clip over [start, start + seconds): per channel
+ * the phase S as a sawtooth in [0, 1) (wrapping where it completes a
+ * period) over the amplitude A (grey, scaled by the largest amplitude
+ * shown), as in DeepPhase's phase-channel pictures. */
+static int plot_phases(pg_store *s, loaded_model *lm, const char *clip, double start,
+                       double seconds, const char *out, pg_err *e)
+{
+    int64_t id;
+    int r = pg_store_clip_find(s, clip, &id, e);
+    if (r != 0)
+        return r < 0 ? -1 : pg_fail(e, "%s: no clip named '%s'", s->path, clip);
+    pg_clip_info ci;
+    if (pg_store_clip_get(s, id, &ci, e) != 0)
+        return -1;
+    pg_mat vel;
+    r = pg_store_get_matrix(s, id, lm->feature, &vel, NULL, e);
+    if (r != 0)
+        return r < 0 ? -1 : pg_fail(e, "clip %s has no feature '%s' (run the motion stage first)",
+                                    clip, lm->feature);
+    pg_butter bw;
+    pg_pae_phases ph;
+    memset(&ph, 0, sizeof ph);
+    if (clip_filter(&ci, PG_BUTTER_FC, &bw, e) != 0 ||
+        pg_pae_clip_phases(&lm->m, &vel, &bw, &ph, e) != 0) {
+        pg_mat_free(&vel);
+        return -1;
+    }
+    pg_mat_free(&vel);
+    double fps = ci.fps > 0 ? ci.fps : lm->fps;
+    size_t T = ph.params.rows, f0 = (size_t)floor(start * fps), f1 = f0 + (size_t)ceil(seconds * fps);
+    if (f0 >= T) {
+        pg_pae_phases_free(&ph);
+        return pg_fail(e, "--start %g s is past the end of clip %s (%.2f s)", start, clip,
+                       (double)T / fps);
+    }
+    if (f1 > T)
+        f1 = T;
+    size_t n = f1 - f0;
+    int P = lm->m.cfg.phase_channels;
+    double *tx = malloc(n * sizeof *tx), *ys = malloc(n * sizeof *ys), *ya = malloc(n * sizeof *ya);
+    if (!tx || !ys || !ya) {
+        free(tx), free(ys), free(ya);
+        pg_pae_phases_free(&ph);
+        return pg_fail(e, "out of memory");
+    }
+    double amax = 0;
+    for (size_t f = f0; f < f1; f++)
+        for (int i = 0; i < P; i++) {
+            double a = pg_mat_row(&ph.params, f)[4 * i];
+            amax = a > amax ? a : amax;
+        }
+    double top = 46, ph_h = 56, gap = 22, left = 70, width = 820;
+    pg_svg g;
+    pg_svg_init(&g, left + width + 150, top + P * (ph_h + gap) + 30);
+    char title[600];
+    snprintf(title, sizeof title, "%s: phase channels of PAE %s, %.1f-%.1f s (phase S in periods, "
+             "grey: amplitude A / %.3g)", clip, lm->info.name, (double)f0 / fps, (double)f1 / fps,
+             amax > 0 ? amax : 1.0);
+    pg_svg_text(&g, left, 24, title, 13, "start", "#000000", 0);
+    for (int i = 0; i < P; i++) {
+        double fsum = 0, asum = 0;
+        for (size_t k = 0; k < n; k++) {
+            const float *q = pg_mat_row(&ph.params, f0 + k) + 4 * i;
+            tx[k] = (double)(f0 + k) / fps;
+            double sv = q[3] - floor(q[3]);
+            ys[k] = sv;
+            ya[k] = amax > 0 ? q[0] / amax : 0;
+            fsum += q[1];
+            asum += q[0];
+        }
+        pg_svg_panel p = {left, top + i * (ph_h + gap), width, ph_h, tx[0],
+                          n > 1 ? tx[n - 1] : tx[0] + 1.0 / fps, 0, 1, 0};
+        pg_svg_axes(&g, &p, 10, 2, i == P - 1 ? "time (s)" : NULL, NULL);
+        pg_svg_plot(&g, &p, tx, ya, n, "#aaaaaa", 1.2);
+        /* the sawtooth, split at wraps so no vertical strokes are drawn */
+        size_t k0 = 0;
+        for (size_t k = 1; k <= n; k++)
+            if (k == n || fabs(ys[k] - ys[k - 1]) > 0.5) {
+                pg_svg_plot(&g, &p, tx + k0, ys + k0, k - k0, palette[i % 8], 1.4);
+                k0 = k;
+            }
+        char lab[128];
+        snprintf(lab, sizeof lab, "p%d", i);
+        pg_svg_text(&g, left - 40, p.py + ph_h / 2 + 4, lab, 12, "middle", palette[i % 8], 0);
+        snprintf(lab, sizeof lab, "F %.2f Hz", n ? fsum / (double)n : 0.0);
+        pg_svg_text(&g, left + width + 8, p.py + ph_h / 2 - 4, lab, 10, "start", "#000000", 0);
+        snprintf(lab, sizeof lab, "A %.3g", n ? asum / (double)n : 0.0);
+        pg_svg_text(&g, left + width + 8, p.py + ph_h / 2 + 10, lab, 10, "start", "#000000", 0);
+    }
+    int rc = pg_svg_write(&g, out, e);
+    pg_svg_free(&g);
+    free(tx), free(ys), free(ya);
+    pg_pae_phases_free(&ph);
+    return rc;
+}
+
+static const struct option plot_lopts[] = {
+    {"store", required_argument, NULL, 's'},      {"model", required_argument, NULL, 'm'},
+    {"clip", required_argument, NULL, 'c'},       {"out", required_argument, NULL, 'o'},
+    {"loss", no_argument, NULL, O_LOSS},          {"start", required_argument, NULL, O_START},
+    {"seconds", required_argument, NULL, O_SECONDS}, {"weights", required_argument, NULL, O_WEIGHTS},
+    {"threads", required_argument, NULL, O_THREADS}, {"help", no_argument, NULL, 'h'},
+    {NULL, 0, NULL, 0}};
+
+static int cmd_plot(int argc, char **argv)
+{
+    const char *store = NULL, *model = NULL, *clip = NULL, *out = NULL, *weights = "final";
+    int loss = 0, threads = 1, c;
+    double start = 0, seconds = 10;
+    optind = 0;
+    while ((c = getopt_long(argc, argv, "s:m:c:o:h", plot_lopts, NULL)) != -1) {
+        const char *bad = NULL;
+        switch (c) {
+        case 's': store = optarg; break;
+        case 'm': model = optarg; break;
+        case 'c': clip = optarg; break;
+        case 'o': out = optarg; break;
+        case O_LOSS: loss = 1; break;
+        case O_START: if (parse_num(optarg, 0, 1e7, &start)) bad = "start: expected seconds >= 0"; break;
+        case O_SECONDS: if (parse_num(optarg, 1e-3, 1e6, &seconds)) bad = "seconds: expected a positive number"; break;
+        case O_WEIGHTS:
+            if (strcmp(optarg, "final") && strcmp(optarg, "best")) bad = "weights: expected final or best";
+            else weights = optarg;
+            break;
+        case O_THREADS: if (parse_int(optarg, 1, 256, &threads)) bad = "threads: expected 1..256"; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 2;
+        }
+        if (bad) {
+            fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
+            return 2;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
+        return 2;
+    }
+    if (!store || !model || !out) {
+        fprintf(stderr, "%s: plot needs --store STORE, --model NAME and -o FILE.svg (see --help)\n", prog);
+        return 2;
+    }
+    if (loss == !!clip) {
+        fprintf(stderr, "%s: plot needs one of --loss or --clip NAME\n", prog);
+        return 2;
+    }
+    openblas_set_num_threads(threads);
+    pg_err e = {{0}};
+    pg_store s;
+    if (pg_store_open(&s, store, PG_STORE_READONLY, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        return 1;
+    }
+    int rc;
+    if (loss) {
+        pg_model_info info;
+        int r = pg_model_find(&s, model, &info, &e);
+        if (r == 0 && strcmp(info.kind, "pae") != 0)
+            r = pg_fail(&e, "model '%s' is a %s model, not a pae", model, info.kind);
+        rc = r == 0 ? plot_loss(&s, &info, out, &e) : -1;
+        if (r >= 0)
+            pg_model_info_free(&info);
+    } else {
+        loaded_model lm;
+        rc = load_model(&s, model, weights, 512, &lm, &e);
+        if (rc == 0)
+            rc = plot_phases(&s, &lm, clip, start, seconds, out, &e);
+        loaded_free(&lm);
+    }
+    if (rc != 0)
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+    else
+        fprintf(stderr, "%s: wrote %s\n", prog, out);
+    pg_store_close(&s);
+    return rc != 0 ? 1 : 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "%s: expected a command: train, phases or plot (see --help)\n", prog);
+        return 2;
+    }
+    const char *cmd = argv[1];
+    if (!strcmp(cmd, "-h") || !strcmp(cmd, "--help")) {
+        usage(stdout);
+        return 0;
+    }
+    if (!strcmp(cmd, "train"))
+        return cmd_train(argc - 1, argv + 1);
+    if (!strcmp(cmd, "phases"))
+        return cmd_phases(argc - 1, argv + 1);
+    if (!strcmp(cmd, "plot"))
+        return cmd_plot(argc - 1, argv + 1);
+    fprintf(stderr, "%s: unknown command '%s' (expected train, phases or plot)\n", prog, cmd);
+    return 2;
+}
