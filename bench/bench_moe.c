@@ -220,6 +220,7 @@ static void bench_generate(const pg_moe_config *cfg, int threads, int chunk)
 
 int main(void)
 {
+    setvbuf(stdout, NULL, _IOLBF, 0); /* figures as they come: the whole run takes minutes */
     const char *eb = getenv("BENCH_MOE_BATCH");
     int B = eb ? atoi(eb) : 2048;
     if (B < 1) B = 2048;
