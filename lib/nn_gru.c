@@ -10,6 +10,7 @@
  * gradients, swapped going down), dgi [T][B][3H], dh [B][H], dgh [B][3H]. */
 #include "nn_gru.h"
 
+#include <assert.h>
 #include <cblas.h>
 #include <math.h>
 #include <stdio.h>
@@ -64,6 +65,8 @@ typedef struct gru_cache {
 
 static size_t cache_layout(const pg_gru_shape *s, int B, float *mem, gru_cache *c)
 {
+    assert(s->layers >= 1 && s->layers <= PG_GRU_MAX_LAYERS && (s->dirs == 1 || s->dirs == 2));
+    assert(s->t_out < s->steps);
     size_t TB = (size_t)s->steps * B, H = (size_t)s->hid, off = 0;
     if (c) c->x0 = mem;
     off += TB * s->in;
