@@ -1,0 +1,206 @@
+/* pg_vqvae_ckpt: see pg_vqvae_ckpt.h. */
+#include "pg_vqvae_ckpt.h"
+#include "pg_hash.h"
+
+#include <assert.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The reference's shapes, parameter i in slab order. */
+static int param_shape(const pg_vqvae_config *c, int i, size_t sh[PG_CKPT_MAX_DIMS])
+{
+    size_t C = (size_t)c->in_channels, H = (size_t)c->hidden, K = (size_t)c->kernel,
+           HT = H * (size_t)c->frames, D = (size_t)c->dim;
+    if (i < 8) { /* encoder convs: [H][IC][K], [H] */
+        if (i % 2) return sh[0] = H, 1;
+        return sh[0] = H, sh[1] = i == 0 ? C : H, sh[2] = K, 3;
+    }
+    switch (i) {
+    case 8: return sh[0] = D, sh[1] = HT, 2;
+    case 9: return sh[0] = D, 1;
+    case 10: return sh[0] = HT, sh[1] = D, 2;
+    case 11: return sh[0] = HT, 1;
+    case 18: return sh[0] = H, sh[1] = C, sh[2] = K, 3; /* decoder.conv1: H → C */
+    case 19: return sh[0] = C, 1;
+    case 20: return sh[0] = (size_t)c->codes, sh[1] = D, 2;
+    default: /* decoder conv4..conv2: [H][H][K], [H] */
+        if (i % 2) return sh[0] = H, 1;
+        return sh[0] = H, sh[1] = H, sh[2] = K, 3;
+    }
+}
+
+static pg_tensor *next_tensor(pg_vqvae_tensors *tt, const char *name)
+{
+    assert(tt->n < PG_VQVAE_MAX_TENSORS);
+    pg_tensor *t = &tt->t[tt->n];
+    snprintf(tt->names[tt->n], sizeof tt->names[tt->n], "%s", name);
+    t->name = tt->names[tt->n++];
+    return t;
+}
+
+void pg_vqvae_tensors_add(pg_vqvae_tensors *tt, const pg_vqvae *m, const char *prefix,
+                          float *base)
+{
+    size_t off = 0;
+    for (int i = 0; i < PG_VQVAE_NPARAMS; i++) {
+        char name[64];
+        snprintf(name, sizeof name, "%s%s", prefix, pg_vqvae_param_names[i]);
+        pg_tensor *t = next_tensor(tt, name);
+        t->data = base + off;
+        t->ndim = param_shape(&m->cfg, i, t->shape);
+        assert(pg_tensor_numel(t) == pg_vqvae_param_size(m, i));
+        off += pg_vqvae_param_size(m, i);
+    }
+}
+
+void pg_vqvae_tensors_add_state(pg_vqvae_tensors *tt, pg_vqvae *m, float *usage)
+{
+    size_t N = (size_t)m->cfg.codes, D = (size_t)m->cfg.dim;
+    pg_tensor *t = next_tensor(tt, "ema/cluster_size");
+    t->data = m->ema_size, t->ndim = 1, t->shape[0] = N;
+    t = next_tensor(tt, "ema/w");
+    t->data = m->ema_w, t->ndim = 2, t->shape[0] = N, t->shape[1] = D;
+    t = next_tensor(tt, "usage/train");
+    t->data = usage, t->ndim = 1, t->shape[0] = N;
+}
+
+/* ---- the state blob: magic, version, then fixed little-endian fields ---- */
+
+#define STATE_MAGIC "PGVQVST"
+#define STATE_VERSION 1
+
+static void put_u64(unsigned char *p, uint64_t v)
+{
+    for (int i = 0; i < 8; i++) p[i] = (unsigned char)(v >> (8 * i));
+}
+
+static uint64_t get_u64(const unsigned char *p)
+{
+    uint64_t v = 0;
+    for (int i = 0; i < 8; i++) v |= (uint64_t)p[i] << (8 * i);
+    return v;
+}
+
+void pg_vqvae_state_encode(const pg_vqvae_train_state *s, unsigned char out[PG_VQVAE_STATE_BYTES])
+{
+    memset(out, 0, PG_VQVAE_STATE_BYTES);
+    memcpy(out, STATE_MAGIC, 7);
+    out[7] = STATE_VERSION;
+    for (int i = 0; i < 4; i++) put_u64(out + 8 + 8 * i, s->rng.s[i]);
+    put_u64(out + 40, (uint64_t)s->adam_t);
+    uint64_t bits;
+    memcpy(&bits, &s->best_val, sizeof bits);
+    put_u64(out + 48, bits);
+    put_u64(out + 56, (uint64_t)(uint32_t)s->best_epoch | (uint64_t)(uint32_t)s->bad_epochs << 32);
+    put_u64(out + 64, (uint64_t)(uint32_t)s->stopped);
+}
+
+int pg_vqvae_state_decode(pg_vqvae_train_state *s, const unsigned char in[PG_VQVAE_STATE_BYTES],
+                          pg_err *err)
+{
+    if (memcmp(in, STATE_MAGIC, 7) != 0)
+        return pg_fail(err, "checkpoint: the trainer state is not a VQ-VAE trainer's");
+    if (in[7] != STATE_VERSION)
+        return pg_fail(err, "checkpoint: trainer state version %d (this build reads %d)", in[7],
+                       STATE_VERSION);
+    memset(s, 0, sizeof *s);
+    for (int i = 0; i < 4; i++) s->rng.s[i] = get_u64(in + 8 + 8 * i);
+    s->adam_t = (int64_t)get_u64(in + 40);
+    uint64_t bits = get_u64(in + 48), eb = get_u64(in + 56);
+    memcpy(&s->best_val, &bits, sizeof bits);
+    s->best_epoch = (int32_t)(uint32_t)eb;
+    s->bad_epochs = (int32_t)(uint32_t)(eb >> 32);
+    s->stopped = (int32_t)(uint32_t)get_u64(in + 64);
+    if ((s->rng.s[0] | s->rng.s[1] | s->rng.s[2] | s->rng.s[3]) == 0 || s->adam_t < 0 ||
+        s->best_epoch < 0 || s->bad_epochs < 0 || (s->stopped != 0 && s->stopped != 1))
+        return pg_fail(err, "checkpoint: the trainer state is damaged");
+    return 0;
+}
+
+/* ---- configuration ---- */
+
+void pg_vqvae_config_json(const pg_vqvae_config *c, pg_json *j)
+{
+    pg_json_kv_int(j, "in_channels", c->in_channels);
+    pg_json_kv_int(j, "frames", c->frames);
+    pg_json_kv_int(j, "hidden", c->hidden);
+    pg_json_kv_int(j, "kernel", c->kernel);
+    pg_json_kv_int(j, "codes", c->codes);
+    pg_json_kv_int(j, "dim", c->dim);
+    pg_json_kv_num(j, "beta", c->beta);
+    pg_json_kv_num(j, "decay", c->decay);
+    pg_json_kv_num(j, "epsilon", c->epsilon);
+    pg_json_kv_str(j, "reset", c->reset_stats ? "stats" : "reference");
+    pg_json_kv_num(j, "reset_count", c->reset_count);
+    pg_json_key(j, "codebook_adam");
+    pg_json_bool(j, c->codebook_adam);
+}
+
+static int get_int(const char *json, const char *key, int *v, pg_err *err)
+{
+    char buf[64], *end;
+    if (pg_json_get(json, key, buf, sizeof buf) != 0)
+        return pg_fail(err, "model configuration: no '%s'", key);
+    errno = 0;
+    long x = strtol(buf, &end, 10);
+    if (*end || end == buf || errno || x < 1 || x > 1000000)
+        return pg_fail(err, "model configuration: '%s' is '%s' (expected a positive integer)", key,
+                       buf);
+    *v = (int)x;
+    return 0;
+}
+
+static int get_num(const char *json, const char *key, double *v, pg_err *err)
+{
+    char buf[64], *end;
+    if (pg_json_get(json, key, buf, sizeof buf) != 0)
+        return pg_fail(err, "model configuration: no '%s'", key);
+    errno = 0;
+    *v = strtod(buf, &end);
+    if (*end || end == buf || errno || !isfinite(*v))
+        return pg_fail(err, "model configuration: '%s' is '%s' (expected a number)", key, buf);
+    return 0;
+}
+
+int pg_vqvae_config_parse(pg_vqvae_config *c, const char *json, pg_err *err)
+{
+    pg_vqvae_config_default(c);
+    char buf[64];
+    if (get_int(json, "in_channels", &c->in_channels, err) != 0 ||
+        get_int(json, "frames", &c->frames, err) != 0 ||
+        get_int(json, "hidden", &c->hidden, err) != 0 ||
+        get_int(json, "kernel", &c->kernel, err) != 0 ||
+        get_int(json, "codes", &c->codes, err) != 0 || get_int(json, "dim", &c->dim, err) != 0 ||
+        get_num(json, "beta", &c->beta, err) != 0 || get_num(json, "decay", &c->decay, err) != 0 ||
+        get_num(json, "epsilon", &c->epsilon, err) != 0 ||
+        get_num(json, "reset_count", &c->reset_count, err) != 0)
+        return -1;
+    if (pg_json_get(json, "reset", buf, sizeof buf) != 0)
+        return pg_fail(err, "model configuration: no 'reset'");
+    if (strcmp(buf, "stats") == 0)
+        c->reset_stats = 1;
+    else if (strcmp(buf, "reference") == 0)
+        c->reset_stats = 0;
+    else
+        return pg_fail(err, "model configuration: 'reset' is '%s' (expected stats or reference)",
+                       buf);
+    if (pg_json_get(json, "codebook_adam", buf, sizeof buf) != 0)
+        return pg_fail(err, "model configuration: no 'codebook_adam'");
+    if (strcmp(buf, "true") == 0)
+        c->codebook_adam = 1;
+    else if (strcmp(buf, "false") == 0)
+        c->codebook_adam = 0;
+    else
+        return pg_fail(err, "model configuration: 'codebook_adam' is '%s' (expected true or "
+                            "false)", buf);
+    return 0;
+}
+
+uint64_t pg_vqvae_extract_hash(const pg_vqvae *m)
+{
+    uint64_t h = pg_hash64(m->params_mem, m->n_params * sizeof(float), 0x5651564145ull);
+    return pg_hash64(m->disabled, (size_t)m->cfg.codes, h);
+}
