@@ -34,11 +34,22 @@ MOTION_OPTS ?=
 AUDIO_OPTS  ?=
 TEXT_OPTS   ?=
 BLOCKS_OPTS ?=
+# The periodic autoencoder: trained once on trn (validated on val), then the
+# phases of every clip with motion. The paper's settings are pg-pae's defaults
+# (150 epochs, batch 512, lr 1e-4); the built-in dataset gets a short run so
+# that `make demo` finishes in minutes (docs/pg-pae.md).
+PAE_MODEL ?= pae
+ifdef BUILTIN
+PAE_OPTS ?= --epochs 10 --lr 3e-3 --log-every 0
+else
+PAE_OPTS ?=
+endif
+PHASES_OPTS ?=
 ifneq ($(KEEP_GOING),)
 FAIL_OPT := --record-failure
 endif
 
-.PHONY: all build data stages motion audio text blocks clean-stamps FORCE
+.PHONY: all build data stages motion audio text blocks pae phases clean-stamps FORCE
 .DELETE_ON_ERROR:
 
 all: build data
@@ -71,12 +82,16 @@ MOTION_STAMPS := $(foreach f,$(BVHS),$(call stamp,motion,$(f)))
 AUDIO_STAMPS  := $(foreach f,$(WAVS),$(call stamp,audio,$(f)))
 TEXT_STAMPS   := $(foreach f,$(TSVS),$(call stamp,text,$(f)))
 BLOCK_STAMPS  := $(foreach s,$(SESSIONS),$(STAMPS)/blocks/$(s).ok)
+PAE_STAMP     := $(STAMPS)/pae.ok
+PHASE_STAMPS  := $(foreach f,$(BVHS),$(call stamp,phases,$(f)))
 
-stages: motion audio text blocks
+stages: motion audio text blocks pae phases
 motion: $(MOTION_STAMPS)
 audio: $(AUDIO_STAMPS)
 text: $(TEXT_STAMPS)
 blocks: $(BLOCK_STAMPS)
+pae: $(PAE_STAMP)
+phases: $(PHASE_STAMPS)
 
 # Options files change (and so trigger re-runs) only when the options change.
 $(OUT)/params/%.opts: FORCE
@@ -120,7 +135,22 @@ $(STAMPS)/blocks/$(1).ok: $(filter $(STAMPS)/audio/$(1)_% $(STAMPS)/text/$(1)_% 
 	$(BIN)/pg-blocks --store $(STORE) $(FAIL_OPT) $(BLOCKS_OPTS) --session $(1)
 	@mkdir -p $$(@D) && touch $$@
 endef
+# The PAE trains once, after the motion of every trn and val clip, with
+# --update: nothing to do when the model is complete for the same options and
+# data, a killed training resumes from its last epoch, changed data or
+# options train it again.
+$(PAE_STAMP): $(filter $(STAMPS)/motion/trn_% $(STAMPS)/motion/val_%,$(MOTION_STAMPS)) $(BIN)/pg-pae $(OUT)/params/pae.opts
+	$(BIN)/pg-pae train --store $(STORE) --name $(PAE_MODEL) --update $(PAE_OPTS)
+	@mkdir -p $(@D) && touch $@
+# Phases per clip with motion, from the trained model (skipped in the store
+# when the model's weights and the clip's velocities are unchanged).
+define phases_rule
+$(call stamp,phases,$(1)): $(call stamp,motion,$(1)) $(PAE_STAMP) $(BIN)/pg-pae $(OUT)/params/phases.opts
+	$(BIN)/pg-pae phases --store $(STORE) --model $(PAE_MODEL) $(FAIL_OPT) $(PHASES_OPTS) --clip $(basename $(notdir $(1)))
+	@mkdir -p $$(@D) && touch $$@
+endef
 $(foreach f,$(BVHS),$(eval $(call motion_rule,$(f))))
+$(foreach f,$(BVHS),$(eval $(call phases_rule,$(f))))
 $(foreach f,$(WAVS),$(eval $(call audio_rule,$(f))))
 $(foreach f,$(TSVS),$(eval $(call text_rule,$(f))))
 $(foreach s,$(SESSIONS),$(eval $(call blocks_rule,$(s))))
