@@ -12,6 +12,7 @@
 #include "nn_optim.h"
 #include "nn_pae.h"
 #include "nn_rng.h"
+#include "pg_pae_windows.h"
 
 #include <cblas.h>
 #include <stdio.h>
@@ -135,11 +136,43 @@ static void bench_conv_paths(int threads, int B)
     free(x), free(w), free(y), free(b), free(scratch), free(wt);
 }
 
+/* The trainer's input: a batch of 512 windows gathered (clamped, transposed)
+ * from clips in memory, as pg-pae builds every batch. */
+static void bench_windows(int B)
+{
+    pg_err err = {{0}};
+    pg_pae_windows w;
+    pg_rng r;
+    pg_rng_seed(&r, 3);
+    if (pg_pae_windows_init(&w, 61, &err) != 0) return;
+    for (int c = 0; c < 8; c++) { /* eight 30 s clips */
+        pg_mat m;
+        if (pg_mat_init(&m, 900, 78, &err) != 0) break;
+        pg_rng_fill_uniform(&r, m.data, m.rows * m.cols, -1, 1);
+        if (pg_pae_windows_add(&w, &m, "clip", &err) != 0) pg_mat_free(&m);
+    }
+    size_t n = pg_pae_windows_count(&w), *idx = malloc(sizeof(size_t) * (size_t)B);
+    float *x = malloc(sizeof(float) * (size_t)B * 78 * 61);
+    if (!idx || !x || n == 0) { free(idx), free(x), pg_pae_windows_free(&w); return; }
+    for (int b = 0; b < B; b++) idx[b] = (size_t)pg_rng_below(&r, n);
+    double best = 1e30;
+    for (int rep = 0; rep < 5; rep++) {
+        double t0 = now();
+        pg_pae_windows_batch(&w, idx, (size_t)B, x);
+        double t = now() - t0;
+        if (t < best) best = t;
+    }
+    printf("PAE batch  gather %d windows (61 x 78, shuffled, from 8 clips): %.2f ms\n", B, 1e3 * best);
+    free(idx), free(x);
+    pg_pae_windows_free(&w);
+}
+
 int main(void)
 {
     for (int th = 1; th <= 2; th++)
         printf("sgemm 2048^3 %d thread%s: %6.1f GFLOP/s\n", th, th > 1 ? "s" : " ", sgemm_peak(2048));
     for (int th = 1; th <= 2; th++) bench_conv_paths(th, 512);
     for (int th = 1; th <= 2; th++) bench_training(th, 512, 5);
+    bench_windows(512);
     return 0;
 }
