@@ -28,37 +28,47 @@ static int clip_name(pg_store *s, int64_t id, char *out, size_t cap, pg_err *err
     return 0;
 }
 
-/* Reads clip `id`'s feature into d (a new clip slot) and mixes its data hash
- * into *h. */
-static int add_clip(pg_vqdata *d, pg_store *s, int64_t id, const char *feature, uint64_t *h,
-                    pg_err *err)
+/* Reads clip `id`'s feature into d (a new clip slot; with KEY_ONLY only its
+ * shape) and mixes its data hash into *h. */
+static int add_clip(pg_vqdata *d, pg_store *s, int64_t id, const char *feature, int flags,
+                    uint64_t *h, pg_err *err)
 {
     char name[256];
     if (clip_name(s, id, name, sizeof name, err) != 0) return -1;
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "SELECT rows, cols, data_hash FROM feature WHERE clip_id = ? "
+                                 "AND name = ?", err) != 0)
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    sqlite3_bind_text(st, 2, feature, -1, SQLITE_STATIC);
+    int r = sqlite3_step(st);
+    if (r != SQLITE_ROW) {
+        sqlite3_finalize(st);
+        if (r == SQLITE_DONE)
+            return pg_fail(err, "clip %s: no feature '%s' (run pg-motion first)", name, feature);
+        return pg_store_fail(s, err, "cannot read a feature");
+    }
+    int64_t rows = sqlite3_column_int64(st, 0), cols = sqlite3_column_int64(st, 1);
+    const unsigned char *t = sqlite3_column_text(st, 2);
+    *h = mix_i64(*h, id);
+    *h = mix(*h, t ? (const char *)t : "", t ? strlen((const char *)t) : 0);
+    sqlite3_finalize(st);
     pg_mat *m = &d->mats[d->nclips];
-    int rc = pg_store_get_matrix(s, id, feature, m, NULL, err);
-    if (rc == 1)
-        return pg_fail(err, "clip %s: no feature '%s' (run pg-motion first)", name, feature);
-    if (rc != 0) return -1;
+    if (rows < 1 || cols < 1)
+        return pg_fail(err, "clip %s: feature '%s' is empty (%lld x %lld)", name, feature,
+                       (long long)rows, (long long)cols);
+    if (flags & PG_VQDATA_KEY_ONLY) {
+        m->rows = (size_t)rows, m->cols = (size_t)cols;
+    } else {
+        int rc = pg_store_get_matrix(s, id, feature, m, NULL, err);
+        if (rc != 0) return -1;
+    }
     d->clip_ids[d->nclips++] = id;
-    if (m->rows == 0 || m->cols == 0)
-        return pg_fail(err, "clip %s: feature '%s' is empty (%zu x %zu)", name, feature, m->rows,
-                       m->cols);
     if (d->nclips == 1)
         d->channels = (int)m->cols;
     else if (m->cols != (size_t)d->channels)
         return pg_fail(err, "clip %s: feature '%s' has %zu columns, other clips' have %d", name,
                        feature, m->cols, d->channels);
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT data_hash FROM feature WHERE clip_id = ? AND name = ?",
-                         err) != 0)
-        return -1;
-    sqlite3_bind_int64(st, 1, id);
-    sqlite3_bind_text(st, 2, feature, -1, SQLITE_STATIC);
-    const unsigned char *t = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_text(st, 0) : NULL;
-    *h = mix_i64(*h, id);
-    *h = mix(*h, t ? (const char *)t : "", t ? strlen((const char *)t) : 0);
-    sqlite3_finalize(st);
     return 0;
 }
 
@@ -111,7 +121,7 @@ static int count_rows(pg_store *s, const char *sql, const char *t1, const char *
 }
 
 int pg_vqdata_load_train(pg_vqdata *d, pg_store *s, const char *split, const char *role,
-                         const char *feature, int frames, pg_err *err)
+                         const char *feature, int frames, int flags, pg_err *err)
 {
     memset(d, 0, sizeof *d);
     if (frames < 1) return pg_fail(err, "vqdata: %d frames per sample (expected >= 1)", frames);
@@ -146,7 +156,7 @@ int pg_vqdata_load_train(pg_vqdata *d, pg_store *s, const char *split, const cha
         if (d->nblocks == (size_t)nb) break; /* rows added since the count: ignore them */
         if (clip != last) {
             if (d->nclips == (size_t)nc) break;
-            if (add_clip(d, s, clip, feature, &h, err) != 0) {
+            if (add_clip(d, s, clip, feature, flags, &h, err) != 0) {
                 sqlite3_finalize(st);
                 goto fail;
             }
@@ -202,7 +212,7 @@ int pg_vqdata_load_infer(pg_vqdata *d, pg_store *s, int64_t main_clip, const cha
     if (init_sets(d, (size_t)nb, 1, frames, err) != 0) goto fail;
     uint64_t h = mix(0x7671646174610002ull, feature, strlen(feature));
     h = mix_i64(h, frames);
-    if (add_clip(d, s, *partner, feature, &h, err) != 0) goto fail;
+    if (add_clip(d, s, *partner, feature, 0, &h, err) != 0) goto fail;
     sqlite3_stmt *st;
     if (pg_store_prepare(s, &st, "SELECT idx, start_frame, end_frame FROM block WHERE kind = "
                                  "'infer' AND source_clip_id = ? AND clip_id = ? ORDER BY idx",

@@ -42,10 +42,14 @@ typedef struct pg_vqdata {
     char key[17];        /* data key (16 hex digits) */
 } pg_vqdata;
 
+/* Flags of the loaders. */
+#define PG_VQDATA_KEY_ONLY 1 /* check the blocks and compute the key; the matrices
+                              * keep their rows and cols but no data (no gather) */
+
 /* Training blocks of the clips of `split` and `role` (NULL: every split,
  * both roles). 0 loaded, 1 no block at all (message set, d empty), -1 error. */
 int pg_vqdata_load_train(pg_vqdata *d, pg_store *s, const char *split, const char *role,
-                         const char *feature, int frames, pg_err *err);
+                         const char *feature, int frames, int flags, pg_err *err);
 /* Inference blocks of main-agent clip `main_clip` over its interlocutor's
  * feature; *partner receives the interlocutor's clip id. */
 int pg_vqdata_load_infer(pg_vqdata *d, pg_store *s, int64_t main_clip, const char *feature,

@@ -94,7 +94,7 @@ static void test_data(void)
     block(&s, vm, "train", vm, 0, 2, 5);
 
     pg_vqdata d;
-    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, &e) == 0);
+    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK(d.nblocks == 4 && d.nclips == 2 && d.channels == COLS && d.frames == FRAMES);
     /* order: motion clip, source clip, index */
     int want[4][3] = {{0, 1, 6}, {1, 0, 3}, {1, 3, 5}, {1, 6, 4}}; /* clip slot, start, len */
@@ -121,47 +121,54 @@ static void test_data(void)
     pg_vqdata_free(&d);
 
     /* role filter; the key is stable and follows the data */
-    CHECK(pg_vqdata_load_train(&d, &s, "trn", "main-agent", "vq_rotvec", FRAMES, &e) == 0);
+    CHECK(pg_vqdata_load_train(&d, &s, "trn", "main-agent", "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK(d.nblocks == 1 && d.clip_ids[0] == tm);
     pg_vqdata_free(&d);
-    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, &e) == 0);
+    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK(strcmp(d.key, key) == 0);
     pg_vqdata_free(&d);
-    CHECK(pg_vqdata_load_train(&d, &s, NULL, NULL, "vq_rotvec", FRAMES, &e) == 0);
+    /* the key alone: the same key and shapes, no data */
+    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, PG_VQDATA_KEY_ONLY, &e) == 0);
+    CHECK(strcmp(d.key, key) == 0 && d.nblocks == 4 && d.mats[1].rows == ROWS &&
+          d.mats[1].cols == COLS && d.mats[1].data == NULL);
+    pg_vqdata_free(&d);
+    CHECK(pg_vqdata_load_train(&d, &s, NULL, NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK(d.nblocks == 5 && d.nclips == 3 && strcmp(d.key, key) != 0);
     pg_vqdata_free(&d);
     put_feature(&s, ti, 2, ROWS, COLS, 0.5f);
-    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, &e) == 0);
+    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK_MSG(strcmp(d.key, key) != 0, "the data key ignores a changed feature");
     pg_vqdata_free(&d);
     put_feature(&s, ti, 2, ROWS, COLS, 0);
     block(&s, ti, "train", ti, 0, 5, 10);
-    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, &e) == 0);
+    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK_MSG(strcmp(d.key, key) != 0, "the data key ignores a changed block");
     pg_vqdata_free(&d);
     block(&s, ti, "train", ti, 0, 6, 10);
 
     /* errors */
-    expect_err(pg_vqdata_load_train(&d, &s, "tst", NULL, "vq_rotvec", FRAMES, &e), 1, &e,
+    expect_err(pg_vqdata_load_train(&d, &s, "tst", NULL, "vq_rotvec", FRAMES, 0, &e), 1, &e,
                "no training blocks of split 'tst' (run pg-blocks first)");
-    expect_err(pg_vqdata_load_train(&d, &s, "val", "interloctr", "vq_rotvec", FRAMES, &e), 1, &e,
+    expect_err(pg_vqdata_load_train(&d, &s, "val", "interloctr", "vq_rotvec", FRAMES, 0, &e), 1, &e,
                "no training blocks of split 'val' and role interloctr");
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "rot6d", FRAMES, &e), -1, &e,
+    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "rot6d", FRAMES, 0, &e), -1, &e,
                "clip trn_2023_v0_000_main-agent: no feature 'rot6d' (run pg-motion first)");
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", 0, &e), -1, &e,
+    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", 0, 0, &e), -1, &e,
                "0 frames per sample (expected >= 1)");
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", 5, &e), -1, &e,
+    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", 5, 0, &e), -1, &e,
                "clip trn_2023_v0_000_main-agent: block 0 has frames 1..7 (expected 1..5 frames");
     block(&s, ti, "train", ti, 0, 6, 11);
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, &e), -1, &e,
+    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e), -1, &e,
                "clip trn_2023_v0_000_interloctr: block 0 (frames 6..11) runs past the 10 rows of "
                "its feature");
+    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, PG_VQDATA_KEY_ONLY,
+                                    &e), -1, &e, "block 0 (frames 6..11) runs past the 10 rows");
     block(&s, ti, "train", ti, 0, 7, 7);
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, &e), -1, &e,
+    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e), -1, &e,
                "block 0 has frames 7..7");
     block(&s, ti, "train", ti, 0, 6, 10);
     put_feature(&s, ti, 2, ROWS, COLS + 1, 0);
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, &e), -1, &e,
+    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e), -1, &e,
                "clip trn_2023_v0_000_interloctr: feature 'vq_rotvec' has 4 columns, other "
                "clips' have 3");
     put_feature(&s, ti, 2, ROWS, COLS, 0);
