@@ -45,11 +45,23 @@ else
 PAE_OPTS ?=
 endif
 PHASES_OPTS ?=
+# The VQ-VAE of the interlocutor codes: trained once on the training blocks of
+# trn (validated on val), both roles, then the codes of every main-agent clip.
+# pg-vqvae's defaults are the reference's (batch 1024, lr 1e-3, early stopping
+# 20); the built-in dataset gets a short run of a narrower model so that
+# `make demo` finishes in minutes (docs/pg-vqvae.md).
+VQVAE_MODEL ?= vqvae
+ifdef BUILTIN
+VQVAE_OPTS ?= --epochs 20 --batch 32 --hidden 128 --log-every 0
+else
+VQVAE_OPTS ?=
+endif
+CODES_OPTS ?=
 ifneq ($(KEEP_GOING),)
 FAIL_OPT := --record-failure
 endif
 
-.PHONY: all build data stages motion audio text blocks pae phases clean-stamps FORCE
+.PHONY: all build data stages motion audio text blocks pae phases vqvae codes clean-stamps FORCE
 .DELETE_ON_ERROR:
 
 all: build data
@@ -84,14 +96,19 @@ TEXT_STAMPS   := $(foreach f,$(TSVS),$(call stamp,text,$(f)))
 BLOCK_STAMPS  := $(foreach s,$(SESSIONS),$(STAMPS)/blocks/$(s).ok)
 PAE_STAMP     := $(STAMPS)/pae.ok
 PHASE_STAMPS  := $(foreach f,$(BVHS),$(call stamp,phases,$(f)))
+VQVAE_STAMP   := $(STAMPS)/vqvae.ok
+VQVAE_KEY     := $(OUT)/params/vqvae.key
+CODES_STAMPS  := $(foreach s,$(SESSIONS),$(STAMPS)/codes/$(s)_main-agent.ok)
 
-stages: motion audio text blocks pae phases
+stages: motion audio text blocks pae phases vqvae codes
 motion: $(MOTION_STAMPS)
 audio: $(AUDIO_STAMPS)
 text: $(TEXT_STAMPS)
 blocks: $(BLOCK_STAMPS)
 pae: $(PAE_STAMP)
 phases: $(PHASE_STAMPS)
+vqvae: $(VQVAE_STAMP)
+codes: $(CODES_STAMPS)
 
 # Options files change (and so trigger re-runs) only when the options change.
 $(OUT)/params/%.opts: FORCE
@@ -149,11 +166,31 @@ $(call stamp,phases,$(1)): $(call stamp,motion,$(1)) $(PAE_STAMP) $(BIN)/pg-pae 
 	$(BIN)/pg-pae phases --store $(STORE) --model $(PAE_MODEL) $(FAIL_OPT) $(PHASES_OPTS) --clip $(basename $(notdir $(1)))
 	@mkdir -p $$(@D) && touch $$@
 endef
+# The VQ-VAE's training key (options, training and validation data, parent),
+# rewritten only when it changes: a re-run of pg-blocks that left the training
+# blocks as they were does not start the trainer. The model trains with
+# --update, as the PAE: nothing when complete, resume when killed, else again.
+$(VQVAE_KEY): $(filter $(STAMPS)/blocks/trn_% $(STAMPS)/blocks/val_%,$(BLOCK_STAMPS)) $(BIN)/pg-vqvae $(OUT)/params/vqvae.opts
+	@mkdir -p $(@D)
+	@$(BIN)/pg-vqvae train --store $(STORE) --name $(VQVAE_MODEL) --print-key $(VQVAE_OPTS) > $@.new
+	@if cmp -s $@.new $@; then rm -f $@.new; else mv $@.new $@; fi
+$(VQVAE_STAMP): $(VQVAE_KEY)
+	$(BIN)/pg-vqvae train --store $(STORE) --name $(VQVAE_MODEL) --update $(VQVAE_OPTS)
+	@mkdir -p $(@D) && touch $@
+# Codes per main-agent clip, from its interlocutor's motion cut by the
+# session's inference blocks (skipped in the store when the model's weights,
+# the blocks and the motion are unchanged).
+define codes_rule
+$(STAMPS)/codes/$(1)_main-agent.ok: $(STAMPS)/blocks/$(1).ok $(VQVAE_STAMP) $(BIN)/pg-vqvae $(OUT)/params/codes.opts
+	$(BIN)/pg-vqvae codes --store $(STORE) --model $(VQVAE_MODEL) $(FAIL_OPT) $(CODES_OPTS) --clip $(1)_main-agent
+	@mkdir -p $$(@D) && touch $$@
+endef
 $(foreach f,$(BVHS),$(eval $(call motion_rule,$(f))))
 $(foreach f,$(BVHS),$(eval $(call phases_rule,$(f))))
 $(foreach f,$(WAVS),$(eval $(call audio_rule,$(f))))
 $(foreach f,$(TSVS),$(eval $(call text_rule,$(f))))
 $(foreach s,$(SESSIONS),$(eval $(call blocks_rule,$(s))))
+$(foreach s,$(SESSIONS),$(eval $(call codes_rule,$(s))))
 
 clean-stamps:
 	rm -rf $(STAMPS) $(OUT)/params

@@ -5,6 +5,8 @@ BUILD=$(dirname "$BIN")
 P="make --no-print-directory -f pipeline.mk BUILD=$BUILD GEN_OPTS=--seconds=8"
 # A token PAE (the stages after motion must run, not train for minutes).
 export PAE_OPTS="--epochs 1 --batch 128 --max-batches 2 --log-every 0"
+# and a token VQ-VAE
+export VQVAE_OPTS="--epochs 1 --batch 64 --hidden 16 --codes 64 --max-batches 2 --threads 1 --log-every 0"
 hashes() { sqlite3 "$1" "SELECT c.name, f.name, f.data_hash FROM feature f JOIN clip c ON c.id = f.clip_id ORDER BY 1, 2"; }
 rows() { sqlite3 "$1" "SELECT (SELECT count(*) FROM word), (SELECT count(*) FROM phrase), (SELECT count(*) FROM beat), (SELECT count(*) FROM silence), (SELECT count(*) FROM piece), (SELECT count(*) FROM block), (SELECT count(*) FROM joint)"; }
 stage_cmds() { grep -cE "^$BIN/pg-(motion|audio|text|blocks) " "$1"; }
@@ -19,19 +21,20 @@ expect_eq "clips registered" "$nclips" "12"
 expect_eq "every clip with audio has mfcc" "$(sqlite3 "$S" "SELECT count(*) FROM clip c WHERE c.samples > 0 AND NOT EXISTS (SELECT 1 FROM feature f WHERE f.clip_id = c.id AND f.name = 'mfcc')")" "0"
 expect_eq "motion clips (tst has no main-agent BVH)" "$(sqlite3 "$S" "SELECT count(DISTINCT clip_id) FROM feature WHERE name = 'rot6d'")" "11"
 expect_eq "every stage ok" "$(sqlite3 "$S" "SELECT group_concat(stage || '=' || clips, ' ') FROM (SELECT * FROM stage_status ORDER BY stage)")" \
-  "audio=12 blocks=12 motion=11 phases=11 text=12"
+  "audio=12 blocks=12 codes=6 motion=11 phases=11 text=12"
 
 # Nothing changed: no stage runs.
 expect_ok "no-op re-run" $P OUT="$A" -j2
 expect_eq "no-op runs no stage" "$(stage_cmds "$T/out")" "0"
 
-# Touching one WAV re-runs only its audio stage and its session's blocks;
-# the content is the same, so both say up to date.
+# Touching one WAV re-runs only its audio stage, its session's blocks and the
+# main agent's codes; the content is the same, so all say up to date (the
+# VQ-VAE's training key is unchanged: no training run).
 W=$D/trn/main-agent/wav/trn_2023_v0_001_main-agent.wav
 sleep 1; touch "$W"
 expect_ok "after touch" $P OUT="$A" -j2
 expect_eq "touch: commands" "$(grep -E "^$BIN/pg-" "$T/out" | sed -E 's/ .*(trn_2023_v0_001[a-z_-]*).*/ \1/' | sort | tr '\n' ';')" \
-  "$BIN/pg-audio trn_2023_v0_001_main-agent;$BIN/pg-blocks trn_2023_v0_001;"
+  "$BIN/pg-audio trn_2023_v0_001_main-agent;$BIN/pg-blocks trn_2023_v0_001;$BIN/pg-vqvae trn_2023_v0_001_main-agent;"
 grep -q "trn_2023_v0_001_main-agent: up to date, skipped" "$T/err" && ok || bad "unchanged content was recomputed"
 
 # Changing some samples recomputes that clip's audio features and its blocks only.
