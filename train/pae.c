@@ -565,6 +565,15 @@ static int load_params(pg_store *s, int64_t id, pg_pae *m, const char *prefix, p
     return pg_ckpt_load_prefix(s, id, tt.t, tt.n, prefix, e);
 }
 
+/* A JSON number (written %.17g) shown as %g in messages. */
+static void pretty_num(char *v, size_t cap)
+{
+    char *end;
+    double x = strtod(v, &end);
+    if (end != v && !*end)
+        snprintf(v, cap, "%g", x);
+}
+
 /* The training key: the options that shape the weights, the data of both
  * splits and the parent's weights. Equal keys: the same run. */
 static int compute_key(const train_opts *o, uint64_t trn_key, uint64_t val_key,
@@ -803,9 +812,10 @@ static int cmd_train(int argc, char **argv)
     int64_t parent_id = 0;
     char keyhex[17];
 
-    int have = pg_model_find(&s, o.name, &info, &e) == 0;
-    if (!have && strstr(e.msg, "no model named") == NULL)
+    int found = pg_model_find(&s, o.name, &info, &e);
+    if (found < 0)
         goto fail;
+    int have = found == 0;
     if (have && strcmp(info.kind, "pae") != 0) {
         pg_fail(&e, "model '%s' is a %s model, not a pae", o.name, info.kind);
         goto fail;
@@ -843,6 +853,8 @@ static int cmd_train(int argc, char **argv)
             pg_json_free(&a);
             pg_json_free(&b);
             if (strcmp(va, vb)) {
+                pretty_num(va, sizeof va);
+                pretty_num(vb, sizeof vb);
                 fprintf(stderr, "%s: --resume keeps the run's configuration: its %s is '%s', the "
                                 "command line asks for '%s' (start a new run with --replace or "
                                 "another --name)\n", prog, key_names[k], va, vb);

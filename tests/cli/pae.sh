@@ -53,7 +53,7 @@ expect_ok "again with --update: up to date" "$BIN/pg-pae" train --store "$S" --n
 grep -q "up to date (6 epochs), skipped" "$T/err" && ok || bad "--update did not skip: $(cat "$T/err")"
 expect_exit "same name without --update" 1 "a model named 'pae' exists already" "$BIN/pg-pae" train --store "$S" --name pae $L
 expect_exit "resume a finished run" 0 "completed 6 epochs; nothing to do" "$BIN/pg-pae" train --store "$S" --name pae --resume
-expect_exit "resume with another lr" 2 "its lr is '0.003[0-9]*', the command line asks for '0.01'" \
+expect_exit "resume with another lr" 2 "its lr is '0.003', the command line asks for '0.01'" \
   "$BIN/pg-pae" train --store "$S" --name pae --resume --lr 1e-2
 
 # ---- phases ----
