@@ -1,0 +1,555 @@
+/* pg-generate: gestures of the main agent of a session, as BVH, from a
+ * trained motion generator (SPEC §7 "Generation"; FineMotion
+ * moe_inference.py).
+ *
+ * Per session: the control features of its main-agent clip (its own MFCC
+ * and GloVe, the codes of its interlocutor's motion) are encoded for every
+ * frame at once, batched (the control encoder does not depend on the
+ * autoregressive state); then, from the all-zero normalised state and
+ * phases, each frame's gating and motion networks run one step, the
+ * predicted state becomes the next input and the predicted phases are
+ * blended into the phase track (λ). Several sessions step together, so
+ * the experts' weights are read once per step for all of them. The states
+ * are de-normalised, their 6D rotations turned into Euler angles in each
+ * joint's channel order and the rotation convention of the model's rot6d
+ * feature, and written into a copy of a template skeleton whose first
+ * frame gives every other channel (the root translation, joints outside
+ * the state). */
+#include "nn_moe.h"
+#include "pg_bvh.h"
+#include "pg_butter.h"
+#include "pg_ckpt.h"
+#include "pg_file.h"
+#include "pg_genea_skeleton.h"
+#include "pg_json.h"
+#include "pg_moe_ckpt.h"
+#include "pg_moe_data.h"
+#include "pg_motion.h"
+#include "pg_progress.h"
+#include "pg_store.h"
+
+#include <cblas.h>
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static const char *prog = "pg-generate";
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+        "Usage: pg-generate --store STORE --model NAME (--session SESSION... | --split SPLIT)\n"
+        "                   --out DIR [options]\n"
+        "\n"
+        "Generates the main agent's motion of each session from its audio and text features\n"
+        "and its interlocutor's codes, and writes DIR/<session>_main-agent.bvh.\n"
+        "  -s, --store STORE      the feature store\n"
+        "  -m, --model NAME       the trained motion generator (pg-moe train)\n"
+        "  -S, --session SESSION  a session, e.g. tst_2023_v0_002 (repeatable)\n"
+        "      --split SPLIT      every session of the split with a main-agent clip\n"
+        "  -o, --out DIR          output folder (created)\n"
+        "      --template FILE    BVH whose skeleton and first frame are used (default: the\n"
+        "                         built-in GENEA 2023 skeleton)\n"
+        "      --lambda X         phase blending: X * predicted + (1 - X) * (previous +\n"
+        "                         predicted velocity) (0.5)\n"
+        "      --smooth           Butterworth-smooth the generated state (3.25 Hz, as the\n"
+        "                         reference: the normalised state, before the inverse)\n"
+        "      --seed N           accepted for scripts; generation is deterministic\n"
+        "                         (inference mode: no dropout)\n"
+        "      --together N       sessions generated in one batch (8)\n"
+        "      --batch N          frames per control-encoder batch (128)\n"
+        "      --threads N        OpenBLAS threads (1)\n"
+        "  -h, --help             show this help\n"
+        "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");
+}
+
+/* ------------------------------------------------------------ the model */
+
+typedef struct gen_model {
+    pg_moe m;
+    pg_moe_norm norm;
+    pg_moe_features feats;
+    pg_rot_conv conv;
+    pg_labels state_labels;
+    int P;                  /* phase channels */
+    char rot6d[PG_MOE_NAME_MAX];
+    char name[256];
+} gen_model;
+
+static void gen_model_free(gen_model *g)
+{
+    pg_moe_free(&g->m);
+    pg_moe_norm_free(&g->norm);
+    pg_labels_free(&g->state_labels);
+}
+
+static int split_labels(const char *s, pg_labels *l, pg_err *e)
+{
+    size_t n = 1;
+    for (const char *p = s; *p; p++)
+        n += *p == ',';
+    if (pg_labels_init(l, n, e) != 0)
+        return -1;
+    const char *p = s;
+    for (size_t i = 0; i < n; i++) {
+        const char *q = strchr(p, ',');
+        int len = (int)(q ? (size_t)(q - p) : strlen(p));
+        if (pg_labels_setf(l, i, e, "%.*s", len, p) != 0)
+            return -1;
+        p = q ? q + 1 : p + len;
+    }
+    return 0;
+}
+
+static int load_model(pg_store *s, const char *name, int batch, gen_model *g, pg_err *e)
+{
+    memset(g, 0, sizeof *g);
+    snprintf(g->name, sizeof g->name, "%s", name);
+    pg_model_info info;
+    int r = pg_model_find(s, name, &info, e);
+    if (r != 0) {
+        if (r == 1)
+            pg_err_prefix(e, "--model");
+        return -1;
+    }
+    int rc = -1;
+    pg_moe_config c;
+    char *labels = NULL;
+    if (strcmp(info.kind, "moe") != 0) {
+        pg_fail(e, "model '%s' is a %s model, not a moe (train one with pg-moe train)", name,
+                info.kind);
+        goto out;
+    }
+    if (info.epoch == 0) {
+        pg_fail(e, "model '%s' has no checkpoint yet (its training has not finished an epoch)",
+                name);
+        goto out;
+    }
+    if (pg_moe_config_parse(&c, info.config_json, e) != 0) {
+        pg_err_prefix(e, "model '%s'", name);
+        goto out;
+    }
+    char st[512], ct[512], conv[32] = "extrinsic";
+    if (pg_json_get(info.config_json, "state_features", st, sizeof st) != 0 ||
+        pg_json_get(info.config_json, "control_features", ct, sizeof ct) != 0 ||
+        pg_json_get(info.config_json, "phase_feature", g->feats.phase, sizeof g->feats.phase) != 0 ||
+        pg_json_get(info.config_json, "rot6d_feature", g->rot6d, sizeof g->rot6d) != 0) {
+        pg_fail(e, "model '%s': its configuration lacks the feature lists", name);
+        goto out;
+    }
+    pg_json_get(info.config_json, "rot6d_convention", conv, sizeof conv);
+    g->conv = !strcmp(conv, "intrinsic") ? PG_ROT_INTRINSIC : PG_ROT_EXTRINSIC;
+    if (pg_moe_parse_list(g->feats.state, &g->feats.nstate, st, "state_features", e) != 0 ||
+        pg_moe_parse_list(g->feats.control, &g->feats.ncontrol, ct, "control_features", e) != 0)
+        goto out;
+    size_t cap = 16 * (size_t)c.state + 64;
+    labels = malloc(cap);
+    if (!labels) {
+        pg_fail(e, "out of memory");
+        goto out;
+    }
+    if (pg_json_get(info.config_json, "state_labels", labels, cap) != 0 ||
+        split_labels(labels, &g->state_labels, e) != 0 ||
+        g->state_labels.n != (size_t)c.state) {
+        pg_fail(e, "model '%s': its configuration's state labels do not match its %d state "
+                   "columns", name, c.state);
+        goto out;
+    }
+    if (!g->rot6d[0]) {
+        pg_fail(e, "model '%s': its state (%s) has no 6D rotations to write as BVH", name, st);
+        goto out;
+    }
+    g->P = (c.output - c.state) / (2 * PG_MOE_FUTURES);
+    if (g->P <= 0 || c.gating_in != PG_MOE_PHASE_SAMPLES * g->P) {
+        pg_fail(e, "model '%s': %d outputs and %d gating inputs do not fit %d phase channels",
+                name, c.output, c.gating_in, g->P);
+        goto out;
+    }
+    if (pg_moe_init(&g->m, &c, batch, e) != 0 || pg_moe_norm_init(&g->norm, c.state, g->P, e) != 0)
+        goto out;
+    pg_moe_tensors tt;
+    memset(&tt, 0, sizeof tt);
+    pg_moe_tensors_add_params(&tt, &g->m, "param/", g->m.params_mem);
+    pg_moe_tensors_add_stats(&tt, &g->m);
+    pg_moe_tensors_add_norm(&tt, &g->norm);
+    if (pg_ckpt_load(s, info.id, tt.t, tt.n, NULL, 0, e) != 0) {
+        pg_err_prefix(e, "model '%s'", name);
+        goto out;
+    }
+    if (strcmp(info.status, "done") != 0)
+        pg_warn("%s: model %s is still training (epoch %d); its latest checkpoint is used", prog,
+                name, info.epoch);
+    rc = 0;
+out:
+    free(labels);
+    pg_model_info_free(&info);
+    return rc;
+}
+
+/* ------------------------------------------------------------ a session */
+
+typedef struct job {
+    char session[128];
+    pg_moe_clip clip;   /* the control */
+    size_t T;           /* frames generated (control rows) */
+    float *xc;          /* [T][XC] encoded control */
+    float *phases;      /* [T + 31][P] normalised phase track */
+    float *poses;       /* [T][S] normalised predicted states */
+} job;
+
+static void job_free(job *j)
+{
+    pg_moe_clip_free(&j->clip);
+    free(j->xc);
+    free(j->phases);
+    free(j->poses);
+    j->xc = j->phases = j->poses = NULL;
+}
+
+/* Autoregressive generation of n jobs together (SPEC §7 "Generation"). */
+static int run_jobs(gen_model *g, job *jobs, size_t n, double lambda, pg_err *e)
+{
+    const pg_moe_config *c = &g->m.cfg;
+    size_t S = (size_t)c->state, XC = (size_t)c->xc, P = (size_t)g->P, GI = (size_t)c->gating_in;
+    size_t OUT = (size_t)c->output, pad = PG_MOE_PHASE_PAD, maxT = 0;
+    for (size_t k = 0; k < n; k++) {
+        job *j = &jobs[k];
+        j->T = j->clip.crows;
+        maxT = j->T > maxT ? j->T : maxT;
+        j->xc = malloc(j->T * XC * sizeof(float));
+        j->phases = calloc((j->T + pad + 1) * P, sizeof(float));
+        j->poses = malloc(j->T * S * sizeof(float));
+        if (!j->xc || !j->phases || !j->poses)
+            return pg_fail(e, "out of memory for session %s (%zu frames)", j->session, j->T);
+        pg_moe_encode_clip(&g->m, j->xc, j->clip.control, (int)j->T);
+    }
+    float *state = calloc(n * S, sizeof(float)), *xc = malloc(n * XC * sizeof(float));
+    float *ph = malloc(n * GI * sizeof(float)), *out = malloc(n * OUT * sizeof(float));
+    size_t *which = malloc(n * sizeof *which);
+    if (!state || !xc || !ph || !out || !which) {
+        free(state), free(xc), free(ph), free(out), free(which);
+        return pg_fail(e, "out of memory");
+    }
+    const float *pm = g->norm.phase_mean, *ps = g->norm.phase_std;
+    const float *vm = g->norm.vel_mean, *vs = g->norm.vel_std;
+    for (size_t i = 0; i < maxT; i++) {
+        size_t B = 0;
+        for (size_t k = 0; k < n; k++) {
+            job *j = &jobs[k];
+            if (i >= j->T)
+                continue;
+            /* the state is each job's previous prediction (zero at the start) */
+            if (i > 0)
+                memcpy(state + B * S, j->poses + (i - 1) * S, S * sizeof(float));
+            else
+                memset(state + B * S, 0, S * sizeof(float));
+            memcpy(xc + B * XC, j->xc + i * XC, XC * sizeof(float));
+            pg_moe_phase_window(ph + B * GI, j->phases, j->T + pad + 1, (int)P, (long)i);
+            which[B++] = k;
+        }
+        pg_moe_predict(&g->m, out, state, xc, ph, (int)B);
+        for (size_t b = 0; b < B; b++) {
+            job *j = &jobs[which[b]];
+            const float *o = out + b * OUT;
+            memcpy(j->poses + i * S, o, S * sizeof(float));
+            for (int m = 0; m < PG_MOE_FUTURES; m++) {
+                const float *th = o + S + (size_t)m * 2 * P, *dv = th + P;
+                /* Θ(i + 5m): the gating input at offset 6 + m */
+                const float *prev = ph + b * GI + (size_t)(PG_MOE_PHASE_SAMPLES / 2 + m) * P;
+                float *dst = j->phases + (i + 1 + (size_t)pg_moe_phase_offset(PG_MOE_PHASE_SAMPLES / 2 + m)) * P;
+                for (size_t p = 0; p < P; p++) {
+                    double theta = (double)th[p] * ps[p] + pm[p];
+                    double delta = (double)dv[p] * vs[p] + vm[p];
+                    double before = (double)prev[p] * ps[p] + pm[p];
+                    double v = lambda * theta + (1.0 - lambda) * (before + delta);
+                    dst[p] = (float)((v - pm[p]) / ps[p]);
+                }
+            }
+        }
+    }
+    free(state), free(xc), free(ph), free(out), free(which);
+    return 0;
+}
+
+/* De-normalises (after optional smoothing), and writes the BVH. */
+static int write_job(gen_model *g, const job *j, const pg_bvh *tmpl, int smooth, const char *path,
+                     pg_err *e)
+{
+    size_t S = (size_t)g->m.cfg.state, T = j->T;
+    double *x = malloc(T * S * sizeof *x);
+    if (!x)
+        return pg_fail(e, "out of memory");
+    for (size_t k = 0; k < T * S; k++)
+        x[k] = j->poses[k];
+    if (smooth) {
+        pg_butter bw;
+        if (pg_butter_design(&bw, PG_BUTTER_FC, PG_BUTTER_DT, e) != 0 ||
+            pg_butter_columns(&bw, x, T, S, e) != 0) {
+            free(x);
+            return -1;
+        }
+    }
+    /* the 6D columns: labels "<joint>.a1x" … in groups of 6 */
+    size_t n6 = 0;
+    for (size_t k = 0; k < S; k++) {
+        const char *l = g->state_labels.names[k];
+        size_t ln = strlen(l);
+        n6 += ln > 4 && l[ln - 4] == '.' && l[ln - 3] == 'a' && (l[ln - 2] == '1' || l[ln - 2] == '2');
+    }
+    pg_mat m = {0};
+    pg_labels lab = {0};
+    pg_bvh b = {0};
+    int rc = -1;
+    if (n6 == 0 || n6 % 6 != 0) {
+        pg_fail(e, "model '%s': %zu state columns look like 6D rotations (expected a multiple of 6)",
+                g->name, n6);
+        goto out;
+    }
+    if (pg_mat_init(&m, T, n6, e) != 0 || pg_labels_init(&lab, n6, e) != 0)
+        goto out;
+    size_t c6 = 0;
+    for (size_t k = 0; k < S; k++) {
+        const char *l = g->state_labels.names[k];
+        size_t ln = strlen(l);
+        if (!(ln > 4 && l[ln - 4] == '.' && l[ln - 3] == 'a' && (l[ln - 2] == '1' || l[ln - 2] == '2')))
+            continue;
+        if (pg_labels_setf(&lab, c6, e, "%s", l) != 0)
+            goto out;
+        for (size_t t = 0; t < T; t++)
+            pg_mat_row(&m, t)[c6] = (float)(x[t * S + k] * g->norm.state_std[k] + g->norm.state_mean[k]);
+        c6++;
+    }
+    if (pg_bvh_copy_skeleton(&b, tmpl, T, e) != 0)
+        goto out;
+    for (size_t t = 0; t < T; t++)
+        memcpy(b.motion + t * b.nchannels, tmpl->motion, b.nchannels * sizeof(double));
+    if (pg_motion_apply_rot6d(&b, &m, &lab, g->conv, e) != 0) {
+        pg_err_prefix(e, "template skeleton");
+        goto out;
+    }
+    if (pg_bvh_write(&b, path, e) != 0)
+        goto out;
+    rc = 0;
+out:
+    free(x);
+    pg_mat_free(&m);
+    pg_labels_free(&lab);
+    pg_bvh_free(&b);
+    return rc;
+}
+
+/* Sessions of a split with a main-agent clip. */
+static int split_sessions(pg_store *s, const char *split, char (**out)[128], size_t *n, pg_err *e)
+{
+    *out = NULL;
+    *n = 0;
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "SELECT session FROM clip WHERE split = ? AND role = 'main-agent' "
+                                 "AND session IS NOT NULL ORDER BY session", e) != 0)
+        return -1;
+    sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
+    size_t cap = 0;
+    int r;
+    while ((r = sqlite3_step(st)) == SQLITE_ROW) {
+        if (*n == cap) {
+            cap = cap ? 2 * cap : 16;
+            char (*nv)[128] = realloc(*out, cap * sizeof *nv);
+            if (!nv) {
+                sqlite3_finalize(st);
+                return pg_fail(e, "out of memory");
+            }
+            *out = nv;
+        }
+        snprintf((*out)[(*n)++], 128, "%s", (const char *)sqlite3_column_text(st, 0));
+    }
+    sqlite3_finalize(st);
+    return r == SQLITE_DONE ? 0 : pg_store_fail(s, e, "cannot list sessions");
+}
+
+static int parse_int(const char *s, long lo, long hi, int *v)
+{
+    char *end;
+    errno = 0;
+    long x = strtol(s, &end, 10);
+    if (*end || end == s || errno || x < lo || x > hi)
+        return -1;
+    *v = (int)x;
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    enum { O_SPLIT = 256, O_TEMPLATE, O_LAMBDA, O_SMOOTH, O_SEED, O_TOGETHER, O_BATCH, O_THREADS };
+    static const struct option lopts[] = {
+        {"store", required_argument, NULL, 's'},   {"model", required_argument, NULL, 'm'},
+        {"session", required_argument, NULL, 'S'}, {"split", required_argument, NULL, O_SPLIT},
+        {"out", required_argument, NULL, 'o'},     {"template", required_argument, NULL, O_TEMPLATE},
+        {"lambda", required_argument, NULL, O_LAMBDA}, {"smooth", no_argument, NULL, O_SMOOTH},
+        {"seed", required_argument, NULL, O_SEED}, {"together", required_argument, NULL, O_TOGETHER},
+        {"batch", required_argument, NULL, O_BATCH}, {"threads", required_argument, NULL, O_THREADS},
+        {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
+    const char *store = NULL, *model = NULL, *split = NULL, *outdir = NULL, *tpath = NULL;
+    char (*sessions)[128] = calloc((size_t)argc + 1, sizeof *sessions);
+    size_t nsess = 0;
+    double lambda = 0.5;
+    int smooth = 0, together = 8, batch = 128, threads = 1, c;
+    if (!sessions) {
+        fprintf(stderr, "%s: out of memory\n", prog);
+        return 1;
+    }
+    while ((c = getopt_long(argc, argv, "s:m:S:o:h", lopts, NULL)) != -1) {
+        const char *bad = NULL;
+        char *end;
+        switch (c) {
+        case 's': store = optarg; break;
+        case 'm': model = optarg; break;
+        case 'S':
+            if (!*optarg || strlen(optarg) >= 128) bad = "session: expected a session name (e.g. tst_2023_v0_002)";
+            else snprintf(sessions[nsess++], 128, "%s", optarg);
+            break;
+        case O_SPLIT:
+            if (strcmp(optarg, "trn") && strcmp(optarg, "val") && strcmp(optarg, "tst")) bad = "split: expected trn, val or tst";
+            else split = optarg;
+            break;
+        case 'o': outdir = optarg; break;
+        case O_TEMPLATE: tpath = optarg; break;
+        case O_LAMBDA:
+            errno = 0;
+            lambda = strtod(optarg, &end);
+            if (*end || end == optarg || errno || !(lambda >= 0 && lambda <= 1)) bad = "lambda: expected a number in 0..1";
+            break;
+        case O_SMOOTH: smooth = 1; break;
+        case O_SEED:
+            errno = 0;
+            if (strtoll(optarg, &end, 10) < 0 || *end || end == optarg || errno) bad = "seed: expected a non-negative integer";
+            break;
+        case O_TOGETHER: if (parse_int(optarg, 1, 4096, &together)) bad = "together: expected 1..4096"; break;
+        case O_BATCH: if (parse_int(optarg, 1, 65536, &batch)) bad = "batch: expected 1..65536"; break;
+        case O_THREADS: if (parse_int(optarg, 1, 256, &threads)) bad = "threads: expected 1..256"; break;
+        case 'h': usage(stdout); free(sessions); return 0;
+        default: usage(stderr); free(sessions); return 2;
+        }
+        if (bad) {
+            fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
+            free(sessions);
+            return 2;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
+        free(sessions);
+        return 2;
+    }
+    if (!store || !model || !outdir || (nsess == 0) == (split == NULL)) {
+        fprintf(stderr, "%s: needs --store STORE, --model NAME, --out DIR and one of --session "
+                        "SESSION or --split SPLIT (see --help)\n", prog);
+        free(sessions);
+        return 2;
+    }
+    openblas_set_num_threads(threads);
+    pg_err e = {{0}};
+    pg_store s;
+    pg_bvh tmpl = {0};
+    gen_model g;
+    memset(&g, 0, sizeof g);
+    job *jobs = NULL;
+    int rc = 1;
+    if (pg_store_open(&s, store, PG_STORE_READONLY, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        free(sessions);
+        return 1;
+    }
+    if (tpath ? pg_bvh_read(&tmpl, tpath, NULL, &e)
+              : pg_bvh_parse(&tmpl, pg_genea_skeleton_bvh, pg_genea_skeleton_bvh_len,
+                             "built-in GENEA skeleton", NULL, &e))
+        goto fail;
+    if (tmpl.nframes == 0) {
+        pg_fail(&e, "%s: the template has no frame (its first frame gives the channels the model "
+                    "does not generate)", tpath);
+        goto fail;
+    }
+    if (split) {
+        free(sessions);
+        if (split_sessions(&s, split, &sessions, &nsess, &e) != 0)
+            goto fail;
+        if (nsess == 0) {
+            pg_fail(&e, "%s: no session of split %s has a main-agent clip", store, split);
+            goto fail;
+        }
+    }
+    if (load_model(&s, model, batch, &g, &e) != 0)
+        goto fail;
+    if (together > g.m.batch_max)
+        together = g.m.batch_max;
+    jobs = calloc(nsess, sizeof *jobs);
+    if (!jobs) {
+        pg_fail(&e, "out of memory");
+        goto fail;
+    }
+    /* every session's control first: unknown sessions and missing features
+     * fail before any work */
+    for (size_t k = 0; k < nsess; k++) {
+        char clip[160];
+        int64_t id;
+        snprintf(jobs[k].session, sizeof jobs[k].session, "%s", sessions[k]);
+        snprintf(clip, sizeof clip, "%s_main-agent", sessions[k]);
+        int r = pg_store_clip_find(&s, clip, &id, &e);
+        if (r < 0)
+            goto fail;
+        if (r == 1) {
+            pg_fail(&e, "%s: no session '%s' (no clip %s)", store, sessions[k], clip);
+            goto fail;
+        }
+        if (pg_moe_clip_load(&jobs[k].clip, &s, id, &g.feats, 0, &e) != 0)
+            goto fail;
+        if (jobs[k].clip.Cc != g.m.cfg.control) {
+            pg_fail(&e, "clip %s: its control features (%s ...) have %d columns, model %s takes %d",
+                    clip, g.feats.control[0], jobs[k].clip.Cc, model, g.m.cfg.control);
+            goto fail;
+        }
+    }
+    if (mkdir(outdir, 0777) != 0 && errno != EEXIST) {
+        pg_fail(&e, "%s: cannot create the output folder: %s", outdir, strerror(errno));
+        goto fail;
+    }
+    double t0 = pg_now();
+    size_t frames = 0;
+    for (size_t k0 = 0; k0 < nsess; k0 += (size_t)together) {
+        size_t n = nsess - k0 < (size_t)together ? nsess - k0 : (size_t)together;
+        if (run_jobs(&g, jobs + k0, n, lambda, &e) != 0)
+            goto fail;
+        for (size_t k = k0; k < k0 + n; k++) {
+            char path[4096];
+            snprintf(path, sizeof path, "%s/%s_main-agent.bvh", outdir, jobs[k].session);
+            if (write_job(&g, &jobs[k], &tmpl, smooth, path, &e) != 0) {
+                pg_err_prefix(&e, "%s", path);
+                goto fail;
+            }
+            frames += jobs[k].T;
+            fprintf(stderr, "%s: wrote %s (%zu frames)\n", prog, path, jobs[k].T);
+            job_free(&jobs[k]);
+        }
+    }
+    double secs = pg_now() - t0;
+    fprintf(stderr, "%s: %zu session%s, %zu frames in %.2f s (%.0f frames/s, %d at once, %d "
+                    "thread%s)\n", prog, nsess, nsess > 1 ? "s" : "", frames, secs,
+            secs > 0 ? (double)frames / secs : 0.0, together, threads, threads > 1 ? "s" : "");
+    rc = 0;
+    goto out;
+fail:
+    fprintf(stderr, "%s: %s\n", prog, e.msg);
+    rc = 1;
+out:
+    for (size_t k = 0; jobs && k < nsess; k++)
+        job_free(&jobs[k]);
+    free(jobs);
+    gen_model_free(&g);
+    pg_bvh_free(&tmpl);
+    pg_store_close(&s);
+    free(sessions);
+    return rc;
+}

@@ -1,0 +1,1022 @@
+/* pg-moe: trains the motion generator (the mixture of experts of SPEC §7)
+ * over the store.
+ *
+ * The samples are every frame of the main-agent clips of a split: the
+ * clip's own state (6D rotations + velocities by default), its control
+ * (its own MFCC and GloVe, and the `codes` feature, which encodes the
+ * interlocutor's motion), its phases; built on the fly per batch
+ * (pg_moe_data). The state and phase normalisation is computed over the
+ * training clips and stored with the model. A checkpoint (parameters, Adam
+ * state, batch-norm statistics, normalisation, trainer state, log) goes
+ * into the store after every epoch, so --resume continues bit for bit;
+ * --init-from starts from an earlier model (incremental retraining);
+ * --update trains only when needed (pipelines). */
+#include "nn_moe.h"
+#include "nn_optim.h"
+#include "nn_rng.h"
+#include "pg_ckpt.h"
+#include "pg_hash.h"
+#include "pg_json.h"
+#include "pg_moe_ckpt.h"
+#include "pg_moe_data.h"
+#include "pg_progress.h"
+#include "pg_store.h"
+
+#include <cblas.h>
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static const char *prog = "pg-moe";
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+        "Usage: pg-moe train --store STORE --name NAME [options]\n"
+        "\n"
+        "train: the motion generator on the main-agent clips of a split; a checkpoint in the\n"
+        "store after every epoch. Defaults are the paper's (SPEC section 7).\n"
+        "  -s, --store STORE        the feature store\n"
+        "  -n, --name NAME          model name\n"
+        "      --split SPLIT        training split (trn)\n"
+        "      --val-split SPLIT    validation split (val; 'none': no validation)\n"
+        "      --state LIST         state features, comma-separated (rot6d,velocities)\n"
+        "      --control LIST       control features (mfcc,glove,codes)\n"
+        "      --phase NAME         phase feature; its velocities are NAME_vel (phase)\n"
+        "      --epochs N           epochs (50)\n"
+        "      --batch N            batch size (2048)\n"
+        "      --lr X               Adam learning rate (1e-4)\n"
+        "      --seed N             seed of initialisation, shuffles and dropout (1)\n"
+        "      --threads N          OpenBLAS threads (default: the processors online)\n"
+        "      --hidden N           expert layer width (1024)\n"
+        "      --experts N          experts (8)\n"
+        "      --gating-hidden N    gating network width (64)\n"
+        "      --enc-width N        control encoder width and GRU hidden size (the state's)\n"
+        "      --dropout P          gating and motion network dropout (0.3)\n"
+        "      --enc-dropout P      control encoder dropout (0.1)\n"
+        "      --include-last       the last frame of a clip is a sample too, with a zero next\n"
+        "                           state (the reference's); default: skipped\n"
+        "      --max-batches N      at most N batches per epoch (tests, quick looks)\n"
+        "      --log-every SECONDS  progress line interval within an epoch (10; 0: off)\n"
+        "      --resume             continue the interrupted or finished run NAME\n"
+        "                           (--epochs may extend it; its other options are kept)\n"
+        "      --update             train only if needed: nothing when NAME is complete with\n"
+        "                           the same options and data, resume when it was interrupted,\n"
+        "                           else train it again (for pipelines)\n"
+        "      --replace            delete an existing model NAME first\n"
+        "      --init-from MODEL    start from MODEL's weights and normalisation (incremental\n"
+        "                           retraining; the new model records MODEL as its parent)\n"
+        "  -h, --help               show this help\n"
+        "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");
+}
+
+/* ---------------------------------------------------------------- options */
+
+typedef struct train_opts {
+    char name[256], split[16], val_split[16], init_from[256];
+    char state[512], control[512], phase[PG_MOE_NAME_MAX];
+    int epochs, batch, max_batches, threads, include_last;
+    int hidden, experts, gating_hidden, enc_width;
+    double lr, dropout, enc_dropout, log_every;
+    long long seed;
+    int resume, update, replace;
+} train_opts;
+
+static void train_defaults(train_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    snprintf(o->split, sizeof o->split, "trn");
+    snprintf(o->val_split, sizeof o->val_split, "val");
+    snprintf(o->state, sizeof o->state, "rot6d,velocities");
+    snprintf(o->control, sizeof o->control, "mfcc,glove,codes");
+    snprintf(o->phase, sizeof o->phase, "phase");
+    o->epochs = 50;
+    o->batch = 2048;
+    o->lr = 1e-4;
+    o->seed = 1;
+    o->hidden = 1024;
+    o->experts = 8;
+    o->gating_hidden = 64;
+    o->dropout = 0.3;
+    o->enc_dropout = 0.1;
+    o->log_every = 10.0;
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    o->threads = n < 1 ? 1 : n > 64 ? 64 : (int)n;
+}
+
+static int parse_int(const char *s, long lo, long hi, int *v)
+{
+    char *end;
+    errno = 0;
+    long x = strtol(s, &end, 10);
+    if (*end || end == s || errno || x < lo || x > hi)
+        return -1;
+    *v = (int)x;
+    return 0;
+}
+
+static int parse_num(const char *s, double lo, double hi, double *v)
+{
+    char *end;
+    errno = 0;
+    double x = strtod(s, &end);
+    if (*end || end == s || errno || !isfinite(x) || x < lo || x > hi)
+        return -1;
+    *v = x;
+    return 0;
+}
+
+static int valid_split(const char *s)
+{
+    return !strcmp(s, "trn") || !strcmp(s, "val") || !strcmp(s, "tst");
+}
+
+static int copy_opt(char *dst, size_t cap, const char *src, const char *opt)
+{
+    if (strlen(src) >= cap) {
+        fprintf(stderr, "%s: --%s: value too long (at most %zu characters)\n", prog, opt, cap - 1);
+        return -1;
+    }
+    snprintf(dst, cap, "%s", src);
+    return 0;
+}
+
+enum {
+    O_SPLIT = 256, O_VAL, O_STATE, O_CONTROL, O_PHASE, O_EPOCHS, O_BATCH, O_LR, O_SEED,
+    O_THREADS, O_HIDDEN, O_EXPERTS, O_GHIDDEN, O_ENCW, O_DROPOUT, O_ENCDROP, O_LAST, O_MAXB,
+    O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT
+};
+
+static const struct option train_lopts[] = {
+    {"store", required_argument, NULL, 's'},       {"name", required_argument, NULL, 'n'},
+    {"split", required_argument, NULL, O_SPLIT},   {"val-split", required_argument, NULL, O_VAL},
+    {"state", required_argument, NULL, O_STATE},   {"control", required_argument, NULL, O_CONTROL},
+    {"phase", required_argument, NULL, O_PHASE},   {"epochs", required_argument, NULL, O_EPOCHS},
+    {"batch", required_argument, NULL, O_BATCH},   {"lr", required_argument, NULL, O_LR},
+    {"seed", required_argument, NULL, O_SEED},     {"threads", required_argument, NULL, O_THREADS},
+    {"hidden", required_argument, NULL, O_HIDDEN}, {"experts", required_argument, NULL, O_EXPERTS},
+    {"gating-hidden", required_argument, NULL, O_GHIDDEN},
+    {"enc-width", required_argument, NULL, O_ENCW},
+    {"dropout", required_argument, NULL, O_DROPOUT},
+    {"enc-dropout", required_argument, NULL, O_ENCDROP},
+    {"include-last", no_argument, NULL, O_LAST},   {"max-batches", required_argument, NULL, O_MAXB},
+    {"log-every", required_argument, NULL, O_LOGEVERY},
+    {"resume", no_argument, NULL, O_RESUME},       {"update", no_argument, NULL, O_UPDATE},
+    {"replace", no_argument, NULL, O_REPLACE},     {"init-from", required_argument, NULL, O_INIT},
+    {"help", no_argument, NULL, 'h'},              {NULL, 0, NULL, 0}};
+
+/* Applies argv's options on top of o (a resumed run re-applies them over
+ * its stored configuration). Returns 0, -1 after --help, or the exit code. */
+static int parse_train(int argc, char **argv, train_opts *o, const char **store)
+{
+    int c;
+    optind = 0;
+    while ((c = getopt_long(argc, argv, "s:n:h", train_lopts, NULL)) != -1) {
+        const char *bad = NULL;
+        switch (c) {
+        case 's': *store = optarg; break;
+        case 'n':
+            if (!*optarg) bad = "name: expected a model name";
+            else if (copy_opt(o->name, sizeof o->name, optarg, "name")) return 2;
+            break;
+        case O_SPLIT:
+            if (!valid_split(optarg)) bad = "split: expected trn, val or tst";
+            else snprintf(o->split, sizeof o->split, "%s", optarg);
+            break;
+        case O_VAL:
+            if (!valid_split(optarg) && strcmp(optarg, "none")) bad = "val-split: expected trn, val, tst or none";
+            else snprintf(o->val_split, sizeof o->val_split, "%s", optarg);
+            break;
+        case O_STATE: if (copy_opt(o->state, sizeof o->state, optarg, "state")) return 2; break;
+        case O_CONTROL: if (copy_opt(o->control, sizeof o->control, optarg, "control")) return 2; break;
+        case O_PHASE:
+            if (!*optarg) bad = "phase: expected a feature name";
+            else if (copy_opt(o->phase, sizeof o->phase - 4, optarg, "phase")) return 2;
+            break;
+        case O_EPOCHS: if (parse_int(optarg, 1, 1000000, &o->epochs)) bad = "epochs: expected 1..1000000"; break;
+        case O_BATCH: if (parse_int(optarg, 1, 65536, &o->batch)) bad = "batch: expected 1..65536"; break;
+        case O_LR: if (parse_num(optarg, 0, 10, &o->lr)) bad = "lr: expected a number in 0..10"; break;
+        case O_SEED: {
+            char *end;
+            errno = 0;
+            long long v = strtoll(optarg, &end, 10);
+            if (*end || end == optarg || errno || v < 0) bad = "seed: expected a non-negative integer";
+            else o->seed = v;
+            break;
+        }
+        case O_THREADS: if (parse_int(optarg, 1, 256, &o->threads)) bad = "threads: expected 1..256"; break;
+        case O_HIDDEN: if (parse_int(optarg, 1, 65536, &o->hidden)) bad = "hidden: expected 1..65536"; break;
+        case O_EXPERTS: if (parse_int(optarg, 1, 256, &o->experts)) bad = "experts: expected 1..256"; break;
+        case O_GHIDDEN: if (parse_int(optarg, 1, 65536, &o->gating_hidden)) bad = "gating-hidden: expected 1..65536"; break;
+        case O_ENCW: if (parse_int(optarg, 1, 65536, &o->enc_width)) bad = "enc-width: expected 1..65536"; break;
+        case O_DROPOUT: if (parse_num(optarg, 0, 0.99, &o->dropout)) bad = "dropout: expected a probability in 0..0.99"; break;
+        case O_ENCDROP: if (parse_num(optarg, 0, 0.99, &o->enc_dropout)) bad = "enc-dropout: expected a probability in 0..0.99"; break;
+        case O_LAST: o->include_last = 1; break;
+        case O_MAXB: if (parse_int(optarg, 0, 100000000, &o->max_batches)) bad = "max-batches: expected a count (0: all)"; break;
+        case O_LOGEVERY: if (parse_num(optarg, 0, 1e6, &o->log_every)) bad = "log-every: expected seconds >= 0"; break;
+        case O_RESUME: o->resume = 1; break;
+        case O_UPDATE: o->update = 1; break;
+        case O_REPLACE: o->replace = 1; break;
+        case O_INIT:
+            if (!*optarg) bad = "init-from: expected a model name";
+            else if (copy_opt(o->init_from, sizeof o->init_from, optarg, "init-from")) return 2;
+            break;
+        case 'h': usage(stdout); return -1;
+        default: usage(stderr); return 2;
+        }
+        if (bad) {
+            fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
+            return 2;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
+        return 2;
+    }
+    return 0;
+}
+
+/* The options that shape the weights (the training key hashes them with
+ * the data). Epochs, threads and the log interval are left out: a longer
+ * run passes through the same weights, and --resume may extend a run. */
+static void key_json(const train_opts *o, pg_json *j)
+{
+    pg_json_kv_str(j, "split", o->split);
+    pg_json_kv_str(j, "val_split", o->val_split);
+    pg_json_kv_str(j, "state_features", o->state);
+    pg_json_kv_str(j, "control_features", o->control);
+    pg_json_kv_str(j, "phase_feature", o->phase);
+    pg_json_kv_int(j, "batch", o->batch);
+    pg_json_kv_num(j, "lr", o->lr);
+    pg_json_kv_int(j, "seed", o->seed);
+    pg_json_kv_int(j, "hidden_opt", o->hidden);
+    pg_json_kv_int(j, "experts_opt", o->experts);
+    pg_json_kv_int(j, "gating_hidden_opt", o->gating_hidden);
+    pg_json_kv_int(j, "enc_width_opt", o->enc_width);
+    pg_json_kv_num(j, "dropout_opt", o->dropout);
+    pg_json_kv_num(j, "enc_dropout_opt", o->enc_dropout);
+    pg_json_kv_int(j, "include_last", o->include_last);
+    pg_json_kv_int(j, "max_batches", o->max_batches);
+    pg_json_kv_str(j, "init_from", o->init_from);
+}
+
+static const char *const key_names[] = {
+    "split", "val_split", "state_features", "control_features", "phase_feature", "batch", "lr",
+    "seed", "hidden_opt", "experts_opt", "gating_hidden_opt", "enc_width_opt", "dropout_opt",
+    "enc_dropout_opt", "include_last", "max_batches", "init_from"};
+
+/* What generation needs to know about the data, besides the architecture. */
+typedef struct data_info {
+    char rot6d[PG_MOE_NAME_MAX];  /* the state feature holding 6D rotations ("" none) */
+    char convention[16];          /* its rot6d_convention */
+    double fps;                   /* frame rate of the training clips */
+    char *labels;                 /* state column labels, comma-separated (owned) */
+} data_info;
+
+static int config_json(const train_opts *o, const pg_moe_config *mc, const data_info *di,
+                       const char *train_key, const char *parent_hash, char **out, pg_err *e)
+{
+    pg_json j;
+    pg_json_init(&j);
+    pg_json_begin_object(&j);
+    pg_moe_config_json(mc, &j);
+    key_json(o, &j);
+    pg_json_kv_int(&j, "epochs", o->epochs);
+    pg_json_kv_int(&j, "threads", o->threads);
+    pg_json_kv_int(&j, "phase_channels", (mc->output - mc->state) / (2 * PG_MOE_FUTURES));
+    pg_json_kv_str(&j, "rot6d_feature", di->rot6d);
+    pg_json_kv_str(&j, "rot6d_convention", di->convention);
+    pg_json_kv_num(&j, "fps", di->fps);
+    pg_json_kv_str(&j, "train_key", train_key);
+    pg_json_kv_str(&j, "parent_hash", parent_hash);
+    pg_json_kv_str(&j, "state_labels", di->labels ? di->labels : "");
+    pg_json_end_object(&j);
+    if (pg_json_finish(&j, e) != 0) {
+        pg_json_free(&j);
+        return -1;
+    }
+    *out = j.buf;
+    return 0;
+}
+
+/* A stored configuration back into options. */
+static int opts_from_json(train_opts *o, const char *json, pg_err *e)
+{
+    struct { const char *key; char *dst; size_t cap; } strs[] = {
+        {"split", o->split, sizeof o->split}, {"val_split", o->val_split, sizeof o->val_split},
+        {"state_features", o->state, sizeof o->state},
+        {"control_features", o->control, sizeof o->control},
+        {"phase_feature", o->phase, sizeof o->phase},
+        {"init_from", o->init_from, sizeof o->init_from}};
+    for (size_t i = 0; i < sizeof strs / sizeof strs[0]; i++)
+        if (pg_json_get(json, strs[i].key, strs[i].dst, strs[i].cap) != 0)
+            return pg_fail(e, "model configuration: no '%s'", strs[i].key);
+    struct { const char *key; int *dst; } ints[] = {
+        {"batch", &o->batch}, {"hidden_opt", &o->hidden}, {"experts_opt", &o->experts},
+        {"gating_hidden_opt", &o->gating_hidden}, {"enc_width_opt", &o->enc_width},
+        {"include_last", &o->include_last}, {"max_batches", &o->max_batches},
+        {"epochs", &o->epochs}, {"threads", &o->threads}};
+    char buf[64];
+    for (size_t i = 0; i < sizeof ints / sizeof ints[0]; i++)
+        if (pg_json_get(json, ints[i].key, buf, sizeof buf) != 0 ||
+            parse_int(buf, 0, 100000000, ints[i].dst) != 0)
+            return pg_fail(e, "model configuration: no valid '%s'", ints[i].key);
+    struct { const char *key; double *dst; } nums[] = {
+        {"lr", &o->lr}, {"dropout_opt", &o->dropout}, {"enc_dropout_opt", &o->enc_dropout}};
+    for (size_t i = 0; i < sizeof nums / sizeof nums[0]; i++)
+        if (pg_json_get(json, nums[i].key, buf, sizeof buf) != 0 ||
+            parse_num(buf, 0, 1e9, nums[i].dst) != 0)
+            return pg_fail(e, "model configuration: no valid '%s'", nums[i].key);
+    char *end;
+    if (pg_json_get(json, "seed", buf, sizeof buf) != 0 || (o->seed = strtoll(buf, &end, 10), *end))
+        return pg_fail(e, "model configuration: no valid 'seed'");
+    return 0;
+}
+
+/* -------------------------------------------------------------- data */
+
+typedef struct split_data {
+    pg_moe_set set;
+    uint64_t key;       /* hash of the clips' names and data */
+    size_t skipped;     /* main-agent clips of the split without motion */
+} split_data;
+
+/* Main-agent clips of a split that have the first state feature, in name
+ * order, loaded raw (not normalised). */
+static int load_split(pg_store *s, const train_opts *o, const pg_moe_features *f,
+                      const char *split, split_data *d, pg_err *e)
+{
+    memset(d, 0, sizeof *d);
+    pg_moe_set_init(&d->set, o->include_last);
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st,
+                         "SELECT c.id, c.name, EXISTS (SELECT 1 FROM feature f WHERE f.clip_id = c.id "
+                         "AND f.name = ?2) FROM clip c WHERE c.split = ?1 AND c.role = 'main-agent' "
+                         "ORDER BY c.name", e) != 0)
+        return -1;
+    sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 2, f->state[0], -1, SQLITE_TRANSIENT);
+    int r, rc = 0;
+    uint64_t key = 0x6d6f6573706cull;
+    int64_t *ids = NULL;
+    size_t n = 0, cap = 0;
+    while ((r = sqlite3_step(st)) == SQLITE_ROW) {
+        if (!sqlite3_column_int(st, 2)) {
+            d->skipped++;
+            continue;
+        }
+        if (n == cap) {
+            cap = cap ? 2 * cap : 32;
+            int64_t *ni = realloc(ids, cap * sizeof *ni);
+            if (!ni) {
+                rc = pg_fail(e, "out of memory");
+                break;
+            }
+            ids = ni;
+        }
+        ids[n++] = sqlite3_column_int64(st, 0);
+    }
+    if (rc == 0 && r != SQLITE_DONE)
+        rc = pg_store_fail(s, e, "cannot list clips");
+    sqlite3_finalize(st);
+    for (size_t i = 0; i < n && rc == 0; i++) {
+        pg_moe_clip c;
+        if (pg_moe_clip_load(&c, s, ids[i], f, 1, e) != 0) {
+            rc = -1;
+            break;
+        }
+        key = pg_hash64(c.name, strlen(c.name) + 1, key);
+        key = pg_hash64(&c.key, sizeof c.key, key);
+        if (pg_moe_set_add(&d->set, &c, e) != 0) {
+            pg_moe_clip_free(&c);
+            rc = -1;
+        }
+    }
+    free(ids);
+    d->key = key;
+    return rc;
+}
+
+/* The rot6d state feature, its convention and the state labels, from the
+ * first training clip. */
+static int data_info_get(pg_store *s, const pg_moe_features *f, int64_t clip, data_info *di,
+                         pg_err *e)
+{
+    memset(di, 0, sizeof *di);
+    snprintf(di->convention, sizeof di->convention, "extrinsic");
+    pg_clip_info ci;
+    if (pg_store_clip_get(s, clip, &ci, e) != 0)
+        return -1;
+    di->fps = ci.fps > 0 ? ci.fps : 30.0;
+    size_t len = 0, cap = 0;
+    for (int k = 0; k < f->nstate; k++) {
+        sqlite3_stmt *st;
+        if (pg_store_prepare(s, &st, "SELECT labels, params FROM feature WHERE clip_id = ? AND name = ?",
+                             e) != 0)
+            return -1;
+        sqlite3_bind_int64(st, 1, clip);
+        sqlite3_bind_text(st, 2, f->state[k], -1, SQLITE_TRANSIENT);
+        if (sqlite3_step(st) != SQLITE_ROW) {
+            sqlite3_finalize(st);
+            return pg_store_fail(s, e, "cannot read a feature's labels");
+        }
+        pg_labels l;
+        int rc = pg_json_to_labels((const char *)sqlite3_column_text(st, 0), &l, e);
+        char conv[32] = "";
+        const char *params = (const char *)sqlite3_column_text(st, 1);
+        if (params)
+            pg_json_get(params, "rot6d_convention", conv, sizeof conv);
+        sqlite3_finalize(st);
+        if (rc != 0)
+            return -1;
+        int is6d = l.n >= 6 && l.n % 6 == 0 && strstr(l.names[0], ".a1x") != NULL;
+        if (is6d && !di->rot6d[0]) {
+            snprintf(di->rot6d, sizeof di->rot6d, "%s", f->state[k]);
+            if (strstr(f->state[k], "intrinsic"))
+                snprintf(di->convention, sizeof di->convention, "intrinsic");
+            else if (conv[0])
+                snprintf(di->convention, sizeof di->convention, "%s", conv);
+        }
+        for (size_t i = 0; i < l.n; i++) {
+            size_t need = len + strlen(l.names[i]) + 2;
+            if (need > cap) {
+                cap = need * 2;
+                char *nb = realloc(di->labels, cap);
+                if (!nb) {
+                    pg_labels_free(&l);
+                    return pg_fail(e, "out of memory");
+                }
+                di->labels = nb;
+            }
+            len += (size_t)sprintf(di->labels + len, "%s%s", len ? "," : "", l.names[i]);
+        }
+        pg_labels_free(&l);
+    }
+    return 0;
+}
+
+/* -------------------------------------------------------------- training */
+
+typedef struct trainer {
+    pg_moe m;
+    pg_adam opt;
+    pg_moe_norm norm;
+    pg_moe_train_state st;
+    pg_moe_tensors tt;     /* what a checkpoint holds */
+    float *state, *control, *phase, *target; /* one batch */
+    size_t *perm;
+} trainer;
+
+static void trainer_free(trainer *t)
+{
+    pg_moe_free(&t->m);
+    pg_adam_free(&t->opt);
+    pg_moe_norm_free(&t->norm);
+    free(t->state), free(t->control), free(t->phase), free(t->target), free(t->perm);
+    memset(t, 0, sizeof *t);
+}
+
+static void arch_from_opts(const train_opts *o, int S, int Cc, int P, pg_moe_config *c)
+{
+    pg_moe_config_default(c, S);
+    c->control = Cc;
+    c->window = PG_MOE_WINDOW;
+    c->enc_width = o->enc_width > 0 ? o->enc_width : S;
+    c->xc = S;
+    c->gating_in = PG_MOE_PHASE_SAMPLES * P;
+    c->gating_hidden = o->gating_hidden;
+    c->experts = o->experts;
+    c->hidden = o->hidden;
+    c->output = S + PG_MOE_FUTURES * 2 * P;
+    c->dropout = (float)o->dropout;
+    c->enc_dropout = (float)o->enc_dropout;
+}
+
+static int trainer_init(trainer *t, const pg_moe_config *c, int batch, size_t nsamples, pg_err *e)
+{
+    memset(t, 0, sizeof *t);
+    int P = (c->output - c->state) / (2 * PG_MOE_FUTURES);
+    if (pg_moe_init(&t->m, c, batch, e) != 0 || pg_adam_init(&t->opt, t->m.n_params, e) != 0 ||
+        pg_moe_norm_init(&t->norm, c->state, P, e) != 0)
+        return -1;
+    size_t B = (size_t)batch;
+    t->state = malloc(B * (size_t)c->state * sizeof(float));
+    t->control = malloc(B * (size_t)c->window * (size_t)c->control * sizeof(float));
+    t->phase = malloc(B * (size_t)c->gating_in * sizeof(float));
+    t->target = malloc(B * (size_t)c->output * sizeof(float));
+    t->perm = malloc((nsamples ? nsamples : 1) * sizeof *t->perm);
+    if (!t->state || !t->control || !t->phase || !t->target || !t->perm)
+        return pg_fail(e, "out of memory for training buffers");
+    pg_moe_tensors_add_params(&t->tt, &t->m, "param/", t->m.params_mem);
+    pg_moe_tensors_add_params(&t->tt, &t->m, "adam_m/", t->opt.m);
+    pg_moe_tensors_add_params(&t->tt, &t->m, "adam_v/", t->opt.v);
+    pg_moe_tensors_add_stats(&t->tt, &t->m);
+    pg_moe_tensors_add_norm(&t->tt, &t->norm);
+    t->st.best_val = NAN;
+    return 0;
+}
+
+/* MSE over every sample of a set, inference mode, in order. */
+static double validate(trainer *t, const pg_moe_set *d, int batch)
+{
+    size_t n = pg_moe_set_count(d);
+    size_t *idx = malloc((size_t)batch * sizeof *idx);
+    if (!idx)
+        return NAN;
+    double sum = 0;
+    for (size_t i = 0; i < n; i += (size_t)batch) {
+        size_t B = n - i < (size_t)batch ? n - i : (size_t)batch;
+        for (size_t b = 0; b < B; b++)
+            idx[b] = i + b;
+        pg_moe_set_batch(d, idx, B, t->state, t->control, t->phase, t->target);
+        sum += (double)pg_moe_forward(&t->m, t->state, t->control, t->phase, t->target, (int)B, 0,
+                                      NULL) * (double)B;
+    }
+    free(idx);
+    return sum / (double)n;
+}
+
+static int model_delete(pg_store *s, const pg_model_info *info, pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "SELECT name FROM model WHERE parent_id = ? ORDER BY id LIMIT 1", e) != 0)
+        return -1;
+    sqlite3_bind_int64(st, 1, info->id);
+    if (sqlite3_step(st) == SQLITE_ROW) {
+        pg_fail(e, "model '%s' is the parent of model '%s' (--init-from) and cannot be replaced; "
+                   "train under another --name", info->name, (const char *)sqlite3_column_text(st, 0));
+        sqlite3_finalize(st);
+        return -1;
+    }
+    sqlite3_finalize(st);
+    if (pg_store_begin(s, e) != 0)
+        return -1;
+    if (pg_store_prepare(s, &st, "DELETE FROM model WHERE id = ?", e) != 0) {
+        pg_store_rollback(s);
+        return -1;
+    }
+    sqlite3_bind_int64(st, 1, info->id);
+    int ok = sqlite3_step(st) == SQLITE_DONE;
+    sqlite3_finalize(st);
+    if (!ok) {
+        pg_store_fail(s, e, "cannot delete the old model");
+        pg_store_rollback(s);
+        return -1;
+    }
+    return pg_store_commit(s, e);
+}
+
+static int set_config(pg_store *s, int64_t id, const char *cfg, pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "UPDATE model SET config = ? WHERE id = ?", e) != 0)
+        return -1;
+    sqlite3_bind_text(st, 1, cfg, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(st, 2, id);
+    int ok = sqlite3_step(st) == SQLITE_DONE;
+    sqlite3_finalize(st);
+    return ok ? 0 : pg_store_fail(s, e, "cannot update the model's configuration");
+}
+
+static int compute_key(const train_opts *o, uint64_t trn_key, uint64_t val_key,
+                       uint64_t parent_hash, char out[17], pg_err *e)
+{
+    pg_json j;
+    pg_json_init(&j);
+    pg_json_begin_object(&j);
+    key_json(o, &j);
+    pg_json_end_object(&j);
+    if (pg_json_finish(&j, e) != 0) {
+        pg_json_free(&j);
+        return -1;
+    }
+    uint64_t k = pg_hash64(j.buf, j.len, 0x6d6f656b6579ull);
+    pg_json_free(&j);
+    uint64_t parts[3] = {trn_key, val_key, parent_hash};
+    pg_hash_hex(pg_hash64(parts, sizeof parts, k), out);
+    return 0;
+}
+
+/* Loads a parent's parameters, statistics and normalisation into t. */
+static int load_parent(pg_store *s, int64_t id, trainer *t, pg_err *e)
+{
+    pg_moe_tensors tt;
+    memset(&tt, 0, sizeof tt);
+    pg_moe_tensors_add_params(&tt, &t->m, "param/", t->m.params_mem);
+    pg_moe_tensors_add_stats(&tt, &t->m);
+    pg_moe_tensors_add_norm(&tt, &t->norm);
+    if (pg_ckpt_load_prefix(s, id, tt.t, tt.n, "param/", e) != 0 ||
+        pg_ckpt_load_prefix(s, id, tt.t, tt.n, "stats/", e) != 0 ||
+        pg_ckpt_load_prefix(s, id, tt.t, tt.n, "norm/", e) != 0)
+        return -1;
+    return 0;
+}
+
+/* Runs (or continues) a training from the model's checkpoint (or epoch 0)
+ * to o->epochs, a checkpoint after each epoch. trn and val are raw; they
+ * are normalised here with the run's statistics. */
+static int train_run(pg_store *s, const train_opts *o, const pg_moe_config *mc,
+                     const data_info *di, const pg_model_info *info, int resume, int64_t parent_id,
+                     uint64_t parent_hash, const char *keyhex, split_data *trn, split_data *val,
+                     pg_err *e)
+{
+    trainer t;
+    size_t n = pg_moe_set_count(&trn->set);
+    size_t per_epoch = n;
+    if (o->max_batches > 0 && (size_t)o->max_batches * (size_t)o->batch < n)
+        per_epoch = (size_t)o->max_batches * (size_t)o->batch;
+    int batches = (int)((per_epoch + (size_t)o->batch - 1) / (size_t)o->batch);
+    if (trainer_init(&t, mc, o->batch, n, e) != 0) {
+        trainer_free(&t);
+        return -1;
+    }
+    openblas_set_num_threads(o->threads);
+    char phex[17] = "", *cfg = NULL;
+    if (parent_id > 0)
+        pg_hash_hex(parent_hash, phex);
+    int rc = -1, epoch0 = 0;
+    int64_t id = 0;
+    if (config_json(o, mc, di, keyhex, phex, &cfg, e) != 0)
+        goto done;
+    if (!resume || info->epoch == 0) {
+        if (resume) {
+            id = info->id;
+            if (set_config(s, id, cfg, e) != 0)
+                goto done;
+        } else if (pg_model_create(s, o->name, "moe", cfg, parent_id, &id, e) != 0) {
+            goto done;
+        }
+        pg_rng_seed(&t.st.rng, (uint64_t)o->seed);
+        pg_moe_init_params(&t.m, &t.st.rng);
+        if (parent_id > 0) {
+            if (load_parent(s, parent_id, &t, e) != 0)
+                goto done;
+            if (pg_moe_params_hash(&t.m) != parent_hash) {
+                pg_fail(e, "the parent model's weights changed since this run started; start "
+                           "again with --replace");
+                goto done;
+            }
+        } else {
+            pg_moe_norm_compute(&t.norm, trn->set.clips, trn->set.nclips);
+        }
+    } else {
+        id = info->id;
+        unsigned char blob[PG_MOE_STATE_BYTES];
+        if (pg_ckpt_load(s, id, t.tt.t, t.tt.n, blob, sizeof blob, e) != 0 ||
+            pg_moe_state_decode(&t.st, blob, e) != 0) {
+            pg_err_prefix(e, "cannot resume model '%s'", o->name);
+            goto done;
+        }
+        t.opt.t = (long)t.st.adam_t;
+        epoch0 = info->epoch;
+        if (set_config(s, id, cfg, e) != 0)
+            goto done;
+        fprintf(stderr, "%s: model %s: resuming after epoch %d\n", prog, o->name, epoch0);
+    }
+    for (size_t i = 0; i < trn->set.nclips; i++)
+        pg_moe_norm_apply(&t.norm, &trn->set.clips[i]);
+    for (size_t i = 0; val && i < val->set.nclips; i++)
+        pg_moe_norm_apply(&t.norm, &val->set.clips[i]);
+    fprintf(stderr, "%s: model %s: %zu training samples from %zu clips (%zu per epoch, %d batches "
+                    "of %d), %zu validation samples; state %d, control %d x %d, phases %d; "
+                    "%zu parameters, %d threads\n",
+            prog, o->name, n, trn->set.nclips, per_epoch, batches, o->batch,
+            val ? pg_moe_set_count(&val->set) : 0, mc->state, mc->window, mc->control,
+            mc->gating_in / PG_MOE_PHASE_SAMPLES, t.m.n_params, o->threads);
+    const char *kill_env = getenv("PG_MOE_TEST_KILL_AFTER_EPOCH"); /* test hook: a hard kill */
+    int kill_after = kill_env ? atoi(kill_env) : 0;
+    for (int ep = epoch0; ep < o->epochs; ep++) {
+        for (size_t i = 0; i < n; i++)
+            t.perm[i] = i;
+        pg_rng_shuffle_size(&t.st.rng, t.perm, n);
+        double t0 = pg_now(), last_log = t0, sum = 0;
+        size_t seen = 0;
+        for (int j = 0; j < batches; j++) {
+            size_t off = (size_t)j * (size_t)o->batch;
+            size_t B = per_epoch - off < (size_t)o->batch ? per_epoch - off : (size_t)o->batch;
+            pg_moe_set_batch(&trn->set, t.perm + off, B, t.state, t.control, t.phase, t.target);
+            float loss = pg_moe_forward(&t.m, t.state, t.control, t.phase, t.target, (int)B, 1,
+                                        &t.st.rng);
+            if (!isfinite(loss)) {
+                pg_fail(e, "epoch %d, batch %d: the loss is not finite (training diverged; try "
+                           "a lower --lr)", ep + 1, j + 1);
+                goto done;
+            }
+            pg_moe_zero_grad(&t.m);
+            pg_moe_backward(&t.m);
+            pg_adam_step(&t.opt, t.m.params_mem, t.m.grads_mem, (float)o->lr);
+            sum += (double)loss * (double)B;
+            seen += B;
+            double now = pg_now();
+            if (o->log_every > 0 && now - last_log >= o->log_every && j + 1 < batches) {
+                fprintf(stderr, "%s: epoch %d/%d batch %d/%d loss %.6g %.0f samples/s\n", prog,
+                        ep + 1, o->epochs, j + 1, batches, sum / (double)seen,
+                        (double)seen / (now - t0));
+                last_log = now;
+            }
+        }
+        double secs = pg_now() - t0, train_loss = sum / (double)seen;
+        double val_loss = val ? validate(&t, &val->set, o->batch) : NAN;
+        int improved = 0;
+        if (val) {
+            if (!isfinite(val_loss)) {
+                pg_fail(e, "epoch %d: the validation loss is not finite", ep + 1);
+                goto done;
+            }
+            if (isnan(t.st.best_val) || val_loss < t.st.best_val) {
+                t.st.best_val = val_loss;
+                t.st.best_epoch = ep + 1;
+                improved = 1;
+            }
+        }
+        int last = ep + 1 == o->epochs;
+        t.st.adam_t = t.opt.t;
+        unsigned char blob[PG_MOE_STATE_BYTES];
+        pg_moe_state_encode(&t.st, blob);
+        char extra[256];
+        snprintf(extra, sizeof extra,
+                 "{\"seconds\":%.3f,\"samples_per_s\":%.1f,\"batches\":%d,\"samples\":%zu}", secs,
+                 (double)seen / secs, batches, seen);
+        pg_train_log lg = {ep + 1, train_loss, val_loss, o->lr, extra};
+        if (pg_ckpt_save(s, id, ep + 1, last ? "done" : "training", t.tt.t, t.tt.n, blob,
+                         sizeof blob, &lg, e) != 0)
+            goto done;
+        if (val)
+            fprintf(stderr, "%s: epoch %d/%d: train loss %.6g, val loss %.6g%s (%.1f s, %.0f "
+                            "samples/s)\n", prog, ep + 1, o->epochs, train_loss, val_loss,
+                    improved ? " (best)" : "", secs, (double)seen / secs);
+        else
+            fprintf(stderr, "%s: epoch %d/%d: train loss %.6g (%.1f s, %.0f samples/s)\n", prog,
+                    ep + 1, o->epochs, train_loss, secs, (double)seen / secs);
+        if (kill_after > 0 && ep + 1 == kill_after)
+            raise(SIGKILL);
+    }
+    fprintf(stderr, "%s: model %s: done\n", prog, o->name);
+    rc = 0;
+done:
+    free(cfg);
+    trainer_free(&t);
+    return rc;
+}
+
+static int cmd_train(int argc, char **argv)
+{
+    train_opts o;
+    train_defaults(&o);
+    const char *store = NULL;
+    int prc = parse_train(argc, argv, &o, &store);
+    if (prc)
+        return prc < 0 ? 0 : prc;
+    if (!store || !o.name[0]) {
+        fprintf(stderr, "%s: train needs --store STORE and --name NAME (see --help)\n", prog);
+        return 2;
+    }
+    if (o.resume + o.update + o.replace > 1) {
+        fprintf(stderr, "%s: --resume, --update and --replace exclude each other\n", prog);
+        return 2;
+    }
+    if (o.resume && o.init_from[0]) {
+        fprintf(stderr, "%s: --init-from starts a new run; a resumed run keeps its own start\n", prog);
+        return 2;
+    }
+    if (o.init_from[0] && !strcmp(o.init_from, o.name)) {
+        fprintf(stderr, "%s: --init-from names the model being trained ('%s'); use another --name\n",
+                prog, o.name);
+        return 2;
+    }
+    pg_err e = {{0}};
+    pg_moe_features feats;
+    memset(&feats, 0, sizeof feats);
+    if (pg_moe_parse_list(feats.state, &feats.nstate, o.state, "--state", &e) != 0 ||
+        pg_moe_parse_list(feats.control, &feats.ncontrol, o.control, "--control", &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        return 2;
+    }
+    pg_store s;
+    if (pg_store_open(&s, store, 0, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        return 1;
+    }
+    int rc = 1, resume = o.resume;
+    pg_model_info info, parent;
+    memset(&info, 0, sizeof info);
+    memset(&parent, 0, sizeof parent);
+    split_data trn, val;
+    memset(&trn, 0, sizeof trn);
+    memset(&val, 0, sizeof val);
+    data_info di;
+    memset(&di, 0, sizeof di);
+    uint64_t parent_hash = 0;
+    int64_t parent_id = 0;
+    char keyhex[17];
+
+    int have = pg_model_find(&s, o.name, &info, &e) == 0;
+    if (!have && strstr(e.msg, "no model named") == NULL)
+        goto fail;
+    if (have && strcmp(info.kind, "moe") != 0) {
+        pg_fail(&e, "model '%s' is a %s model, not a moe", o.name, info.kind);
+        goto fail;
+    }
+    if (resume) {
+        if (!have) {
+            pg_fail(&e, "%s: no model named '%s' to resume (train it without --resume first)",
+                    store, o.name);
+            goto fail;
+        }
+        train_opts stored;
+        train_defaults(&stored);
+        if (opts_from_json(&stored, info.config_json, &e) != 0) {
+            pg_err_prefix(&e, "model '%s'", o.name);
+            goto fail;
+        }
+        train_opts merged = stored;
+        const char *ignored = NULL;
+        parse_train(argc, argv, &merged, &ignored);
+        for (size_t k = 0; k < sizeof key_names / sizeof key_names[0]; k++) {
+            pg_json a, b;
+            pg_json_init(&a);
+            pg_json_init(&b);
+            pg_json_begin_object(&a);
+            key_json(&stored, &a);
+            pg_json_end_object(&a);
+            pg_json_begin_object(&b);
+            key_json(&merged, &b);
+            pg_json_end_object(&b);
+            char va[600] = "?", vb[600] = "?";
+            if (a.buf) pg_json_get(a.buf, key_names[k], va, sizeof va);
+            if (b.buf) pg_json_get(b.buf, key_names[k], vb, sizeof vb);
+            pg_json_free(&a);
+            pg_json_free(&b);
+            if (strcmp(va, vb)) {
+                fprintf(stderr, "%s: --resume keeps the run's configuration: its %s is '%s', the "
+                                "command line asks for '%s' (start a new run with --replace or "
+                                "another --name)\n", prog, key_names[k], va, vb);
+                rc = 2;
+                goto out;
+            }
+        }
+        o = merged;
+        o.resume = 1;
+        memset(&feats, 0, sizeof feats);
+        if (pg_moe_parse_list(feats.state, &feats.nstate, o.state, "--state", &e) != 0 ||
+            pg_moe_parse_list(feats.control, &feats.ncontrol, o.control, "--control", &e) != 0)
+            goto fail;
+        char ph[32] = "";
+        pg_json_get(info.config_json, "parent_hash", ph, sizeof ph);
+        parent_hash = ph[0] ? strtoull(ph, NULL, 16) : 0;
+        parent_id = info.parent_id;
+    }
+    snprintf(feats.phase, sizeof feats.phase, "%s", o.phase);
+
+    /* the data */
+    int validate_on = strcmp(o.val_split, "none") != 0;
+    if (load_split(&s, &o, &feats, o.split, &trn, &e) != 0)
+        goto fail;
+    if (pg_moe_set_count(&trn.set) == 0) {
+        pg_fail(&e, "%s: no main-agent clip of split %s has feature '%s' (run the motion stage "
+                    "first)", store, o.split, feats.state[0]);
+        goto fail;
+    }
+    if (trn.skipped)
+        fprintf(stderr, "%s: %zu main-agent clip%s of split %s without '%s' left out\n", prog,
+                trn.skipped, trn.skipped > 1 ? "s" : "", o.split, feats.state[0]);
+    if (validate_on) {
+        if (load_split(&s, &o, &feats, o.val_split, &val, &e) != 0)
+            goto fail;
+        if (pg_moe_set_count(&val.set) == 0) {
+            pg_fail(&e, "%s: no main-agent clip of validation split %s has feature '%s' (run the "
+                        "motion stage first, or pass --val-split none)", store, o.val_split,
+                    feats.state[0]);
+            goto fail;
+        }
+        if (val.set.S != trn.set.S || val.set.Cc != trn.set.Cc || val.set.P != trn.set.P) {
+            pg_fail(&e, "split %s has %d state, %d control and %d phase columns; split %s has "
+                        "%d, %d and %d", o.val_split, val.set.S, val.set.Cc, val.set.P, o.split,
+                    trn.set.S, trn.set.Cc, trn.set.P);
+            goto fail;
+        }
+    }
+    pg_moe_config mc;
+    arch_from_opts(&o, trn.set.S, trn.set.Cc, trn.set.P, &mc);
+    if (data_info_get(&s, &feats, trn.set.clips[0].id, &di, &e) != 0)
+        goto fail;
+    if (resume) {
+        pg_moe_config sc;
+        if (pg_moe_config_parse(&sc, info.config_json, &e) != 0) {
+            pg_err_prefix(&e, "model '%s'", o.name);
+            goto fail;
+        }
+        if (sc.state != mc.state || sc.control != mc.control || sc.output != mc.output) {
+            pg_fail(&e, "model '%s': the data now has %d state, %d control and %d output "
+                        "columns, the run started with %d, %d and %d", o.name, mc.state,
+                    mc.control, mc.output, sc.state, sc.control, sc.output);
+            goto fail;
+        }
+    }
+
+    /* the parent of a new run */
+    if (!resume && o.init_from[0]) {
+        if (pg_model_find(&s, o.init_from, &parent, &e) != 0) {
+            pg_err_prefix(&e, "--init-from");
+            goto fail;
+        }
+        if (strcmp(parent.kind, "moe") != 0) {
+            pg_fail(&e, "--init-from: model '%s' is a %s model, not a moe", o.init_from, parent.kind);
+            goto fail;
+        }
+        if (parent.epoch == 0) {
+            pg_fail(&e, "--init-from: model '%s' has no checkpoint yet", o.init_from);
+            goto fail;
+        }
+        trainer tmp;
+        if (trainer_init(&tmp, &mc, 1, 1, &e) != 0 || load_parent(&s, parent.id, &tmp, &e) != 0) {
+            trainer_free(&tmp);
+            pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.init_from);
+            goto fail;
+        }
+        parent_hash = pg_moe_params_hash(&tmp.m);
+        parent_id = parent.id;
+        trainer_free(&tmp);
+    }
+    if (compute_key(&o, trn.key, validate_on ? val.key : 0, parent_hash, keyhex, &e) != 0)
+        goto fail;
+    char stored_key[64] = "";
+    if (have)
+        pg_json_get(info.config_json, "train_key", stored_key, sizeof stored_key);
+
+    if (resume) {
+        if (strcmp(stored_key, keyhex) != 0) {
+            pg_fail(&e, "model '%s': its training data changed since the run started (the "
+                        "main-agent clips of %s/%s or their features); start again with "
+                        "--replace or --update", o.name, o.split, validate_on ? o.val_split : "-");
+            goto fail;
+        }
+    } else if (have) {
+        int same = strcmp(stored_key, keyhex) == 0;
+        if (o.update && same) {
+            if (info.epoch == o.epochs) {
+                fprintf(stderr, "%s: model %s: up to date (%d epochs), skipped\n", prog, o.name,
+                        info.epoch);
+                rc = 0;
+                goto out;
+            }
+            if (info.epoch < o.epochs)
+                resume = 1;
+        }
+        if (!resume) {
+            if (!o.update && !o.replace) {
+                pg_fail(&e, "%s: a model named '%s' exists already (use --resume, --update, "
+                            "--replace, or another --name)", store, o.name);
+                goto fail;
+            }
+            if (model_delete(&s, &info, &e) != 0)
+                goto fail;
+            fprintf(stderr, "%s: model %s: replaced (%s)\n", prog, o.name,
+                    o.replace ? "--replace" : "its options or data changed");
+        }
+    }
+    if (resume && info.epoch >= o.epochs) {
+        fprintf(stderr, "%s: model %s has completed %d epochs; nothing to do (pass --epochs N > %d "
+                        "to train further)\n", prog, o.name, info.epoch, info.epoch);
+        rc = 0;
+        goto out;
+    }
+    if (train_run(&s, &o, &mc, &di, &info, resume, parent_id, parent_hash, keyhex, &trn,
+                  validate_on ? &val : NULL, &e) == 0) {
+        rc = 0;
+        goto out;
+    }
+fail:
+    fprintf(stderr, "%s: %s\n", prog, e.msg);
+    rc = 1;
+out:
+    free(di.labels);
+    pg_moe_set_free(&trn.set);
+    pg_moe_set_free(&val.set);
+    pg_model_info_free(&info);
+    pg_model_info_free(&parent);
+    pg_store_close(&s);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "%s: expected a command: train (see --help)\n", prog);
+        return 2;
+    }
+    const char *cmd = argv[1];
+    if (!strcmp(cmd, "-h") || !strcmp(cmd, "--help")) {
+        usage(stdout);
+        return 0;
+    }
+    if (!strcmp(cmd, "train"))
+        return cmd_train(argc - 1, argv + 1);
+    fprintf(stderr, "%s: unknown command '%s' (expected train)\n", prog, cmd);
+    return 2;
+}
