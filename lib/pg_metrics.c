@@ -209,11 +209,11 @@ long pg_speed_hist_bin(const pg_speed_hist *h, double s)
 int pg_speed_hist_add(pg_speed_hist *h, const double *pos, size_t rows, size_t cols, double fps,
                       const char *what, pg_err *err)
 {
-    if (pg_metrics_check(pos, rows, cols, fps, 2, what, "a speed histogram", err) != 0)
-        return -1;
-    if (cols / 3 != h->njoints)
+    if (cols && cols % 3 == 0 && cols / 3 != h->njoints) /* before reading the values */
         return pg_fail(err, "%s: %zu joints: the speed histograms have %zu", name_or(what),
                        cols / 3, h->njoints);
+    if (pg_metrics_check(pos, rows, cols, fps, 2, what, "a speed histogram", err) != 0)
+        return -1;
     for (size_t t = 0; t + 1 < rows; t++)
         for (size_t j = 0; j < h->njoints; j++) {
             double d[3];

@@ -322,7 +322,7 @@ static void test_pooling(void)
     CHECK(has(&e, "speed histograms differ in shape"));
     CHECK(pg_speed_hist_merge(&h1, &hz, &e) == -1);
     CHECK(has(&e, "speed histograms differ in shape"));
-    CHECK(pg_speed_hist_add(&h1, a, 40, 9, 30, "a.bvh", &e) == -1);
+    CHECK(pg_speed_hist_add(&h1, a, 20, 9, 30, "a.bvh", &e) == -1); /* 180 of the 240 values */
     CHECK(has(&e, "a.bvh: 3 joints: the speed histograms have 2"));
     CHECK(pg_speed_hist_add(&h1, a, 1, 6, 30, "a.bvh", &e) == -1);
     CHECK(has(&e, "a.bvh: 1 frame: a speed histogram needs at least 2"));

@@ -6,7 +6,7 @@ grep -q "Usage: pg-store" "$T/out" && ok || bad "help text"
 expect_fail "no args" "expected COMMAND STORE" "$BIN/pg-store"
 expect_fail "unknown command" "unknown command 'frobnicate'" "$BIN/pg-store" frobnicate "$S"
 expect_ok "init" "$BIN/pg-store" init "$S"
-expect_eq "schema version" "$(sqlite3 "$S" 'PRAGMA user_version')" "2"
+expect_eq "schema version" "$(sqlite3 "$S" 'PRAGMA user_version')" "$(ls schemas/[0-9]*.sql | wc -l | tr -d ' ')"
 expect_ok "import" "$BIN/pg-store" import "$S" clipA positions tests/data/parity-ref/positions.npy
 expect_eq "rows x cols" "$(sqlite3 "$S" "SELECT rows || 'x' || cols FROM feature WHERE name='positions'")" "600x78"
 expect_ok "export npy" "$BIN/pg-store" export "$S" clipA positions -o "$T/p.npy"
