@@ -44,7 +44,7 @@ static void usage(FILE *f)
             "GENERATED and NATURAL are BVH files or folders of them (every *.bvh inside, sorted);\n"
             "paths after --natural are natural motion, paths after --generated (or before\n"
             "--natural) generated motion. Each generated clip is paired with the natural clip of\n"
-            "the same file stem, else of the same GENEA session (pg-metrics docs: --pair-by).\n"
+            "the same file stem, else of the same GENEA session (see --pair-by).\n"
             "\n"
             "Options:\n"
             "      --natural                  the following paths are natural motion\n"
