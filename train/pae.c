@@ -1587,12 +1587,12 @@ static int cmd_plot(int argc, char **argv)
     int rc;
     if (loss) {
         pg_model_info info;
+        memset(&info, 0, sizeof info);
         int r = pg_model_find(&s, model, &info, &e);
         if (r == 0 && strcmp(info.kind, "pae") != 0)
             r = pg_fail(&e, "model '%s' is a %s model, not a pae", model, info.kind);
         rc = r == 0 ? plot_loss(&s, &info, out, &e) : -1;
-        if (r >= 0)
-            pg_model_info_free(&info);
+        pg_model_info_free(&info);
     } else {
         loaded_model lm;
         rc = load_model(&s, model, weights, 512, &lm, &e);

@@ -96,6 +96,7 @@ for f in ph loss; do
     && ok || bad "$f.svg is not a closed SVG with a polyline"
 done
 expect_eq "one polyline-bearing panel per channel" "$(grep -c '>p[0-7]</text>' "$T/ph.svg")" "8"
+expect_exit "plot the loss of an unknown model" 1 "no model named 'ghost'" "$BIN/pg-pae" plot --store "$S" --model ghost --loss -o "$T/x.svg"
 expect_exit "plot an unknown clip" 1 "no clip named 'nope'" "$BIN/pg-pae" plot --store "$S" --model pae --clip nope -o "$T/x.svg"
 expect_exit "plot past the end" 1 "past the end of clip" "$BIN/pg-pae" plot --store "$S" --model pae --clip val_2023_v0_000_main-agent --start 20 -o "$T/x.svg"
 
