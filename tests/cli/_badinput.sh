@@ -12,7 +12,11 @@ row() {
   [ -n "${PG_MATRIX:-}" ] || return 0
   cmd=$(printf '%s ' "$@" | sed -e "s|$T/||g" -e "s|$BIN/||g" -e 's/ $//')
   msg=$( { [ -n "$pat" ] && grep -E -m 1 -- "$pat" "$T/err"; } | sed -e "s|$T/||g" -e 's/|/\\|/g' | cut -c1-220)
-  [ -n "$msg" ] && msg="\`$msg\`" || msg="(accepted)"
+  case "$msg" in
+    "") msg="(accepted)" ;;
+    *'`'*) msg="\`\` $msg \`\`" ;; # a message quoting code: a double-backtick span
+    *) msg="\`$msg\`" ;;
+  esac
   printf '| %s | `%s` | %s | %s |\n' "$input" "$cmd" "$msg" "$rc" >> "$PG_MATRIX"
 }
 # matrix_title TEXT: starts a table in the PG_MATRIX file
