@@ -57,16 +57,35 @@ else
 VQVAE_OPTS ?=
 endif
 CODES_OPTS ?=
+# The motion generator: trained once on the main-agent clips of trn (validated
+# on val) after their phases and codes, with --update as the PAE and the
+# VQ-VAE, and a training key file rewritten only when the key changes. Then
+# every tst session is generated into $(OUT)/generated/, every val session
+# into $(OUT)/generated-val/, and the val sessions' objective metrics against
+# their natural motion go to $(OUT)/metrics.txt (and the store). pg-moe's
+# defaults are the paper's (50 epochs, batch 2048, lr 1e-4, experts of 1024);
+# the built-in dataset gets a short run of a smaller model so that
+# `make demo` finishes in minutes (docs/pg-moe.md). MOE_OPTS= (empty) gives
+# the paper's settings.
+MOE_MODEL ?= moe
+ifdef BUILTIN
+MOE_OPTS ?= --epochs 12 --batch 256 --hidden 256 --enc-width 64 --lr 1e-3 --log-every 0
+else
+MOE_OPTS ?=
+endif
+GENERATE_OPTS ?=
+METRICS_OPTS ?=
 ifneq ($(KEEP_GOING),)
 FAIL_OPT := --record-failure
 endif
 
-.PHONY: all build data stages motion audio text blocks pae phases vqvae codes clean-stamps FORCE
+.PHONY: all build data stages motion audio text blocks pae phases vqvae codes moe generate metrics report clean-stamps FORCE
 .DELETE_ON_ERROR:
 
 all: build data
 	@$(MAKE) --no-print-directory -f pipeline.mk stages
 	@echo "pipeline: done; store $(STORE)"
+	@$(MAKE) --no-print-directory -f pipeline.mk report
 
 build:
 	@$(MAKE) --no-print-directory -f Makefile BUILD=$(BUILD) all
@@ -99,8 +118,18 @@ PHASE_STAMPS  := $(foreach f,$(BVHS),$(call stamp,phases,$(f)))
 VQVAE_STAMP   := $(STAMPS)/vqvae.ok
 VQVAE_KEY     := $(OUT)/params/vqvae.key
 CODES_STAMPS  := $(foreach s,$(SESSIONS),$(STAMPS)/codes/$(s)_main-agent.ok)
+MOE_STAMP     := $(STAMPS)/moe.ok
+MOE_KEY       := $(OUT)/params/moe.key
+GEN_DIR       := $(OUT)/generated
+GEN_VAL_DIR   := $(OUT)/generated-val
+TST_SESSIONS  := $(filter tst_%,$(SESSIONS))
+VAL_SESSIONS  := $(filter val_%,$(SESSIONS))
+GENERATED     := $(foreach s,$(TST_SESSIONS),$(GEN_DIR)/$(s)_main-agent.bvh)
+GENERATED_VAL := $(foreach s,$(VAL_SESSIONS),$(GEN_VAL_DIR)/$(s)_main-agent.bvh)
+NATURAL_VAL   := $(filter $(foreach s,$(VAL_SESSIONS),%/$(s)_main-agent.bvh),$(BVHS))
+METRICS_OUT   := $(OUT)/metrics.txt
 
-stages: motion audio text blocks pae phases vqvae codes
+stages: motion audio text blocks pae phases vqvae codes moe generate metrics
 motion: $(MOTION_STAMPS)
 audio: $(AUDIO_STAMPS)
 text: $(TEXT_STAMPS)
@@ -109,6 +138,9 @@ pae: $(PAE_STAMP)
 phases: $(PHASE_STAMPS)
 vqvae: $(VQVAE_STAMP)
 codes: $(CODES_STAMPS)
+moe: $(MOE_STAMP)
+generate: $(GENERATED) $(GENERATED_VAL)
+metrics: $(if $(GENERATED_VAL),$(if $(NATURAL_VAL),$(METRICS_OUT)))
 
 # Options files change (and so trigger re-runs) only when the options change.
 $(OUT)/params/%.opts: FORCE
@@ -191,6 +223,35 @@ $(foreach f,$(WAVS),$(eval $(call audio_rule,$(f))))
 $(foreach f,$(TSVS),$(eval $(call text_rule,$(f))))
 $(foreach s,$(SESSIONS),$(eval $(call blocks_rule,$(s))))
 $(foreach s,$(SESSIONS),$(eval $(call codes_rule,$(s))))
+# The motion generator reads the main-agent clips of trn and val: their
+# motion and phases, their audio and text features and their codes.
+MOE_INPUTS := $(foreach k,phases audio text codes,$(filter $(foreach s,trn val,$(STAMPS)/$(k)/$(s)_%_main-agent.ok),$(PHASE_STAMPS) $(AUDIO_STAMPS) $(TEXT_STAMPS) $(CODES_STAMPS)))
+$(MOE_KEY): $(MOE_INPUTS) $(BIN)/pg-moe $(OUT)/params/moe.opts
+	@mkdir -p $(@D)
+	@$(BIN)/pg-moe train --store $(STORE) --name $(MOE_MODEL) --print-key $(MOE_OPTS) > $@.new
+	@if cmp -s $@.new $@; then rm -f $@.new; else mv $@.new $@; fi
+$(MOE_STAMP): $(MOE_KEY)
+	$(BIN)/pg-moe train --store $(STORE) --name $(MOE_MODEL) --update $(MOE_OPTS)
+	@mkdir -p $(@D) && touch $@
+# A session's main agent from its own audio and text features and its
+# interlocutor's codes (the BVH is written atomically: a killed run leaves
+# no partial file).
+define generate_rule
+$(2)/$(1)_main-agent.bvh: $(MOE_STAMP) $(filter $(STAMPS)/audio/$(1)_main-agent.ok $(STAMPS)/text/$(1)_main-agent.ok $(STAMPS)/codes/$(1)_main-agent.ok,$(AUDIO_STAMPS) $(TEXT_STAMPS) $(CODES_STAMPS)) $(BIN)/pg-generate $(OUT)/params/generate.opts
+	@mkdir -p $(2)
+	$(BIN)/pg-generate --store $(STORE) --model $(MOE_MODEL) --session $(1) --out $(2) $(GENERATE_OPTS)
+endef
+$(foreach s,$(TST_SESSIONS),$(eval $(call generate_rule,$(s),$(GEN_DIR))))
+$(foreach s,$(VAL_SESSIONS),$(eval $(call generate_rule,$(s),$(GEN_VAL_DIR))))
+# tst has no natural main-agent motion, so the metrics compare the generated
+# val sessions with their natural main-agent clips (docs/pg-generate.md).
+$(METRICS_OUT): $(GENERATED_VAL) $(NATURAL_VAL) $(BIN)/pg-metrics $(OUT)/params/metrics.opts
+	$(BIN)/pg-metrics $(GENERATED_VAL) --natural $(NATURAL_VAL) --store $(STORE) --name generated-val $(METRICS_OPTS) > $@.new
+	@mv $@.new $@
+# What the run produced: the metrics and the BVH files.
+report:
+	@if [ -s $(METRICS_OUT) ]; then echo "pipeline: metrics of the generated val sessions against their natural motion ($(METRICS_OUT)):"; cat $(METRICS_OUT); fi
+	@echo "pipeline: generated BVH files:"; for f in $(GENERATED) $(GENERATED_VAL); do if [ -f "$$f" ]; then echo "  $$f"; fi; done
 
 clean-stamps:
 	rm -rf $(STAMPS) $(OUT)/params

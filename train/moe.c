@@ -71,6 +71,9 @@ static void usage(FILE *f)
         "      --replace            delete an existing model NAME first\n"
         "      --init-from MODEL    start from MODEL's weights and normalisation (incremental\n"
         "                           retraining; the new model records MODEL as its parent)\n"
+        "      --print-key          print the run's training key (a hash of the options that\n"
+        "                           shape the weights, the data and the parent) and exit;\n"
+        "                           pipelines train only when it changes\n"
         "  -h, --help               show this help\n"
         "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");
 }
@@ -84,7 +87,7 @@ typedef struct train_opts {
     int hidden, experts, gating_hidden, enc_width;
     double lr, dropout, enc_dropout, log_every;
     long long seed;
-    int resume, update, replace;
+    int resume, update, replace, print_key;
 } train_opts;
 
 static void train_defaults(train_opts *o)
@@ -149,7 +152,7 @@ static int copy_opt(char *dst, size_t cap, const char *src, const char *opt)
 enum {
     O_SPLIT = 256, O_VAL, O_STATE, O_CONTROL, O_PHASE, O_EPOCHS, O_BATCH, O_LR, O_SEED,
     O_THREADS, O_HIDDEN, O_EXPERTS, O_GHIDDEN, O_ENCW, O_DROPOUT, O_ENCDROP, O_LAST, O_MAXB,
-    O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT
+    O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT, O_PRINTKEY
 };
 
 static const struct option train_lopts[] = {
@@ -168,6 +171,7 @@ static const struct option train_lopts[] = {
     {"log-every", required_argument, NULL, O_LOGEVERY},
     {"resume", no_argument, NULL, O_RESUME},       {"update", no_argument, NULL, O_UPDATE},
     {"replace", no_argument, NULL, O_REPLACE},     {"init-from", required_argument, NULL, O_INIT},
+    {"print-key", no_argument, NULL, O_PRINTKEY},
     {"help", no_argument, NULL, 'h'},              {NULL, 0, NULL, 0}};
 
 /* Applies argv's options on top of o (a resumed run re-applies them over
@@ -222,6 +226,7 @@ static int parse_train(int argc, char **argv, train_opts *o, const char **store)
         case O_RESUME: o->resume = 1; break;
         case O_UPDATE: o->update = 1; break;
         case O_REPLACE: o->replace = 1; break;
+        case O_PRINTKEY: o->print_key = 1; break;
         case O_INIT:
             if (!*optarg) bad = "init-from: expected a model name";
             else if (copy_opt(o->init_from, sizeof o->init_from, optarg, "init-from")) return 2;
@@ -780,6 +785,11 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: --resume, --update and --replace exclude each other\n", prog);
         return 2;
     }
+    if (o.print_key && o.resume) {
+        fprintf(stderr, "%s: --print-key prints the key of a new run; it cannot be combined with "
+                        "--resume\n", prog);
+        return 2;
+    }
     if (o.resume && o.init_from[0]) {
         fprintf(stderr, "%s: --init-from starts a new run; a resumed run keeps its own start\n", prog);
         return 2;
@@ -945,6 +955,11 @@ static int cmd_train(int argc, char **argv)
     }
     if (compute_key(&o, trn.key, validate_on ? val.key : 0, parent_hash, keyhex, &e) != 0)
         goto fail;
+    if (o.print_key) {
+        printf("%s\n", keyhex);
+        rc = 0;
+        goto out;
+    }
     char stored_key[64] = "";
     if (have)
         pg_json_get(info.config_json, "train_key", stored_key, sizeof stored_key);

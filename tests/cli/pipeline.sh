@@ -7,6 +7,8 @@ P="make --no-print-directory -f pipeline.mk BUILD=$BUILD GEN_OPTS=--seconds=8"
 export PAE_OPTS="--epochs 1 --batch 128 --max-batches 2 --log-every 0"
 # and a token VQ-VAE
 export VQVAE_OPTS="--epochs 1 --batch 64 --hidden 16 --codes 64 --max-batches 2 --threads 1 --log-every 0"
+# and a token motion generator
+export MOE_OPTS="--epochs 1 --batch 64 --hidden 16 --enc-width 8 --gating-hidden 8 --max-batches 2 --threads 1 --log-every 0"
 hashes() { sqlite3 "$1" "SELECT c.name, f.name, f.data_hash FROM feature f JOIN clip c ON c.id = f.clip_id ORDER BY 1, 2"; }
 rows() { sqlite3 "$1" "SELECT (SELECT count(*) FROM word), (SELECT count(*) FROM phrase), (SELECT count(*) FROM beat), (SELECT count(*) FROM silence), (SELECT count(*) FROM piece), (SELECT count(*) FROM block), (SELECT count(*) FROM joint)"; }
 stage_cmds() { grep -cE "^$BIN/pg-(motion|audio|text|blocks) " "$1"; }
@@ -22,6 +24,9 @@ expect_eq "every clip with audio has mfcc" "$(sqlite3 "$S" "SELECT count(*) FROM
 expect_eq "motion clips (tst has no main-agent BVH)" "$(sqlite3 "$S" "SELECT count(DISTINCT clip_id) FROM feature WHERE name = 'rot6d'")" "11"
 expect_eq "every stage ok" "$(sqlite3 "$S" "SELECT group_concat(stage || '=' || clips, ' ') FROM (SELECT * FROM stage_status ORDER BY stage)")" \
   "audio=12 blocks=12 codes=6 motion=11 phases=11 text=12"
+expect_eq "generated BVH (tst and val) and metrics" "$(cd "$A" && ls generated generated-val metrics.txt | tr '\n' ' ')" \
+  "metrics.txt  generated: tst_2023_v0_000_main-agent.bvh  generated-val: val_2023_v0_000_main-agent.bvh "
+grep -q "^pipeline: generated BVH files:" "$T/out" && ok || bad "the run does not name the BVH files it wrote"
 
 # Nothing changed: no stage runs.
 expect_ok "no-op re-run" $P OUT="$A" -j2
