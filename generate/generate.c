@@ -14,7 +14,7 @@
  * joint's channel order and the rotation convention of the model's rot6d
  * feature, and written into a copy of a template skeleton whose first
  * frame gives every other channel (the root translation, joints outside
- * the state). */
+ * the state). The loop itself is pg_moe_gen's. */
 #include "nn_moe.h"
 #include "pg_bvh.h"
 #include "pg_butter.h"
@@ -24,6 +24,7 @@
 #include "pg_json.h"
 #include "pg_moe_ckpt.h"
 #include "pg_moe_data.h"
+#include "pg_moe_gen.h"
 #include "pg_motion.h"
 #include "pg_progress.h"
 #include "pg_store.h"
@@ -196,83 +197,38 @@ typedef struct job {
     char session[128];
     pg_moe_clip clip;   /* the control */
     size_t T;           /* frames generated (control rows) */
-    float *xc;          /* [T][XC] encoded control */
-    float *phases;      /* [T + 31][P] normalised phase track */
     float *poses;       /* [T][S] normalised predicted states */
 } job;
 
 static void job_free(job *j)
 {
     pg_moe_clip_free(&j->clip);
-    free(j->xc);
-    free(j->phases);
     free(j->poses);
-    j->xc = j->phases = j->poses = NULL;
+    j->poses = NULL;
 }
 
-/* Autoregressive generation of n jobs together (SPEC §7 "Generation"). */
+/* Autoregressive generation of n jobs together (pg_moe_gen). */
 static int run_jobs(gen_model *g, job *jobs, size_t n, double lambda, pg_err *e)
 {
-    const pg_moe_config *c = &g->m.cfg;
-    size_t S = (size_t)c->state, XC = (size_t)c->xc, P = (size_t)g->P, GI = (size_t)c->gating_in;
-    size_t OUT = (size_t)c->output, pad = PG_MOE_PHASE_PAD, maxT = 0;
-    for (size_t k = 0; k < n; k++) {
+    size_t S = (size_t)g->m.cfg.state;
+    pg_moe_gen_clip *gc = calloc(n, sizeof *gc);
+    if (!gc)
+        return pg_fail(e, "out of memory");
+    int rc = 0;
+    for (size_t k = 0; k < n && rc == 0; k++) {
         job *j = &jobs[k];
         j->T = j->clip.crows;
-        maxT = j->T > maxT ? j->T : maxT;
-        j->xc = malloc(j->T * XC * sizeof(float));
-        j->phases = calloc((j->T + pad + 1) * P, sizeof(float));
         j->poses = malloc(j->T * S * sizeof(float));
-        if (!j->xc || !j->phases || !j->poses)
-            return pg_fail(e, "out of memory for session %s (%zu frames)", j->session, j->T);
-        pg_moe_encode_clip(&g->m, j->xc, j->clip.control, (int)j->T);
+        if (!j->poses)
+            rc = pg_fail(e, "out of memory for session %s (%zu frames)", j->session, j->T);
+        gc[k].control = j->clip.control;
+        gc[k].T = j->T;
+        gc[k].poses = j->poses;
     }
-    float *state = calloc(n * S, sizeof(float)), *xc = malloc(n * XC * sizeof(float));
-    float *ph = malloc(n * GI * sizeof(float)), *out = malloc(n * OUT * sizeof(float));
-    size_t *which = malloc(n * sizeof *which);
-    if (!state || !xc || !ph || !out || !which) {
-        free(state), free(xc), free(ph), free(out), free(which);
-        return pg_fail(e, "out of memory");
-    }
-    const float *pm = g->norm.phase_mean, *ps = g->norm.phase_std;
-    const float *vm = g->norm.vel_mean, *vs = g->norm.vel_std;
-    for (size_t i = 0; i < maxT; i++) {
-        size_t B = 0;
-        for (size_t k = 0; k < n; k++) {
-            job *j = &jobs[k];
-            if (i >= j->T)
-                continue;
-            /* the state is each job's previous prediction (zero at the start) */
-            if (i > 0)
-                memcpy(state + B * S, j->poses + (i - 1) * S, S * sizeof(float));
-            else
-                memset(state + B * S, 0, S * sizeof(float));
-            memcpy(xc + B * XC, j->xc + i * XC, XC * sizeof(float));
-            pg_moe_phase_window(ph + B * GI, j->phases, j->T + pad + 1, (int)P, (long)i);
-            which[B++] = k;
-        }
-        pg_moe_predict(&g->m, out, state, xc, ph, (int)B);
-        for (size_t b = 0; b < B; b++) {
-            job *j = &jobs[which[b]];
-            const float *o = out + b * OUT;
-            memcpy(j->poses + i * S, o, S * sizeof(float));
-            for (int m = 0; m < PG_MOE_FUTURES; m++) {
-                const float *th = o + S + (size_t)m * 2 * P, *dv = th + P;
-                /* Θ(i + 5m): the gating input at offset 6 + m */
-                const float *prev = ph + b * GI + (size_t)(PG_MOE_PHASE_SAMPLES / 2 + m) * P;
-                float *dst = j->phases + (i + 1 + (size_t)pg_moe_phase_offset(PG_MOE_PHASE_SAMPLES / 2 + m)) * P;
-                for (size_t p = 0; p < P; p++) {
-                    double theta = (double)th[p] * ps[p] + pm[p];
-                    double delta = (double)dv[p] * vs[p] + vm[p];
-                    double before = (double)prev[p] * ps[p] + pm[p];
-                    double v = lambda * theta + (1.0 - lambda) * (before + delta);
-                    dst[p] = (float)((v - pm[p]) / ps[p]);
-                }
-            }
-        }
-    }
-    free(state), free(xc), free(ph), free(out), free(which);
-    return 0;
+    if (rc == 0)
+        rc = pg_moe_generate(&g->m, &g->norm, gc, n, lambda, e);
+    free(gc);
+    return rc;
 }
 
 /* De-normalises (after optional smoothing), and writes the BVH. */
