@@ -71,9 +71,10 @@ static void bench_training(int threads, int B, int steps)
     size_t nx = (size_t)B * c.in_channels * c.frames;
     float *x = malloc(sizeof(float) * nx);
     pg_rng_fill_uniform(&r, x, nx, -1, 1);
-    double tf = 0, tb = 0, to = 0;
+    double tf = 0, tb = 0, to = 0, c0 = 0;
     float loss = 0;
     for (int s = -1; s < steps; s++) { /* step -1 warms up */
+        if (s == 0) c0 = (double)clock() / CLOCKS_PER_SEC;
         double t0 = now();
         loss = pg_pae_forward(&m, x, B);
         double t1 = now();
@@ -85,11 +86,12 @@ static void bench_training(int threads, int B, int steps)
         if (s >= 0) tf += t1 - t0, tb += t2 - t1, to += t3 - t2;
     }
     double step = (tf + tb + to) / steps;
+    double cpu = ((double)clock() / CLOCKS_PER_SEC - c0) / steps; /* all threads' CPU time */
     double flops = conv_flops(&c, B, 1, 1);
     printf("PAE train  %d thread%s  batch %d: %7.1f ms/step (forward %.1f, backward %.1f, AdamW %.2f)"
-           "  %7.0f samples/s  %6.1f GFLOP/s  (loss %.4f)\n",
+           "  %7.0f samples/s  %6.1f GFLOP/s  CPU %.1f ms/step  (loss %.4f)\n",
            threads, threads > 1 ? "s" : " ", B, 1e3 * step, 1e3 * tf / steps, 1e3 * tb / steps,
-           1e3 * to / steps, B / step, flops / step / 1e9, loss);
+           1e3 * to / steps, B / step, flops / step / 1e9, 1e3 * cpu, loss);
     /* inference only (phase extraction) */
     double t0 = now();
     for (int s = 0; s < steps; s++) pg_pae_forward(&m, x, B);

@@ -76,8 +76,10 @@ def bench(threads, steps):
     m = PAE()
     opt = torch.optim.AdamW(m.parameters(), lr=1e-4, weight_decay=1e-4)
     x = torch.rand(B, C, T) * 2 - 1
-    tf = tb = to = 0.0
+    tf = tb = to = c0 = 0.0
     for s in range(-1, steps):  # step -1 warms up
+        if s == 0:
+            c0 = time.process_time()
         t0 = time.perf_counter()
         loss = F.mse_loss(m(x), x)
         t1 = time.perf_counter()
@@ -89,11 +91,12 @@ def bench(threads, steps):
         if s >= 0:
             tf, tb, to = tf + t1 - t0, tb + t2 - t1, to + t3 - t2
     step = (tf + tb + to) / steps
+    cpu = (time.process_time() - c0) / steps  # all threads' CPU time
     _, train_flops = conv_flops(B)
     print(f"PyTorch {torch.__version__} PAE train  {threads} thread{'s' if threads > 1 else ' '}  batch {B}: "
           f"{1e3 * step:7.1f} ms/step (forward {1e3 * tf / steps:.1f}, backward {1e3 * tb / steps:.1f}, "
           f"AdamW {1e3 * to / steps:.2f})  {B / step:7.0f} samples/s  {train_flops / step / 1e9:6.1f} GFLOP/s  "
-          f"(loss {loss.item():.4f})")
+          f"CPU {1e3 * cpu:.1f} ms/step  (loss {loss.item():.4f})")
     with torch.no_grad():
         t0 = time.perf_counter()
         for _ in range(steps):
