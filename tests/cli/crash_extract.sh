@@ -6,6 +6,8 @@
 # the store of an uninterrupted run. PG_CRASH_SEED=N repeats a run's kill
 # times (the seed is printed).
 . tests/cli/_lib.sh
+# the sqlite3 shell with a busy timeout (a killed writer's lock may linger a moment)
+sqlite3() { command sqlite3 -cmd ".timeout 5000" "$@"; }
 . tests/cli/_dump.sh
 BUILD=$(dirname "$BIN")
 SEED=${PG_CRASH_SEED:-$(date +%s)}
@@ -58,6 +60,8 @@ kill_after() {
   sleep "$delay"
   kill -9 -"$pid" 2>/dev/null
   wait "$pid" 2>/dev/null
+  # the leader is reaped; wait for the rest of the group (stages) to be gone
+  while kill -0 -"$pid" 2>/dev/null; do sleep 0.02; done
   check_store "$STORE" "after a kill at $delay s"
   [ -z "${PG_CRASH_VERBOSE:-}" ] || echo "crash_extract: killed at $delay s: $(sqlite3 "$STORE" "SELECT count(*) FROM stage_run" 2>&1) stage runs, $(sqlite3 "$STORE" "SELECT count(*) FROM feature" 2>&1) features" >&2
 }

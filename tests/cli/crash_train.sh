@@ -6,6 +6,8 @@
 # state and every logged loss equal an uninterrupted run's bit for bit.
 # PG_CRASH_SEED=N repeats a run's kill times (the seed is printed).
 . tests/cli/_lib.sh
+# the sqlite3 shell with a busy timeout (a killed writer's lock may linger a moment)
+sqlite3() { command sqlite3 -cmd ".timeout 5000" "$@"; }
 BUILD=$(dirname "$BIN")
 SEED=${PG_CRASH_SEED:-$(date +%s)}
 echo "crash_train: seed $SEED"
@@ -51,6 +53,8 @@ crash_one() {
     sleep "$k"
     kill -9 -"$pid" 2>/dev/null
     wait "$pid" 2>/dev/null
+    # the leader is reaped; wait for the rest of the group (stages) to be gone
+    while kill -0 -"$pid" 2>/dev/null; do sleep 0.02; done
     expect_eq "$tr: integrity after a kill at $k s" "$(sqlite3 "$S" "PRAGMA integrity_check" 2>&1)" "ok"
     expect_eq "$tr: whole checkpoints after a kill at $k s" "$(whole "$S" "$m")" "ok"
     [ -z "${PG_CRASH_VERBOSE:-}" ] || echo "crash_train: $tr killed at $k s: epoch $(sqlite3 "$S" "SELECT epoch || ' ' || status FROM model WHERE name = '$m'")" >&2
