@@ -625,7 +625,7 @@ static int cmd_train(int argc, char **argv)
     }
 
     /* the parent, for --init-from */
-    char parent_hash[17] = "";
+    char parent_hash[64] = "";
     if (o.init_from[0]) {
         int pr = find_vqvae(&s, o.init_from, &parent, &e);
         if (pr != 0) {
@@ -672,7 +672,7 @@ static int cmd_train(int argc, char **argv)
         if (o.resume) {
             if (!same) {
                 pg_fail(&e, "--resume: the training data or the options differ from model "
-                            "'%s''s (use --update to train it again, or another --name)", o.name);
+                            "'%s' (use --update to train it again, or another --name)", o.name);
                 goto fail;
             }
             resume = 1;
@@ -721,6 +721,19 @@ static int cmd_train(int argc, char **argv)
         }
         t.opt.t = t.st.adam_t;
         fprintf(stderr, "%s: model %s: resuming after epoch %d\n", prog, o.name, info.epoch);
+        /* the configuration records the epochs now asked for (the key is unchanged) */
+        sqlite3_stmt *q;
+        if (config_json(&o, key, train.key, parent_hash, &cfg, &e) != 0 ||
+            pg_store_prepare(&s, &q, "UPDATE model SET config = ? WHERE id = ?", &e) != 0)
+            goto fail;
+        sqlite3_bind_text(q, 1, cfg, -1, SQLITE_STATIC);
+        sqlite3_bind_int64(q, 2, id);
+        int ur = sqlite3_step(q);
+        sqlite3_finalize(q);
+        if (ur != SQLITE_DONE) {
+            pg_store_fail(&s, &e, "cannot update the model's configuration");
+            goto fail;
+        }
     } else {
         if (config_json(&o, key, train.key, parent_hash, &cfg, &e) != 0 ||
             pg_model_create(&s, o.name, "vqvae", cfg, have_parent ? parent.id : 0, &id, &e) != 0)
@@ -854,8 +867,9 @@ static int cmd_train(int argc, char **argv)
                     o.name, epoch, train_used, N, 100.0 * train_used / N);
         }
     }
-    if (epoch >= o.epochs && info.epoch >= o.epochs && resume)
-        fprintf(stderr, "%s: model %s: already at epoch %d\n", prog, o.name, epoch);
+    if (resume && epoch == info.epoch) /* no epoch ran */
+        fprintf(stderr, "%s: model %s: %s at epoch %d, nothing to do\n", prog, o.name,
+                t.st.stopped ? "stopped early" : "already", epoch);
     exit_code = 0;
     goto done;
 fail:

@@ -59,8 +59,12 @@ expect_eq "resume = straight (tensors)" "$(tensors b3)" "$(tensors a3)"
 expect_eq "resume = straight (state)" "$(q "SELECT hex(rng_state) FROM model WHERE name = 'b3'")" "$(q "SELECT hex(rng_state) FROM model WHERE name = 'a3'")"
 expect_eq "resume = straight (log)" "$(q "SELECT group_concat(train_loss || ' ' || val_loss, ';') FROM (SELECT * FROM train_log l JOIN model m ON m.id = l.model_id WHERE m.name = 'b3' ORDER BY l.epoch)")" \
   "$(q "SELECT group_concat(train_loss || ' ' || val_loss, ';') FROM (SELECT * FROM train_log l JOIN model m ON m.id = l.model_id WHERE m.name = 'a3' ORDER BY l.epoch)")"
-expect_exit "resume with other options" 1 "--resume: the training data or the options differ from model 'b3'" \
+expect_exit "resume with other options" 1 "--resume: the training data or the options differ from model 'b3' \\(use --update" \
   "$V" train --store "$S" --name b3 --resume --lr 0.01
+expect_ok "resume to 4 records it" "$V" train --store "$S" --name b3 --resume --epochs 4
+expect_eq "config epochs" "$(q "SELECT json_extract(config, '\$.epochs') || ' ' || epoch FROM model WHERE name = 'b3'")" "4 4"
+expect_ok "plain resume: nothing to do" "$V" train --store "$S" --name b3 --resume
+grep -q "model b3: already at epoch 4, nothing to do" "$T/err" && ok || bad "plain resume after extension: $(cat "$T/err")"
 expect_exit "resume of nothing" 1 "--resume: .*no model named 'zz'" "$V" train --store "$S" --name zz --resume
 
 # --update: nothing when complete, more epochs resume, other options retrain
