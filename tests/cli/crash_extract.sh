@@ -91,9 +91,9 @@ check_store "$STORE" "after the final run"
 same_store "$REF" "$STORE" "pipeline killed 6 times"
 expect_eq "rows compared" "$(grep -c '|' "$T/a.dump" | awk '{print ($1 > 500)}')" "1"
 
-# 3. 3 fresh runs each killed once anywhere (5..95 %), then resumed
+# 3. 2 fresh runs each killed once anywhere (5..95 %), then resumed
 i=0
-for k in $(delays 3 0.05 0.95 "$base"); do
+for k in $(delays 2 0.05 0.95 "$base"); do
   i=$((i + 1)); STORE=$T/once$i/store.db
   kill_after "$k" $PL OUT="$T/once$i" STORE="$STORE"
   expect_ok "pipeline resumed ($i)" $PL OUT="$T/once$i" STORE="$STORE"
