@@ -12,7 +12,11 @@ printf '[positions]\n*\n[rotations]\n*\n[vq]\n*\n' > "$T/all.joints"
 MJ="-j $T/all.joints"
 # good SRC.db: a store with the tiny clip, checkpointed (no -wal)
 good() { rm -f "$1"*; $BIN/pg-motion --store "$1" $MJ "$TINY" 2>/dev/null && sqlite3 "$1" "PRAGMA wal_checkpoint(TRUNCATE)" >/dev/null; }
-can_mount() { [ "$(id -u)" = 0 ] && command -v unshare >/dev/null 2>&1 && unshare -m true 2>/dev/null; }
+# root, unshare and mounts allowed (not in every container): try one
+can_mount() {
+  [ "$(id -u)" = 0 ] && command -v unshare >/dev/null 2>&1 && mkdir -p "$T/probe" &&
+    unshare -m sh -c 'mount -t tmpfs -o size=64k tmpfs "$0" && mount --bind "$0" "$0" && mount -o remount,ro,bind "$0"' "$T/probe" 2>/dev/null
+}
 
 matrix_title "The store (pg-store, pg-motion --store)"
 good "$T/ok.db"
