@@ -445,7 +445,7 @@ static int data_info_get(pg_store *s, const pg_moe_features *f, int64_t clip, da
             if (strstr(f->state[k], "intrinsic"))
                 snprintf(di->convention, sizeof di->convention, "intrinsic");
             else if (conv[0])
-                snprintf(di->convention, sizeof di->convention, "%s", conv);
+                snprintf(di->convention, sizeof di->convention, "%.15s", conv);
         }
         for (size_t i = 0; i < l.n; i++) {
             size_t need = len + strlen(l.names[i]) + 2;
