@@ -1,7 +1,10 @@
 /* bench_vocab: a glove.6B.50d-sized vector file (400 000 words x 50) in a
  * temporary folder: parse time, first import into a fresh store, a later
  * run that recognises the file without reading it, a clip's lookup of a
- * few hundred distinct tokens, and loading the whole stored vocabulary. */
+ * few hundred distinct tokens, and loading the whole stored vocabulary.
+ * Each figure is the best and the median of RUNS runs, wall and CPU time
+ * (the machine may be shared: CPU time shows what the work itself costs;
+ * wall time includes waiting for the disk and for other processes). */
 #include "check.h"
 #include "pg_numparse.h"
 #include "pg_store.h"
@@ -12,15 +15,49 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #define WORDS 400000
 #define DIM 50
+#define RUNS 5
 
 static double now(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static double cpu_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Best and median of n timings, then sorted in place. */
+static void summary(const char *what, double *wall, double *cpu, int n, const char *unit_note)
+{
+    qsort(wall, (size_t)n, sizeof *wall, cmp_double);
+    qsort(cpu, (size_t)n, sizeof *cpu, cmp_double);
+    printf("%-44s wall best %.4f s median %.4f s | CPU best %.4f s median %.4f s%s\n", what,
+           wall[0], wall[n / 2], cpu[0], cpu[n / 2], unit_note);
+}
+
+static void remove_store(const char *db)
+{
+    char p[700];
+    unlink(db);
+    snprintf(p, sizeof p, "%s-wal", db);
+    unlink(p);
+    snprintf(p, sizeof p, "%s-shm", db);
+    unlink(p);
 }
 
 static uint64_t rng = 0x9E3779B97F4A7C15ull;
@@ -57,6 +94,7 @@ int main(void)
     }
     char line[2048], w[64];
     char **some = calloc(500, sizeof *some);
+    size_t bytes = 0;
     for (unsigned i = 0; i < WORDS; i++) {
         int n = make_word(w, i);
         int len = 0;
@@ -69,6 +107,7 @@ int main(void)
         }
         line[len++] = '\n';
         fwrite(line, 1, (size_t)len, f);
+        bytes += (size_t)len;
         if (i % 800 == 0 && i / 800 < 500) {
             w[n] = '\0';
             some[i / 800] = strdup(w);
@@ -76,59 +115,103 @@ int main(void)
     }
     fclose(f);
     double t1 = now();
-    printf("generated %d x %d vector file in %.2f s\n", WORDS, DIM, t1 - t0);
+    printf("generated %d x %d vector file (%.1f MB) in %.2f s; %d runs each\n", WORDS, DIM,
+           (double)bytes / 1e6, t1 - t0, RUNS);
 
     pg_err e = {{0}};
+    double wall[RUNS], cpu[RUNS];
     pg_vocab v;
-    t0 = now();
-    if (pg_vocab_load(&v, path, 0, &e)) {
-        fprintf(stderr, "%s\n", e.msg);
-        return 1;
+    size_t nwords = 0;
+    for (int r = 0; r < RUNS; r++) {
+        t0 = now();
+        double c0 = cpu_now();
+        if (pg_vocab_load(&v, path, 0, &e)) {
+            fprintf(stderr, "%s\n", e.msg);
+            return 1;
+        }
+        cpu[r] = cpu_now() - c0;
+        wall[r] = now() - t0;
+        nwords = v.n;
+        pg_vocab_free(&v);
     }
-    t1 = now();
-    printf("parse only (read + numbers + hash table): %.3f s, %zu words\n", t1 - t0, v.n);
-    pg_vocab_free(&v);
+    char note[64];
+    snprintf(note, sizeof note, " (%zu words)", nwords);
+    summary("parse only (read + numbers + hash table):", wall, cpu, RUNS, note);
 
     pg_store s;
+    pg_vocab_ref ref;
+    for (int r = 0; r < RUNS; r++) {
+        remove_store(db);
+        if (pg_store_open(&s, db, 0, &e)) {
+            fprintf(stderr, "%s\n", e.msg);
+            return 1;
+        }
+        t0 = now();
+        double c0 = cpu_now();
+        if (pg_vocab_store_ensure(&s, path, 0, &ref, &e)) {
+            fprintf(stderr, "%s\n", e.msg);
+            return 1;
+        }
+        pg_store_close(&s); /* the import is done when the store is closed */
+        cpu[r] = cpu_now() - c0;
+        wall[r] = now() - t0;
+        if (!ref.imported) {
+            fprintf(stderr, "bench_vocab: the file was not imported\n");
+            return 1;
+        }
+    }
+    summary("first import into a fresh store (+ close):", wall, cpu, RUNS, "");
+
+    /* A later run: open, recognise the file, look up 500 tokens. */
+    double lw[RUNS], lc[RUNS];
+    size_t found = 0;
+    int read_file = 1;
+    for (int r = 0; r < RUNS; r++) {
+        t0 = now();
+        double c0 = cpu_now();
+        if (pg_store_open(&s, db, 0, &e) || pg_vocab_store_ensure(&s, path, 0, &ref, &e)) {
+            fprintf(stderr, "%s\n", e.msg);
+            return 1;
+        }
+        wall[r] = now() - t0;
+        cpu[r] = cpu_now() - c0;
+        read_file = ref.read_file;
+        pg_vocab sub;
+        t0 = now();
+        c0 = cpu_now();
+        if (pg_vocab_store_subset(&s, &ref, some, 500, &sub, &e)) {
+            fprintf(stderr, "%s\n", e.msg);
+            return 1;
+        }
+        lw[r] = now() - t0;
+        lc[r] = cpu_now() - c0;
+        found = sub.n;
+        pg_vocab_free(&sub);
+        pg_store_close(&s);
+    }
+    snprintf(note, sizeof note, " (file read: %d)", read_file);
+    summary("later run: open + recognise the file:", wall, cpu, RUNS, note);
+    snprintf(note, sizeof note, " (%zu found)", found);
+    summary("later run: 500 token lookups:", lw, lc, RUNS, note);
+
     if (pg_store_open(&s, db, 0, &e)) {
         fprintf(stderr, "%s\n", e.msg);
         return 1;
     }
-    pg_vocab_ref ref;
-    t0 = now();
-    if (pg_vocab_store_ensure(&s, path, 0, &ref, &e)) {
-        fprintf(stderr, "%s\n", e.msg);
-        return 1;
+    for (int r = 0; r < RUNS; r++) {
+        t0 = now();
+        double c0 = cpu_now();
+        if (pg_vocab_store_load(&s, &ref, &v, &e)) {
+            fprintf(stderr, "%s\n", e.msg);
+            return 1;
+        }
+        wall[r] = now() - t0;
+        cpu[r] = cpu_now() - c0;
+        nwords = v.n;
+        pg_vocab_free(&v);
     }
-    t1 = now();
-    printf("first import into a fresh store: %.3f s (imported %d, %zu words)\n", t1 - t0,
-           ref.imported, ref.words);
-    pg_store_close(&s);
-
-    /* A later run: open, recognise the file, look up 500 tokens. */
-    t0 = now();
-    if (pg_store_open(&s, db, 0, &e) || pg_vocab_store_ensure(&s, path, 0, &ref, &e)) {
-        fprintf(stderr, "%s\n", e.msg);
-        return 1;
-    }
-    double t2 = now();
-    pg_vocab sub;
-    if (pg_vocab_store_subset(&s, &ref, some, 500, &sub, &e)) {
-        fprintf(stderr, "%s\n", e.msg);
-        return 1;
-    }
-    t1 = now();
-    printf("later run: open + recognise %.4f s (file read: %d), 500 token lookups %.4f s "
-           "(%zu found)\n", t2 - t0, ref.read_file, t1 - t2, sub.n);
-    pg_vocab_free(&sub);
-    t0 = now();
-    if (pg_vocab_store_load(&s, &ref, &v, &e)) {
-        fprintf(stderr, "%s\n", e.msg);
-        return 1;
-    }
-    t1 = now();
-    printf("load the whole stored vocabulary: %.3f s (%zu words)\n", t1 - t0, v.n);
-    pg_vocab_free(&v);
+    snprintf(note, sizeof note, " (%zu words)", nwords);
+    summary("load the whole stored vocabulary:", wall, cpu, RUNS, note);
     pg_store_close(&s);
     for (int i = 0; i < 500; i++)
         free(some[i]);
