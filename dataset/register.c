@@ -196,7 +196,7 @@ int main(int argc, char **argv)
     }
     static const char *const roles[] = {"main-agent", "interloctr"};
     static const char *const kinds[] = {"bvh", "wav", "tsv"};
-    size_t total = 0;
+    size_t total = 0, present = 0;
     int rc = 0;
     for (int i = 0; i < nsplits && rc == 0; i++) {
         char path[4096];
@@ -205,6 +205,7 @@ int main(int argc, char **argv)
             fprintf(stderr, "%s: %s: no such split folder, skipped\n", prog, path);
             continue;
         }
+        present++;
         snprintf(path, sizeof path, "%s/%s/metadata.csv", root, splits[i]);
         if (stat(path, &sb) == 0) {
             if (register_sessions(&s, splits[i], path, &e) != 0)
@@ -219,6 +220,11 @@ int main(int argc, char **argv)
                 if (register_folder(&s, path, splits[i], roles[r], kinds[k], &total, &e) != 0)
                     rc = -1;
             }
+    }
+    if (rc == 0 && present == 0) {
+        pg_fail(&e, "%s: expected a GENEA layout: none of the split folders (trn, val, tst) exists",
+                root);
+        rc = -1;
     }
     if (rc == 0 && pg_store_commit(&s, &e) == 0) {
         fprintf(stderr, "%s: %zu files registered\n", prog, total);

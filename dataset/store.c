@@ -81,9 +81,16 @@ static int cmd_info(pg_store *s)
             fprintf(stderr, "%s: %s\n", prog, e.msg);
             return 1;
         }
-        if (sqlite3_step(st) == SQLITE_ROW)
+        int r = sqlite3_step(st);
+        if (r == SQLITE_ROW)
             printf("%s\t%lld\n", tables[i], (long long)sqlite3_column_int64(st, 0));
         sqlite3_finalize(st);
+        if (r != SQLITE_ROW) {
+            /* A damaged table must not look like a healthy, empty one. */
+            fprintf(stderr, "%s: %s: cannot count %s: %s\n", prog, s->path, tables[i],
+                    sqlite3_errmsg(s->db));
+            return 1;
+        }
     }
     return 0;
 }

@@ -7,6 +7,7 @@
 #include "pg_audio.h"
 #include "pg_beat.h"
 #include "pg_clipname.h"
+#include "pg_file.h"
 #include "pg_hash.h"
 #include "pg_json.h"
 #include "pg_mfcc.h"
@@ -298,9 +299,11 @@ static int run_clip(pg_store *s, engines *en, const options *o, const char *para
     pg_clipname_from_path(&cn, path);
     if (o->clip)
         snprintf(cn.name, sizeof cn.name, "%s", o->clip);
+    if (pg_file_check_input(path, "an audio file", e) != 0)
+        return -1;
     struct stat sb;
-    if (stat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
-        return pg_fail(e, "%s: cannot read: expected an audio file", path);
+    if (stat(path, &sb) != 0)
+        return pg_fail(e, "%s: cannot stat", path);
     char hash[17];
     if (pg_hash_file(path, hash, e) != 0)
         return -1;

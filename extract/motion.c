@@ -190,9 +190,11 @@ static int run_clip(pg_store *s, const options *o, const char *params, const cha
     pg_clipname_from_path(&cn, path);
     if (o->clip)
         snprintf(cn.name, sizeof cn.name, "%s", o->clip);
+    if (pg_file_check_input(path, "a BVH file", e) != 0)
+        return -1;
     struct stat sb;
-    if (stat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
-        return pg_fail(e, "%s: cannot read: expected a BVH file", path);
+    if (stat(path, &sb) != 0)
+        return pg_fail(e, "%s: cannot stat", path);
     /* Read once: the bytes are hashed for the stage key and parsed. */
     pg_file fb;
     if (pg_file_read(&fb, path, PG_FILE_MAX_BYTES, e) != 0)

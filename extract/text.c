@@ -155,14 +155,14 @@ static int run_clip(pg_store *s, const options *o, const pg_vocab_ref *ref, cons
     pg_clipname_from_path(&cn, path);
     if (o->clip)
         snprintf(cn.name, sizeof cn.name, "%s", o->clip);
-    struct stat sb;
-    if (stat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
-        return pg_fail(e, "%s: cannot read: expected a TSV transcript file", path);
+    if (pg_file_check_input(path, "a TSV transcript file", e) != 0)
+        return -1;
     pg_file fb;
     if (pg_file_read(&fb, path, PG_TSV_MAX_BYTES, e) != 0)
         return -1;
     char hash[17];
     pg_hash_hex(pg_hash64(fb.data, fb.size, 0), hash);
+    int64_t bytes = (int64_t)fb.size;
 
     int64_t id;
     if (pg_store_clip_ensure(s, cn.name, cn.session[0] ? cn.session : NULL,
@@ -220,7 +220,7 @@ static int run_clip(pg_store *s, const options *o, const pg_vocab_ref *ref, cons
         goto fail;
     }
     pg_feature_meta meta = pg_stage_meta(&st);
-    if (pg_store_source_put(s, id, "tsv", path, hash, (int64_t)sb.st_size, e) ||
+    if (pg_store_source_put(s, id, "tsv", path, hash, bytes, e) ||
         write_words(s, id, &t, &g, e) || write_phrases(s, id, ph, nph, e) ||
         pg_store_put_matrix(s, id, "glove", &g.frames, &labels, &meta, e)) {
         pg_labels_free(&labels);

@@ -76,6 +76,18 @@ int pg_file_read(pg_file *f, const char *path, size_t max_bytes, pg_err *err)
     return 0;
 }
 
+int pg_file_check_input(const char *path, const char *expected, pg_err *err)
+{
+    struct stat st;
+    if (stat(path, &st) != 0)
+        return pg_fail(err, "%s: cannot read: expected %s (%s)", path, expected, strerror(errno));
+    if (S_ISDIR(st.st_mode))
+        return pg_fail(err, "%s: cannot read: expected %s (it is a directory)", path, expected);
+    if (!S_ISREG(st.st_mode))
+        return pg_fail(err, "%s: cannot read: expected %s (not a regular file)", path, expected);
+    return 0; /* permissions are reported by the read itself ("cannot open: ...") */
+}
+
 void pg_file_free(pg_file *f)
 {
     if (!f)

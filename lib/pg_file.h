@@ -20,6 +20,12 @@ typedef struct pg_file {
 int pg_file_read(pg_file *f, const char *path, size_t max_bytes, pg_err *err);
 void pg_file_free(pg_file *f);
 
+/* Checks that path names a readable regular file before a stage reads it
+ * (a FIFO would block, a device never ends). The message says what was
+ * expected and why it is not that: "x.bvh: cannot read: expected a BVH file
+ * (No such file or directory)". */
+int pg_file_check_input(const char *path, const char *expected, pg_err *err);
+
 /* Writes a buffer to path atomically: a temporary file in the same folder,
  * fsync, rename. */
 int pg_file_write_atomic(const char *path, const void *data, size_t size, pg_err *err);

@@ -34,6 +34,8 @@ head -c 8192 "$T/ok.db" > "$T/cut.db"
 row "truncated to 8 KB" 1 "cut.db: not a phasegest store \(or damaged\): database disk image is malformed" $BIN/pg-store features "$T/cut.db"
 : > "$T/zero.db"
 row "a 0-byte file, read" 1 "zero.db: store has schema version 0; open it read-write once to migrate" $BIN/pg-store info "$T/zero.db"
+cp "$T/ok.db" "$T/notable.db" && sqlite3 "$T/notable.db" "DROP VIEW phrase_length; DROP VIEW clip_overview; DROP TABLE phrase"
+row "a table missing (info does not report it as empty)" 1 "notable.db: cannot .*no such table: phrase" $BIN/pg-store info "$T/notable.db"
 row "a 0-byte file, a stage (accepted: becomes a new store)" 0 "" $BIN/pg-motion --store "$T/zero.db" $MJ "$TINY"
 good "$T/page.db"
 root=$(sqlite3 "$T/page.db" "SELECT rootpage FROM sqlite_master WHERE name = 'feature'")
