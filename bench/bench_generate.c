@@ -5,7 +5,8 @@
  * frames) one at a time, then all 8 stepping together (one batch per frame:
  * the experts' weights are read once for all of them). The control encoder
  * runs batched over every frame first either way. Prints figures; never
- * asserts. BENCH_GEN_CLIPS / BENCH_GEN_FRAMES change the workload. */
+ * asserts. BENCH_GEN_CLIPS / BENCH_GEN_FRAMES change the workload,
+ * BENCH_GEN_BATCH the encoder's windows per batch (512, pg-generate's). */
 #include "nn_moe.h"
 #include "nn_rng.h"
 #include "pg_moe_data.h"
@@ -20,7 +21,8 @@ int main(void)
 {
     int nclips = getenv("BENCH_GEN_CLIPS") ? atoi(getenv("BENCH_GEN_CLIPS")) : 8;
     int T = getenv("BENCH_GEN_FRAMES") ? atoi(getenv("BENCH_GEN_FRAMES")) : 1800;
-    if (nclips < 1 || T < 1)
+    int enc_batch = getenv("BENCH_GEN_BATCH") ? atoi(getenv("BENCH_GEN_BATCH")) : 512;
+    if (nclips < 1 || T < 1 || enc_batch < nclips)
         return 0;
     openblas_set_num_threads(1);
     pg_err err = {{0}};
@@ -28,7 +30,7 @@ int main(void)
     pg_moe_config_default(&c, 228);
     pg_moe m;
     pg_moe_norm norm;
-    if (pg_moe_init(&m, &c, 128, &err) != 0 || pg_moe_norm_init(&norm, 228, 16, &err) != 0) {
+    if (pg_moe_init(&m, &c, enc_batch, &err) != 0 || pg_moe_norm_init(&norm, 228, 16, &err) != 0) {
         fprintf(stderr, "bench_generate: %s\n", err.msg);
         return 1;
     }
@@ -68,8 +70,8 @@ int main(void)
     double all = pg_now() - t0;
     double frames = (double)nclips * T;
     printf("generation (pg_moe_generate), %d clips of %d frames, 1 thread: control encoder "
-           "%.0f frames/s; one clip at a time %.2f s (%.0f frames/s); %d together %.2f s (%.0f "
-           "frames/s)\n", nclips, T, T / enc, one, frames / one, nclips, all, frames / all);
+           "(batches of %d) %.0f frames/s; one clip at a time %.2f s (%.0f frames/s); %d together %.2f s (%.0f "
+           "frames/s)\n", nclips, T, enc_batch, T / enc, one, frames / one, nclips, all, frames / all);
     free(clips), free(control), free(poses);
     pg_moe_norm_free(&norm);
     pg_moe_free(&m);

@@ -62,7 +62,7 @@ static void usage(FILE *f)
         "      --seed N           accepted for scripts; generation is deterministic\n"
         "                         (inference mode: no dropout)\n"
         "      --together N       sessions generated in one batch (8)\n"
-        "      --batch N          frames per control-encoder batch (128)\n"
+        "      --batch N          frames per control-encoder batch (512)\n"
         "      --threads N        OpenBLAS threads (1)\n"
         "  -h, --help             show this help\n"
         "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");
@@ -352,7 +352,7 @@ int main(int argc, char **argv)
     char (*sessions)[128] = calloc((size_t)argc + 1, sizeof *sessions);
     size_t nsess = 0;
     double lambda = 0.5;
-    int smooth = 0, together = 8, batch = 128, threads = 1, c;
+    int smooth = 0, together = 8, batch = 512, threads = 1, c;
     if (!sessions) {
         fprintf(stderr, "%s: out of memory\n", prog);
         return 1;
