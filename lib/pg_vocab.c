@@ -180,6 +180,18 @@ static inline int is_space(char c)
 
 #ifdef PG_VOCAB_SSE2
 static const double pow10_frac[9] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8};
+static const uint64_t pow10_int[9] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000,
+                                      100000000};
+/* The byte constants of parse_plain (with AVX2 enabled, gcc otherwise
+ * rebuilds each splat from an immediate on every call). */
+static const unsigned char splat[5][16] __attribute__((aligned(16))) = {
+    {9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9},
+    {4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4},
+    {' ', ' ', ' ', ' ', ' ', ' ', ' ', ' ', ' ', ' ', ' ', ' ', ' ', ' ', ' ', ' '},
+    {'0', '0', '0', '0', '0', '0', '0', '0', '0', '0', '0', '0', '0', '0', '0', '0'},
+    {'.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.'},
+};
+#define SPLAT(i) _mm_load_si128((const __m128i *)(const void *)splat[i])
 
 /* The value of the n (1..8) digits at p (8 bytes readable). */
 static inline uint64_t digits8(const char *p, int n)
@@ -203,16 +215,15 @@ static inline uint64_t digits8(const char *p, int n)
 static inline const char *parse_plain(const char *p, float *out)
 {
     __m128i x = _mm_loadu_si128((const __m128i *)(const void *)p);
-    __m128i t = _mm_sub_epi8(x, _mm_set1_epi8(9)); /* \t \n \v \f \r -> 0..4 */
-    __m128i sp = _mm_or_si128(_mm_cmpeq_epi8(x, _mm_set1_epi8(' ')),
-                              _mm_cmpeq_epi8(_mm_min_epu8(t, _mm_set1_epi8(4)), t));
+    __m128i t = _mm_sub_epi8(x, SPLAT(0)); /* \t \n \v \f \r -> 0..4 */
+    __m128i sp = _mm_or_si128(_mm_cmpeq_epi8(x, SPLAT(2)), _mm_cmpeq_epi8(_mm_min_epu8(t, SPLAT(1)), t));
     unsigned ends = (unsigned)_mm_movemask_epi8(sp);
     if (!ends)
         return NULL;
     int len = __builtin_ctz(ends);
-    __m128i d = _mm_sub_epi8(x, _mm_set1_epi8('0'));
-    unsigned digits = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_min_epu8(d, _mm_set1_epi8(9)), d));
-    unsigned dots = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(x, _mm_set1_epi8('.')));
+    __m128i d = _mm_sub_epi8(x, SPLAT(3));
+    unsigned digits = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_min_epu8(d, SPLAT(0)), d));
+    unsigned dots = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(x, SPLAT(4)));
     int neg = p[0] == '-';
     unsigned field = (1u << len) - 1;
     dots &= field;
@@ -222,7 +233,7 @@ static inline const char *parse_plain(const char *p, float *out)
     int nd = point - neg, fd = len - point - 1;
     if (nd < 1 || fd < 1 || nd > 8 || fd > 8)
         return NULL;
-    uint64_t m = digits8(p + neg, nd) * (uint64_t)pow10_frac[fd] + digits8(p + point + 1, fd);
+    uint64_t m = digits8(p + neg, nd) * pow10_int[fd] + digits8(p + point + 1, fd);
     double v = (double)m / pow10_frac[fd];
     uint64_t bits;
     memcpy(&bits, &v, sizeof bits);
@@ -232,6 +243,51 @@ static inline const char *parse_plain(const char *p, float *out)
     return p + len;
 }
 #endif
+
+enum { VALUES_OK, VALUES_TOO_MANY, VALUES_BAD };
+
+/* The values of one line, [q, eol), into row (dim floats): *count read,
+ * *at where it stopped (at the extra or bad value on error). */
+static int parse_values(float *row, size_t dim, const char *q, const char *eol,
+                        const char *end, size_t *count, const char **at)
+{
+    size_t k = 0;
+    int rc = VALUES_OK;
+    for (;;) {
+        while (q < eol && is_space(*q))
+            q++;
+        if (q == eol)
+            break;
+        if (k == dim) {
+            rc = VALUES_TOO_MANY;
+            break;
+        }
+#ifdef PG_VOCAB_SSE2
+        if (end - q >= 24) {
+            const char *r = parse_plain(q, &row[k]);
+            if (r) {
+                k++;
+                q = r;
+                continue;
+            }
+        }
+#endif
+        /* Numbers cannot span a newline, so the parser may look past eol
+         * (its fast path wants a few bytes of slack). */
+        double d;
+        const char *r = pg_numparse(q, end, &d);
+        float f = r ? (float)d : 0.0f; /* the float nearest the double Python reads */
+        if (!r || r > eol || (r < eol && !is_space(*r)) || !isfinite(f)) {
+            rc = VALUES_BAD;
+            break;
+        }
+        row[k++] = f;
+        q = r;
+    }
+    *count = k;
+    *at = q;
+    return rc;
+}
 
 int pg_vocab_parse_value(const char **pp, const char *end, float *out)
 {
@@ -384,46 +440,23 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
         uint64_t wh = pg_hash64(w, wlen, 0);
         __builtin_prefetch(&v->slot[(size_t)wh & (v->nslot - 1)]);
         float *row = v->vec + v->n * dim;
-        size_t k = 0;
-        for (;;) {
-            while (q < eol && is_space(*q))
-                q++;
-            if (q == eol)
-                break;
-            if (k == dim) {
-                const char *a, *ae, *b, *be;
-                size_t more = count_fields(q, eol, &a, &ae, &b, &be);
-                pg_fail(err, "%s:%zu: %zu values for '%.*s', expected %zu", name, line, dim + more,
-                        (int)(wlen > 60 ? 60 : wlen), w, dim);
-                goto fail;
-            }
-#ifdef PG_VOCAB_SSE2
-            if (end - q >= 24) {
-                const char *r = parse_plain(q, &row[k]);
-                if (r) {
-                    k++;
-                    q = r;
-                    continue;
-                }
-            }
-#endif
-            /* Numbers cannot span a newline, so the parser may look past
-             * eol (its fast path wants a few bytes of slack). */
-            const char *vs = q;
-            double d;
-            const char *r = pg_numparse(q, end, &d);
-            float f = r ? (float)d : 0.0f; /* the float nearest the double Python reads */
-            if (!r || r > eol || (r < eol && !is_space(*r)) || !isfinite(f)) {
-                const char *ve = vs;
-                while (ve < eol && !is_space(*ve))
-                    ve++;
-                pg_fail(err, "%s:%zu: value %zu of '%.*s' is not a finite number: '%.*s'", name,
-                        line, k + 1, (int)(wlen > 60 ? 60 : wlen), w,
-                        (int)(ve - vs > 40 ? 40 : ve - vs), vs);
-                goto fail;
-            }
-            row[k++] = f;
-            q = r;
+        size_t k;
+        const char *at;
+        int vr = parse_values(row, dim, q, eol, end, &k, &at);
+        if (vr == VALUES_TOO_MANY) {
+            const char *fa, *fae, *fb, *fbe;
+            size_t more = count_fields(at, eol, &fa, &fae, &fb, &fbe);
+            pg_fail(err, "%s:%zu: %zu values for '%.*s', expected %zu", name, line, dim + more,
+                    (int)(wlen > 60 ? 60 : wlen), w, dim);
+            goto fail;
+        }
+        if (vr == VALUES_BAD) {
+            const char *ve = at;
+            while (ve < eol && !is_space(*ve))
+                ve++;
+            pg_fail(err, "%s:%zu: value %zu of '%.*s' is not a finite number: '%.*s'", name, line,
+                    k + 1, (int)(wlen > 60 ? 60 : wlen), w, (int)(ve - at > 40 ? 40 : ve - at), at);
+            goto fail;
         }
         if (k != dim) {
             pg_fail(err, "%s:%zu: %zu values for '%.*s', expected %zu", name, line, k,
