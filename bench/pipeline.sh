@@ -7,7 +7,7 @@ build=${1:-build}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 now() { date +%s.%N; }
-P="make --no-print-directory -f pipeline.mk BUILD=$build"
+P="make --no-print-directory -f pipeline.mk BUILD=$build BUILTIN=1"
 # Generate the data once, outside the timings.
 "$build/bin/pg-gendata" --out "$tmp/data" --seed 1 --quiet 2>/dev/null || "$build/bin/pg-gendata" --out "$tmp/data" --seed 1 2>/dev/null
 clips=$(ls "$tmp"/data/*/*/wav/*.wav | wc -l)

@@ -8,6 +8,7 @@ for b in "$build"/bench/*; do
   "$b" || echo "$(basename "$b"): exited $?"
 done
 for b in bench/*.sh; do
+  [ "$(basename "$b")" = run.sh ] && continue
   [ -f "$b" ] || continue
   echo "== $(basename "$b" .sh)"
   sh "$b" "$build" || echo "$(basename "$b"): exited $?"
