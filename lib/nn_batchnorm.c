@@ -48,6 +48,17 @@ void pg_batchnorm_forward(float *out, float *mean, float *rstd, float *running_m
     }
 }
 
+void pg_batchnorm_affine(float *scale, float *shift, const float *running_mean,
+                         const float *running_var, const float *weight, const float *bias, int C,
+                         float eps)
+{
+    for (int c = 0; c < C; c++) {
+        float rs = (float)(1.0 / sqrt((double)running_var[c] + eps));
+        scale[c] = rs * weight[c];
+        shift[c] = bias[c] - running_mean[c] * scale[c];
+    }
+}
+
 void pg_batchnorm_backward(float *dinp, float *dweight, float *dbias, const float *dout,
                            const float *inp, const float *mean, const float *rstd,
                            const float *weight, int B, int C, int L, int training)

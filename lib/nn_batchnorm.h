@@ -31,6 +31,13 @@ void pg_batchnorm_forward(float *out, float *mean, float *rstd, float *running_m
                           const float *bias, int B, int C, int L, float eps, float momentum,
                           int training);
 
+/* Inference mode as a per-channel affine map, out = inp·scale[c] + shift[c],
+ * with the same arithmetic as pg_batchnorm_forward's (for callers that fuse
+ * it with what follows). */
+void pg_batchnorm_affine(float *scale, float *shift, const float *running_mean,
+                         const float *running_var, const float *weight, const float *bias, int C,
+                         float eps);
+
 /* dinp[B][C][L] += ..., dweight[C] += ..., dbias[C] += ... (any may be NULL),
  * for the mode the forward ran in: in training the gradient flows through
  * the batch statistics too; in inference the layer is a fixed affine map. */

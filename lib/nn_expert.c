@@ -24,13 +24,19 @@ void pg_expert_forward(float *out, float *xa, const float *inp, const float *alp
             for (int j = 0; j < IC; j++) row[j] = a * x[j];
         }
     }
-    /* out = α · bias, then += xa · weight; one sample (generation) as a
-     * matrix-vector product, which streams the weights once instead of
-     * packing them for a GEMM */
-    if (B == 1) {
-        cblas_sgemv(CblasRowMajor, CblasTrans, K, OC, 1.0f, bias, OC, alpha, 1, 0.0f, out, 1);
-        cblas_sgemv(CblasRowMajor, CblasTrans, (int)KI, OC, 1.0f, weight, OC, xa, 1, 1.0f, out,
-                    1);
+    /* out = α · bias, then += xa · weight. With a few samples (generation
+     * steps) a GEMM spends most of its time packing the weight (61 MB over
+     * the three layers at the reference size); a matrix-vector product per
+     * sample streams it instead, which is faster up to 3 samples
+     * (bench_generate; docs/benchmarks.md). */
+    if (B <= PG_EXPERT_GEMV_MAX) {
+        for (int b = 0; b < B; b++) {
+            const float *ab = alpha + (size_t)b * K;
+            float *o = out + (size_t)b * OC;
+            cblas_sgemv(CblasRowMajor, CblasTrans, K, OC, 1.0f, bias, OC, ab, 1, 0.0f, o, 1);
+            cblas_sgemv(CblasRowMajor, CblasTrans, (int)KI, OC, 1.0f, weight, OC,
+                        xa + (size_t)b * KI, 1, 1.0f, o, 1);
+        }
         return;
     }
     cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, OC, K, 1.0f, alpha, K, bias, OC,

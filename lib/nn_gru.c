@@ -6,9 +6,11 @@
  *   gates_ld  (l < L, d < D) [T][B][3H]    W_ih x, overwritten by r, z, n
  *   hn_ld                   [T][B][H]     W_hn h + b_hn
  *   gh                      [B][3H]       the recurrent product of one step
+ *   brz                     [2H]          b_ir + b_hr, b_iz + b_hz of one direction
  * Scratch: dy, dx [T][B][max(I, D·H)] (a layer's output and input
  * gradients, swapped going down), dgi [T][B][3H], dh [B][H], dgh [B][3H]. */
 #include "nn_gru.h"
+#include "nn_vmath.h"
 
 #include <assert.h>
 #include <cblas.h>
@@ -60,7 +62,7 @@ void pg_gru_init(float *params, const pg_gru_shape *s, pg_rng *rng)
 /* Cache pointers for a batch of B. */
 typedef struct gru_cache {
     float *x0, *y[PG_GRU_MAX_LAYERS], *gates[2 * PG_GRU_MAX_LAYERS], *hn[2 * PG_GRU_MAX_LAYERS];
-    float *gh;
+    float *gh, *brz;
 } gru_cache;
 
 static size_t cache_layout(const pg_gru_shape *s, int B, float *mem, gru_cache *c)
@@ -82,6 +84,8 @@ static size_t cache_layout(const pg_gru_shape *s, int B, float *mem, gru_cache *
     }
     if (c) c->gh = mem + off;
     off += (size_t)B * 3 * H;
+    if (c) c->brz = mem + off;
+    off += 2 * H;
     return off;
 }
 
@@ -105,17 +109,59 @@ static void step_range(const pg_gru_shape *s, int l, int d, int *t0, int *t1)
     }
 }
 
-static float sigmoidf(float x) { return 1.0f / (1.0f + expf(-x)); }
-/* tanh through expf: glibc's tanhf (via expm1f) costs three times as much,
- * and the absolute error stays at float rounding (< 2e-7). */
-static float tanh_fast(float x) { return 1.0f - 2.0f / (expf(2.0f * x) + 1.0f); }
+/* One step's gates for one row, in place in g (r, z, n; see the header):
+ * a = W_ih x (no bias), q = W_hh h (NULL on the first step, h = 0), brz the
+ * summed r and z biases, hp the previous state (NULL: 0). Eight lanes at a
+ * time through nn_vmath (libm's scalar expf was a third of the encoder's
+ * time); the last H mod 8 lanes go through the same arithmetic. */
+static void gates_row(float *g, float *hc, float *h, const float *q, const float *hp,
+                      const float *brz, const float *b_in, const float *b_hn, int H)
+{
+    int H2 = 2 * H, j;
+    for (j = 0; j + NN_VLEN <= H2; j += NN_VLEN) {
+        nn_vf a = nn_vload(g + j) + nn_vload(brz + j);
+        if (q) a += nn_vload(q + j);
+        nn_vstore(g + j, nn_vsigmoid(a));
+    }
+    if (j < H2) {
+        int n = H2 - j;
+        nn_vf a = nn_vload_part(g + j, n) + nn_vload_part(brz + j, n);
+        if (q) a += nn_vload_part(q + j, n);
+        nn_vstore_part(g + j, nn_vsigmoid(a), n);
+    }
+    for (j = 0; j < H; j += NN_VLEN) {
+        int n = H - j < NN_VLEN ? H - j : NN_VLEN;
+        int full = n == NN_VLEN;
+        nn_vf r = full ? nn_vload(g + j) : nn_vload_part(g + j, n);
+        nn_vf z = full ? nn_vload(g + H + j) : nn_vload_part(g + H + j, n);
+        nn_vf x = full ? nn_vload(g + H2 + j) : nn_vload_part(g + H2 + j, n);
+        nn_vf bi = full ? nn_vload(b_in + j) : nn_vload_part(b_in + j, n);
+        nn_vf hj = full ? nn_vload(b_hn + j) : nn_vload_part(b_hn + j, n);
+        nn_vf hprev = nn_vsplat(0.0f);
+        if (q) hj += full ? nn_vload(q + H2 + j) : nn_vload_part(q + H2 + j, n);
+        if (hp) hprev = full ? nn_vload(hp + j) : nn_vload_part(hp + j, n);
+        nn_vf nn = nn_vtanh(x + bi + r * hj);
+        nn_vf hn = (nn_vsplat(1.0f) - z) * nn + z * hprev;
+        if (full) {
+            nn_vstore(g + H2 + j, nn);
+            nn_vstore(hc + j, hj);
+            nn_vstore(h + j, hn);
+        } else {
+            nn_vstore_part(g + H2 + j, nn, n);
+            nn_vstore_part(hc + j, hj, n);
+            nn_vstore_part(h + j, hn, n);
+        }
+    }
+}
 
-static void direction_forward(float *y, float *gates, float *hn, float *gh, const float *x,
-                              const float *w_ih, const float *w_hh, const float *b_ih,
-                              const float *b_hh, const pg_gru_shape *s, int l, int d, int B)
+static void direction_forward(float *y, float *gates, float *hn, float *gh, float *brz,
+                              const float *x, const float *w_ih, const float *w_hh,
+                              const float *b_ih, const float *b_hh, const pg_gru_shape *s, int l,
+                              int d, int B)
 {
     int H = s->hid, H3 = 3 * H, DH = s->dirs * H, NI = layer_in(s, l), t0, t1;
     step_range(s, l, d, &t0, &t1);
+    for (int j = 0; j < 2 * H; j++) brz[j] = b_ih[j] + b_hh[j];
     size_t rows = (size_t)(t1 - t0 + 1) * B;
     /* input projections of every step at once */
     cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)rows, H3, NI, 1.0f,
@@ -128,30 +174,11 @@ static void direction_forward(float *y, float *gates, float *hn, float *gh, cons
         if (hp)
             cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, B, H3, H, 1.0f, hp, DH, w_hh, H,
                         0.0f, gh, H3);
-        for (int b = 0; b < B; b++) {
-            float *g = gates + ((size_t)t * B + b) * H3;
-            float *hc = hn + ((size_t)t * B + b) * H;
-            float *h = y + ((size_t)t * B + b) * DH + (size_t)d * H;
-            const float *q = hp ? gh + (size_t)b * H3 : NULL;
-            const float *hpb = hp ? hp + (size_t)b * DH : NULL;
-            for (int j = 0; j < H; j++) {
-                float ar = g[j] + b_ih[j] + b_hh[j], az = g[H + j] + b_ih[H + j] + b_hh[H + j];
-                float hj = b_hh[2 * H + j];
-                if (q) {
-                    ar += q[j];
-                    az += q[H + j];
-                    hj += q[2 * H + j];
-                }
-                float r = sigmoidf(ar), z = sigmoidf(az);
-                float nn = tanh_fast(g[2 * H + j] + b_ih[2 * H + j] + r * hj);
-                float hprev = hpb ? hpb[j] : 0.0f;
-                g[j] = r;
-                g[H + j] = z;
-                g[2 * H + j] = nn;
-                hc[j] = hj;
-                h[j] = (1.0f - z) * nn + z * hprev;
-            }
-        }
+        for (int b = 0; b < B; b++)
+            gates_row(gates + ((size_t)t * B + b) * H3, hn + ((size_t)t * B + b) * H,
+                      y + ((size_t)t * B + b) * DH + (size_t)d * H,
+                      hp ? gh + (size_t)b * H3 : NULL, hp ? hp + (size_t)b * DH : NULL, brz,
+                      b_ih + 2 * H, b_hh + 2 * H, H);
     }
 }
 
@@ -172,7 +199,7 @@ void pg_gru_forward(float *out, float *cache, const float *inp, const float *par
             const float *w_hh = params + pg_gru_param_offset(s, l, d, PG_GRU_W_HH, NULL);
             const float *b_ih = params + pg_gru_param_offset(s, l, d, PG_GRU_B_IH, NULL);
             const float *b_hh = params + pg_gru_param_offset(s, l, d, PG_GRU_B_HH, NULL);
-            direction_forward(c.y[l], c.gates[l * 2 + d], c.hn[l * 2 + d], c.gh, x, w_ih, w_hh,
+            direction_forward(c.y[l], c.gates[l * 2 + d], c.hn[l * 2 + d], c.gh, c.brz, x, w_ih, w_hh,
                               b_ih, b_hh, s, l, d, B);
         }
     }

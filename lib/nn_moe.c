@@ -144,6 +144,9 @@ static void act_table(const pg_moe_config *c, const pg_gru_shape *g, size_t B, p
         add(t, &a->enc[l], R * E);
         add(t, &a->enc_mask[l], R * E);
     }
+    add(t, &a->frame_lin, (B + W - 1) * E);
+    add(t, &a->bn_scale, W);
+    add(t, &a->bn_shift, W);
     add(t, &a->gru_cache, pg_gru_cache_floats(g, (int)B));
     add(t, &a->gru_out, B * E2);
     add(t, &a->mid_mean, E2);
@@ -556,16 +559,69 @@ void pg_moe_encode(pg_moe *m, float *xc, const float *control, int B)
     m->has_target = 0; /* the head's activations are not this batch's */
 }
 
+/* rows[n][W][E] = ReLU(rows · scale[w] + shift[w]) in place: an encoder
+ * layer's BatchNorm (inference: an affine map per window position) and
+ * ReLU in one pass; dropout is the identity in inference. */
+static void bn_relu_rows(float *rows, const float *scale, const float *shift, int n, int W, int E)
+{
+    for (int k = 0; k < n * W; k++) {
+        float *x = rows + (size_t)k * E, a = scale[k % W], c = shift[k % W];
+        for (int e = 0; e < E; e++) {
+            float y = x[e] * a + c;
+            x[e] = y < 0.0f ? 0.0f : y; /* a NaN goes on, as through relu_inplace */
+        }
+    }
+}
+
+/* Inference over the windows of frames i0 … i0+n−1 of a clip. Same layers
+ * as encoder_forward, but the first Linear runs once per FRAME, not once
+ * per window row: a frame's row is identical in the W windows that hold
+ * it, so its product is computed once and gathered (a row past the clip's
+ * edge is zero, its product the bias). That removes W−1 of every W
+ * products of the widest layer and the copying of W·Cc floats per window. */
+static void encode_frames(pg_moe *m, const float *feat, int T, int i0, int n)
+{
+    const pg_moe_config *c = &m->cfg;
+    pg_moe_acts *a = &m->acts;
+    pg_moe_params *p = &m->params;
+    pg_moe_stats *st = &m->stats;
+    int E = c->enc_width, W = c->window, half = W / 2, Cc = c->control;
+    /* products of frames f0 … f1, the clip's part of those the windows read */
+    int lo = i0 - half, hi = i0 + n - 1 + half;
+    int f0 = lo < 0 ? 0 : lo, f1 = hi > T - 1 ? T - 1 : hi;
+    float *lin0 = a->frame_lin;
+    if (f1 >= f0)
+        pg_linear_forward(lin0, feat + (size_t)f0 * Cc, p->enc_w[0], p->enc_b[0], f1 - f0 + 1, Cc,
+                          E);
+    float *scale = a->bn_scale, *shift = a->bn_shift;
+    for (int l = 0; l < PG_MOE_ENC_LAYERS; l++) {
+        pg_batchnorm_affine(scale, shift, st->enc_mean[l], st->enc_var[l], p->enc_bn_w[l],
+                            p->enc_bn_b[l], W, PG_BN_EPS);
+        if (l == 0) {
+            for (int k = 0; k < n; k++)
+                for (int w = 0; w < W; w++) {
+                    int f = i0 + k - half + w;
+                    const float *src = f >= 0 && f < T ? lin0 + (size_t)(f - f0) * E : p->enc_b[0];
+                    memcpy(a->enc[0] + ((size_t)k * W + w) * E, src, sizeof(float) * (size_t)E);
+                }
+        } else {
+            pg_linear_forward(a->enc[l], a->enc[l - 1], p->enc_w[l], p->enc_b[l], n * W, E, E);
+        }
+        bn_relu_rows(a->enc[l], scale, shift, n, W, E);
+    }
+    pg_gru_forward(a->gru_out, a->gru_cache, a->enc[PG_MOE_ENC_LAYERS - 1], p->gru, &m->gru, n);
+    pg_batchnorm_forward(a->mid, a->mid_mean, a->mid_rstd, st->mean, st->var, a->gru_out,
+                         p->bn_w, p->bn_b, n, 2 * E, 1, PG_BN_EPS, PG_BN_MOMENTUM, 0);
+    relu_inplace(a->mid, (size_t)n * 2 * E);
+    pg_linear_forward(a->xc, a->mid, p->out_w, p->out_b, n, 2 * E, c->xc);
+}
+
 void pg_moe_encode_clip(pg_moe *m, float *xc, const float *feat, int T)
 {
     const pg_moe_config *c = &m->cfg;
-    size_t win = (size_t)c->window * c->control;
     for (int i0 = 0; i0 < T; i0 += m->batch_max) {
         int n = T - i0 < m->batch_max ? T - i0 : m->batch_max;
-        for (int k = 0; k < n; k++)
-            pg_moe_control_window(m->acts.control + (size_t)k * win, feat, T, c->control,
-                                  c->window, i0 + k);
-        encoder_forward(m, n, 0, NULL);
+        encode_frames(m, feat, T, i0, n);
         memcpy(xc + (size_t)i0 * c->xc, m->acts.xc, sizeof(float) * (size_t)n * c->xc);
     }
     m->batch = 0;

@@ -94,6 +94,8 @@ typedef struct pg_moe_acts {
     float *bn_rstd[PG_MOE_ENC_LAYERS];     /* [W] */
     float *enc[PG_MOE_ENC_LAYERS];         /* [R][E] BatchNorm → ReLU → Dropout, in place */
     float *enc_mask[PG_MOE_ENC_LAYERS];    /* [R][E] */
+    float *frame_lin;                      /* [B+W−1][E] inference: first Linear per frame */
+    float *bn_scale, *bn_shift;            /* [W] inference: BatchNorm as an affine map */
     float *gru_cache;                      /* pg_gru_cache_floats */
     float *gru_out;                        /* [B][2E] the centre step */
     float *mid_mean, *mid_rstd;            /* [2E] */

@@ -1141,6 +1141,16 @@ static void test_moe_inference(pg_rng *rng)
     CHECK(pg_moe_init(&m, &cfg, B, &err) == 0);
     pg_moe_init_params(&m, rng);
     for (int i = 0; i < 2 * cfg.enc_width; i++) m.stats.mean[i] = 0.1f * i, m.stats.var[i] = 0.5f + 0.1f * i;
+    /* the encoder layers' BatchNorms away from identity too, so that
+     * encode_clip's fused per-position affine maps are checked against
+     * encoder_forward's per position, and some positions' ReLU cuts */
+    for (int l = 0; l < PG_MOE_ENC_LAYERS; l++)
+        for (int w = 0; w < cfg.window; w++) {
+            m.stats.enc_mean[l][w] = 0.05f * (float)(w - 3);
+            m.stats.enc_var[l][w] = 0.4f + 0.2f * (float)w;
+            m.params.enc_bn_w[l][w] = 0.5f + 0.15f * (float)w;
+            m.params.enc_bn_b[l][w] = 0.1f * (float)(3 - w);
+        }
     moe_batch bt;
     batch_alloc(&bt, &cfg, B, rng);
     size_t nOut = (size_t)B * cfg.output, nxc = (size_t)B * cfg.xc;
