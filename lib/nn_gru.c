@@ -111,46 +111,29 @@ static void step_range(const pg_gru_shape *s, int l, int d, int *t0, int *t1)
 
 /* One step's gates for one row, in place in g (r, z, n; see the header):
  * a = W_ih x (no bias), q = W_hh h (NULL on the first step, h = 0), brz the
- * summed r and z biases, hp the previous state (NULL: 0). Eight lanes at a
- * time through nn_vmath (libm's scalar expf was a third of the encoder's
- * time); the last H mod 8 lanes go through the same arithmetic. */
+ * summed r and z biases, hp the previous state (NULL: 0). NN_VLEN lanes at
+ * a time through nn_vmath (libm's scalar expf was a third of the encoder's
+ * time), the last few as a partial vector. */
 static void gates_row(float *g, float *hc, float *h, const float *q, const float *hp,
                       const float *brz, const float *b_in, const float *b_hn, int H)
 {
-    int H2 = 2 * H, j;
-    for (j = 0; j + NN_VLEN <= H2; j += NN_VLEN) {
-        nn_vf a = nn_vload(g + j) + nn_vload(brz + j);
-        if (q) a += nn_vload(q + j);
-        nn_vstore(g + j, nn_vsigmoid(a));
+    int H2 = 2 * H;
+    for (int j = 0; j < H2; j += NN_VLEN) {
+        int n = H2 - j < NN_VLEN ? H2 - j : NN_VLEN;
+        nn_vf a = nn_vload_n(g + j, n) + nn_vload_n(brz + j, n);
+        if (q) a += nn_vload_n(q + j, n);
+        nn_vstore_n(g + j, nn_vsigmoid(a), n);
     }
-    if (j < H2) {
-        int n = H2 - j;
-        nn_vf a = nn_vload_part(g + j, n) + nn_vload_part(brz + j, n);
-        if (q) a += nn_vload_part(q + j, n);
-        nn_vstore_part(g + j, nn_vsigmoid(a), n);
-    }
-    for (j = 0; j < H; j += NN_VLEN) {
+    for (int j = 0; j < H; j += NN_VLEN) {
         int n = H - j < NN_VLEN ? H - j : NN_VLEN;
-        int full = n == NN_VLEN;
-        nn_vf r = full ? nn_vload(g + j) : nn_vload_part(g + j, n);
-        nn_vf z = full ? nn_vload(g + H + j) : nn_vload_part(g + H + j, n);
-        nn_vf x = full ? nn_vload(g + H2 + j) : nn_vload_part(g + H2 + j, n);
-        nn_vf bi = full ? nn_vload(b_in + j) : nn_vload_part(b_in + j, n);
-        nn_vf hj = full ? nn_vload(b_hn + j) : nn_vload_part(b_hn + j, n);
-        nn_vf hprev = nn_vsplat(0.0f);
-        if (q) hj += full ? nn_vload(q + H2 + j) : nn_vload_part(q + H2 + j, n);
-        if (hp) hprev = full ? nn_vload(hp + j) : nn_vload_part(hp + j, n);
-        nn_vf nn = nn_vtanh(x + bi + r * hj);
-        nn_vf hn = (nn_vsplat(1.0f) - z) * nn + z * hprev;
-        if (full) {
-            nn_vstore(g + H2 + j, nn);
-            nn_vstore(hc + j, hj);
-            nn_vstore(h + j, hn);
-        } else {
-            nn_vstore_part(g + H2 + j, nn, n);
-            nn_vstore_part(hc + j, hj, n);
-            nn_vstore_part(h + j, hn, n);
-        }
+        nn_vf r = nn_vload_n(g + j, n), z = nn_vload_n(g + H + j, n);
+        nn_vf hj = nn_vload_n(b_hn + j, n), hprev = nn_vsplat(0.0f);
+        if (q) hj += nn_vload_n(q + H2 + j, n);
+        if (hp) hprev = nn_vload_n(hp + j, n);
+        nn_vf nn = nn_vtanh(nn_vload_n(g + H2 + j, n) + nn_vload_n(b_in + j, n) + r * hj);
+        nn_vstore_n(g + H2 + j, nn, n);
+        nn_vstore_n(hc + j, hj, n);
+        nn_vstore_n(h + j, (nn_vsplat(1.0f) - z) * nn + z * hprev, n);
     }
 }
 

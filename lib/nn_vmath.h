@@ -14,8 +14,8 @@
  * stays normal and e^x finite; relative error about 1.2e-7 (1-2 ulp), which
  * the PyTorch-twin tolerances (1e-5 and up) and the finite-difference
  * checks do not see. Callers run the last n < NN_VLEN elements of an array
- * through nn_vload_part / nn_vstore_part, the same arithmetic, so a value's
- * result does not depend on where it sits in the array. */
+ * through nn_vload_n / nn_vstore_n (a partial vector), the same arithmetic,
+ * so a value's result does not depend on where it sits in the array. */
 #ifndef NN_VMATH_H
 #define NN_VMATH_H
 
@@ -54,6 +54,18 @@ static inline void nn_vstore_part(float *p, nn_vf v, int n)
     float t[NN_VLEN];
     nn_vstore(t, v);
     memcpy(p, t, sizeof(float) * (size_t)n);
+}
+
+/* n (1..NN_VLEN) floats: a whole vector, or the first n of one. */
+static inline nn_vf nn_vload_n(const float *p, int n)
+{
+    return n == NN_VLEN ? nn_vload(p) : nn_vload_part(p, n);
+}
+
+static inline void nn_vstore_n(float *p, nn_vf v, int n)
+{
+    if (n == NN_VLEN) nn_vstore(p, v);
+    else nn_vstore_part(p, v, n);
 }
 
 static inline nn_vf nn_vsplat(float x) { return (nn_vf){0} + x; }

@@ -16,9 +16,10 @@ static float xs[N], ys[N];
 /* f over xs[0..n) in whole vectors and one partial one, as the GRU runs it */
 static void apply(nn_vf (*f)(nn_vf), float *y, const float *x, int n)
 {
-    int j = 0;
-    for (; j + NN_VLEN <= n; j += NN_VLEN) nn_vstore(y + j, f(nn_vload(x + j)));
-    if (j < n) nn_vstore_part(y + j, f(nn_vload_part(x + j, n - j)), n - j);
+    for (int j = 0; j < n; j += NN_VLEN) {
+        int k = n - j < NN_VLEN ? n - j : NN_VLEN;
+        nn_vstore_n(y + j, f(nn_vload_n(x + j, k)), k);
+    }
 }
 
 static void sweep(float lo, float hi)
