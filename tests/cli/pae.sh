@@ -2,7 +2,8 @@
 # check (validation error at least halves from the first epoch), resume after
 # a hard kill equals an uninterrupted run, same seed and threads give the same
 # losses, --update, --init-from lineage, the phases stage (shapes, labels,
-# skip-if-unchanged, smooth phase advance) and the SVG pictures.
+# skip-if-unchanged, the phase advancing at the fitted frequency, unlike an
+# untrained model's) and the SVG pictures.
 . tests/cli/_lib.sh
 S=$T/s.db
 q() { sqlite3 "$S" "$1"; }
@@ -74,18 +75,38 @@ expect_eq "the failure is not recorded without --record-failure" \
 # phase_vel: first row zero
 "$BIN/pg-store" export "$S" val_2023_v0_000_main-agent phase_vel --csv -o "$T/pv.csv"
 expect_eq "phase_vel row 0" "$(sed -n 2p "$T/pv.csv" | tr ',' '\n' | sort -u)" "0"
-# Smooth phase: per val clip, the variance of the frame-to-frame change of the
-# phase S (wrapped to (-1/2, 1/2] periods) of the channel with the largest mean
-# amplitude. A random phase has variance 1/12 = 0.083; bound 0.01.
+# Phase advance: a trained PAE's phase S of a channel advances by its fitted
+# frequency F every frame (the motion's periodicity); an untrained one's does
+# not (its S wanders around a fixed value, smoothly, because neighbouring
+# windows overlap: the step variance alone does not tell them apart, an
+# untrained model has 0.008 and 0.001). Per val clip, the advance ratio
+#   r = sum over frames t and channels i of A * wrap(S[t] - S[t-1])
+#       / sum of A * F / fps
+# (steps wrapped to (-1/2, 1/2] periods, weighted by the amplitude A) is ~1 for
+# a phase that advances at the fitted rate, ~0 for one that does not. It is
+# measured for the trained model and for the same model at initialisation
+# (same seed and sizes, lr 0 and no weight decay: its weights are the initial
+# ones), phases in a copy of the store. Bounds: r(trained) - r(initial) >= 0.3
+# on both clips; r(trained) >= 0.6 on the main agent (the role whose phases
+# gate the motion generator).
+advance() { # phase_params CSV, fps -> r
+  awk -F, -v fps="$2" 'NR > 1 { n++; for (i = 0; i < NF / 4; i++) { A = $(4*i+1); s = $(4*i+4)
+      if (n > 1) { d = s - prev[i]; d -= int(d + (d >= 0 ? 0.5 : -0.5)); num += A * d; den += A * $(4*i+2) / fps }
+      prev[i] = s } }
+    END { printf "%.3f", (den > 0 ? num / den : 0) }' "$1"
+}
+expect_ok "the model at initialisation" "$BIN/pg-pae" train --store "$S" --name pae0 --epochs 1 --lr 0 --lr-min 0 --wd 0 \
+  --max-batches 1 --val-split none --threads 1 --log-every 0
+rm -f "$T/init.db"; q "VACUUM INTO '$T/init.db'"
+expect_ok "phases at initialisation" "$BIN/pg-pae" phases --store "$T/init.db" --model pae0 --split val
 for c in val_2023_v0_000_main-agent val_2023_v0_000_interloctr; do
-  "$BIN/pg-store" export "$S" $c phase_params --csv -o "$T/pp.csv"
-  var=$(awk -F, 'NR > 1 { n++; for (i = 0; i < NF / 4; i++) { a[i] += $(4*i+1); s = $(4*i+4)
-         if (n > 1) { d = s - prev[i]; d -= int(d + (d >= 0 ? 0.5 : -0.5)); sum[i] += d; sq[i] += d*d }
-         prev[i] = s } }
-       END { best = 0; for (i in a) if (a[i] > a[best]) best = i; m = n - 1
-             printf "%d %.5f", best, sq[best]/m - (sum[best]/m)^2 }' "$T/pp.csv")
-  echo "pae phase smoothness: $c: channel ${var% *}, variance of the phase step ${var#* } (bound 0.01)"
-  [ "$(awk "BEGIN{print (${var#* } < 0.01)}")" = 1 ] && ok || bad "$c: phase step variance ${var#* }"
+  fps=$(q "SELECT fps FROM clip WHERE name = '$c'")
+  "$BIN/pg-store" export "$S" $c phase_params --csv -o "$T/pp.csv" 2>/dev/null || bad "export phase_params"
+  "$BIN/pg-store" export "$T/init.db" $c phase_params --csv -o "$T/pp0.csv" 2>/dev/null || bad "export initial phase_params"
+  r=$(advance "$T/pp.csv" "$fps"); r0=$(advance "$T/pp0.csv" "$fps")
+  case $c in *main-agent) lo=0.6 ;; *) lo=-1 ;; esac
+  echo "pae phase advance: $c: amplitude-weighted phase step / fitted frequency: trained $r, at initialisation $r0 (margin $(awk "BEGIN{printf \"%.3f\", $r - ($r0)}"), bound 0.3$([ "$lo" = -1 ] || echo "; trained bound $lo"))"
+  [ "$(awk "BEGIN{print ($r - ($r0) >= 0.3 && $r >= $lo)}")" = 1 ] && ok || bad "$c: the phase does not advance at the fitted frequency: trained $r, at initialisation $r0"
 done
 
 # ---- pictures ----
