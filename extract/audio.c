@@ -12,9 +12,10 @@
 #include "pg_json.h"
 #include "pg_mfcc.h"
 #include "pg_onset.h"
-#include "pg_progress.h"
 #include "pg_silence.h"
 #include "pg_stage.h"
+#include "pg_stage_cli.h"
+#include "pg_stage_loop.h"
 #include "pg_store.h"
 
 #include <getopt.h>
@@ -52,9 +53,8 @@ static void usage(FILE *f)
 }
 
 typedef struct options {
-    const char *store, *clip, *split, *role;
-    int true_rate, force, record_failure;
-    char *defaults; /* params_json of a run without options */
+    pg_stage_cli cli; /* --store, --clip, --split, --role, --force, --record-failure */
+    int true_rate;
 } options;
 
 /* What one clip's computation produces. */
@@ -247,16 +247,8 @@ static int write_clip(pg_stage *st, const options *o, const pg_clipname *cn, con
 {
     pg_store *s = st->store;
     int64_t id;
-    const char *split = o->split ? o->split : (cn->split[0] ? cn->split : NULL);
-    const char *role = o->role ? o->role : (cn->role[0] ? cn->role : NULL);
-    if (pg_store_clip_ensure(s, cn->name, cn->session[0] ? cn->session : NULL, split, role, &id,
-                             e) != 0)
+    if (pg_stage_cli_clip_claim(&o->cli, st, cn, &id, e) != 0)
         return -1;
-    if (id != st->clip) { /* created by another writer meanwhile */
-        st->clip = id;
-        if (pg_store_delete_stage_features(s, id, st->name, e) != 0)
-            return -1;
-    }
     if (pg_store_source_put(s, id, "wav", path, hash, bytes, e) != 0 ||
         pg_store_clip_set_audio(s, id, (int64_t)r->audio.n, r->audio.sample_rate, e) != 0)
         return -1;
@@ -291,14 +283,21 @@ static int default_params(char **out, pg_err *e)
     return rc;
 }
 
-/* 0 done, 1 up to date, -1 failed (message in e). */
-static int run_clip(pg_store *s, engines *en, const options *o, const char *params,
-                    const char *path, pg_err *e)
+/* What every file's run uses. */
+typedef struct audio_run {
+    engines *en;
+    const options *o;
+} audio_run;
+
+/* One file (a pg_stage_file_fn): 0 done, 1 up to date, -1 failed (message
+ * in e). */
+static int run_clip(void *ctx, pg_store *s, const char *path, pg_err *e)
 {
+    const audio_run *run = ctx;
+    engines *en = run->en;
+    const options *o = run->o;
     pg_clipname cn;
-    pg_clipname_from_path(&cn, path);
-    if (o->clip)
-        snprintf(cn.name, sizeof cn.name, "%s", o->clip);
+    pg_stage_cli_clipname(&o->cli, path, &cn);
     if (pg_file_check_input(path, "an audio file", e) != 0)
         return -1;
     struct stat sb;
@@ -309,29 +308,13 @@ static int run_clip(pg_store *s, engines *en, const options *o, const char *para
         return -1;
 
     int64_t id;
-    int found = pg_store_clip_find(s, cn.name, &id, e);
-    if (found < 0)
+    if (pg_stage_cli_clip_id(&o->cli, s, &cn, &id, e) != 0)
         return -1;
-    if (found == 1) { /* a loose file: register the clip (needed to record failures) */
-        const char *split = o->split ? o->split : (cn.split[0] ? cn.split : NULL);
-        const char *role = o->role ? o->role : (cn.role[0] ? cn.role : NULL);
-        if (pg_store_clip_ensure(s, cn.name, cn.session[0] ? cn.session : NULL, split, role, &id,
-                                 e) != 0)
-            return -1;
-    }
     const char *inputs[1] = {hash};
     pg_stage st;
-    if (pg_stage_init(&st, s, id, "audio", AUDIO_CODE_VERSION, params, inputs, 1, o->force, e) != 0)
-        return -1;
-    if (o->defaults && pg_stage_set_defaults(&st, o->defaults, e) != 0) {
-        pg_stage_free(&st);
-        return -1;
-    }
-    if (st.up_to_date) {
-        fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, cn.name);
-        pg_stage_free(&st);
-        return 1;
-    }
+    int src = pg_stage_cli_start(&o->cli, &st, s, id, cn.name, inputs, 1, e);
+    if (src != 0)
+        return src;
     results r;
     if (compute(en, path, &r, e) != 0)
         goto fail;
@@ -353,106 +336,57 @@ static int run_clip(pg_store *s, engines *en, const options *o, const char *para
     return 0;
 fail:
     results_free(&r);
-    pg_stage_abort(&st, o->record_failure, e->msg);
+    pg_stage_abort(&st, o->cli.record_failure, e->msg);
     pg_stage_free(&st);
     return -1;
 }
 
 int main(int argc, char **argv)
 {
-    enum { O_CLIP = 256, O_SPLIT, O_ROLE, O_TRUE_RATE, O_FORCE, O_RECORD };
+    enum { O_TRUE_RATE = PG_STAGE_OPT_OWN };
     static const struct option lopts[] = {
-        {"store", required_argument, NULL, 's'},
-        {"clip", required_argument, NULL, O_CLIP},
-        {"split", required_argument, NULL, O_SPLIT},
-        {"role", required_argument, NULL, O_ROLE},
+        PG_STAGE_LONGOPT_STORE,
+        PG_STAGE_LONGOPT_CLIP,
+        PG_STAGE_LONGOPTS_SPLIT_ROLE,
         {"true-rate", no_argument, NULL, O_TRUE_RATE},
-        {"force", no_argument, NULL, O_FORCE},
-        {"record-failure", no_argument, NULL, O_RECORD},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0}};
+        PG_STAGE_LONGOPTS_END};
     options o;
     memset(&o, 0, sizeof o);
+    pg_stage_cli_init(&o.cli, prog, "audio", AUDIO_CODE_VERSION);
     int c;
     while ((c = getopt_long(argc, argv, "s:h", lopts, NULL)) != -1) {
+        int taken = pg_stage_cli_option(&o.cli, c, optarg);
+        if (taken < 0)
+            return 2;
+        if (taken)
+            continue;
         switch (c) {
-        case 's': o.store = optarg; break;
-        case O_CLIP: o.clip = optarg; break;
-        case O_SPLIT:
-            if (strcmp(optarg, "trn") && strcmp(optarg, "val") && strcmp(optarg, "tst")) {
-                fprintf(stderr, "%s: --split: expected trn, val or tst, got '%s'\n", prog, optarg);
-                return 2;
-            }
-            o.split = optarg;
-            break;
-        case O_ROLE:
-            if (strcmp(optarg, "main-agent") && strcmp(optarg, "interloctr")) {
-                fprintf(stderr, "%s: --role: expected main-agent or interloctr, got '%s'\n", prog,
-                        optarg);
-                return 2;
-            }
-            o.role = optarg;
-            break;
         case O_TRUE_RATE: o.true_rate = 1; break;
-        case O_FORCE: o.force = 1; break;
-        case O_RECORD: o.record_failure = 1; break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }
     }
-    if (!o.store) {
-        fprintf(stderr, "%s: expected --store STORE (see --help)\n", prog);
+    if (pg_stage_cli_check_files(&o.cli, argc - optind, "audio file"))
         return 2;
-    }
-    if (optind >= argc) {
-        fprintf(stderr, "%s: expected at least one audio file (see --help)\n", prog);
-        return 2;
-    }
-    if (o.clip && argc - optind != 1) {
-        fprintf(stderr, "%s: --clip names one clip: expected exactly one FILE, got %d\n", prog,
-                argc - optind);
-        return 2;
-    }
     pg_err e = {{0}};
     engines en;
     if (engines_init(&en, &o, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
-    char *params = NULL;
-    if (params_json(&o, &en, &params, &e) != 0 || default_params(&o.defaults, &e) != 0) {
-        fprintf(stderr, "%s: %s\n", prog, e.msg);
-        free(params);
-        free(o.defaults);
-        engines_free(&en);
-        return 1;
-    }
     pg_store s;
-    if (pg_store_open(&s, o.store, 0, &e) != 0) {
+    if (params_json(&o, &en, &o.cli.params, &e) != 0 || default_params(&o.cli.defaults, &e) != 0 ||
+        pg_store_open(&s, o.cli.store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
-        free(params);
-        free(o.defaults);
+        pg_stage_cli_free(&o.cli);
         engines_free(&en);
         return 1;
     }
-    size_t n = (size_t)(argc - optind), failed = 0;
-    pg_progress pr;
-    pg_progress_init(&pr, prog, n);
-    for (size_t i = 0; i < n; i++) {
-        const char *path = argv[optind + (int)i];
-        pg_progress_update(&pr, i, path);
-        memset(&e, 0, sizeof e);
-        if (run_clip(&s, &en, &o, params, path, &e) < 0) {
-            pg_progress_done(&pr);
-            fprintf(stderr, "%s: %s\n", prog, e.msg);
-            failed++;
-        }
-    }
-    pg_progress_update(&pr, n, "");
-    pg_progress_done(&pr);
+    audio_run run = {&en, &o};
+    size_t failed =
+        pg_stage_loop_files(prog, &s, argv + optind, (size_t)(argc - optind), run_clip, &run);
     pg_store_close(&s);
-    free(params);
-    free(o.defaults);
+    pg_stage_cli_free(&o.cli);
     engines_free(&en);
     return failed ? 1 : 0;
 }

@@ -16,10 +16,11 @@
 #include "pg_json.h"
 #include "pg_onset.h"
 #include "pg_phrase.h"
-#include "pg_progress.h"
 #include "pg_segment.h"
 #include "pg_silence.h"
 #include "pg_stage.h"
+#include "pg_stage_cli.h"
+#include "pg_stage_loop.h"
 #include "pg_store.h"
 
 #include <getopt.h>
@@ -59,10 +60,9 @@ static void usage(FILE *f)
 enum { KIND_TRAIN = 1, KIND_INFER = 2 };
 
 typedef struct options {
-    const char *store;
-    int kinds, true_rate, force, record_failure;
+    pg_stage_cli cli; /* --store, --force, --record-failure (--clip here is this program's) */
+    int kinds, true_rate;
     pg_segment_opts seg;
-    char *defaults; /* params_json of a run without options */
 } options;
 
 /* ---- the beat tracker, one onset context for all pieces ---- */
@@ -344,8 +344,8 @@ static void report_skipped(const char *clip, const pg_segments *g)
 
 /* 0 done, 1 up to date, -1 failed. `a` is the clip, `b` its partner (NULL
  * when it has none). */
-static int run_clip(pg_store *s, const options *o, const char *params, tracker *tr, clip_data *a,
-                    clip_data *b, pg_err *e)
+static int run_clip(pg_store *s, const options *o, tracker *tr, clip_data *a, clip_data *b,
+                    pg_err *e)
 {
     char frames_a[32], frames_b[32];
     snprintf(frames_a, sizeof frames_a, "frames=%lld", (long long)a->info.frames);
@@ -353,18 +353,9 @@ static int run_clip(pg_store *s, const options *o, const char *params, tracker *
     const char *inputs[6] = {a->wav_hash, a->text_key, frames_a, frames_b,
                              b ? b->wav_hash : "", b ? b->info.name : ""};
     pg_stage st;
-    if (pg_stage_init(&st, s, a->info.id, "blocks", BLOCKS_CODE_VERSION, params, inputs, 6,
-                      o->force, e))
-        return -1;
-    if (o->defaults && pg_stage_set_defaults(&st, o->defaults, e) != 0) {
-        pg_stage_free(&st);
-        return -1;
-    }
-    if (st.up_to_date) {
-        fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, a->info.name);
-        pg_stage_free(&st);
-        return 1;
-    }
+    int src = pg_stage_cli_start(&o->cli, &st, s, a->info.id, a->info.name, inputs, 6, e);
+    if (src != 0)
+        return src;
     pg_segments train = {0}, infer = {0};
     int rc = -1, did_train = 0, did_infer = 0;
     int64_t hop = o->seg.hop;
@@ -453,7 +444,7 @@ static int run_clip(pg_store *s, const options *o, const char *params, tracker *
 fail_tx:
     pg_store_rollback(s);
 fail:
-    pg_stage_abort(&st, o->record_failure, e->msg);
+    pg_stage_abort(&st, o->cli.record_failure, e->msg);
 done:
     pg_segments_free(&train);
     pg_segments_free(&infer);
@@ -518,21 +509,20 @@ static int finish_args(const char **sessions, const char **clips, int code)
 
 int main(int argc, char **argv)
 {
-    enum { O_SESSION = 256, O_CLIP, O_ALL, O_KIND, O_CUT, O_TRUE, O_FORCE, O_RECORD };
+    /* --clip is repeatable here and names stored clips: this program's own */
+    enum { O_SESSION = PG_STAGE_OPT_OWN, O_CLIP, O_ALL, O_KIND, O_CUT, O_TRUE };
     static const struct option lopts[] = {
-        {"store", required_argument, NULL, 's'},
+        PG_STAGE_LONGOPT_STORE,
         {"session", required_argument, NULL, O_SESSION},
         {"clip", required_argument, NULL, O_CLIP},
         {"all", no_argument, NULL, O_ALL},
         {"kind", required_argument, NULL, O_KIND},
         {"cut", required_argument, NULL, O_CUT},
         {"true-rate", no_argument, NULL, O_TRUE},
-        {"force", no_argument, NULL, O_FORCE},
-        {"record-failure", no_argument, NULL, O_RECORD},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0}};
+        PG_STAGE_LONGOPTS_END};
     options o;
     memset(&o, 0, sizeof o);
+    pg_stage_cli_init(&o.cli, prog, "blocks", BLOCKS_CODE_VERSION);
     o.kinds = KIND_TRAIN | KIND_INFER;
     pg_segment_opts_default(&o.seg);
     const char **sessions = calloc((size_t)argc, sizeof *sessions);
@@ -544,8 +534,12 @@ int main(int argc, char **argv)
     size_t nsess = 0, nclips = 0;
     int all = 0, c;
     while ((c = getopt_long(argc, argv, "s:h", lopts, NULL)) != -1) {
+        int taken = pg_stage_cli_option(&o.cli, c, optarg);
+        if (taken < 0)
+            return finish_args(sessions, clips, 2);
+        if (taken)
+            continue;
         switch (c) {
-        case 's': o.store = optarg; break;
         case O_SESSION: sessions[nsess++] = optarg; break;
         case O_CLIP: clips[nclips++] = optarg; break;
         case O_ALL: all = 1; break;
@@ -568,16 +562,12 @@ int main(int argc, char **argv)
             }
             break;
         case O_TRUE: o.true_rate = 1; break;
-        case O_FORCE: o.force = 1; break;
-        case O_RECORD: o.record_failure = 1; break;
         case 'h': usage(stdout); return finish_args(sessions, clips, 0);
         default: usage(stderr); return finish_args(sessions, clips, 2);
         }
     }
-    if (!o.store) {
-        fprintf(stderr, "%s: expected --store STORE (see --help)\n", prog);
+    if (pg_stage_cli_check_store(&o.cli))
         return finish_args(sessions, clips, 2);
-    }
     if (optind < argc) {
         fprintf(stderr, "%s: unexpected argument '%s' (clips are named with --session, --clip "
                 "or --all)\n", prog, argv[optind]);
@@ -588,17 +578,15 @@ int main(int argc, char **argv)
         return finish_args(sessions, clips, 2);
     }
     pg_err e = {{0}};
-    char *params = NULL;
     pg_store s;
     options dflt;
     memset(&dflt, 0, sizeof dflt);
     dflt.kinds = KIND_TRAIN | KIND_INFER;
     pg_segment_opts_default(&dflt.seg);
-    if (params_json(&o, &params, &e) || params_json(&dflt, &o.defaults, &e) ||
-        pg_store_open(&s, o.store, 0, &e)) {
+    if (params_json(&o, &o.cli.params, &e) || params_json(&dflt, &o.cli.defaults, &e) ||
+        pg_store_open(&s, o.cli.store, 0, &e)) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
-        free(params);
-        free(o.defaults);
+        pg_stage_cli_free(&o.cli);
         return finish_args(sessions, clips, 1);
     }
     int status = 0;
@@ -643,39 +631,32 @@ int main(int argc, char **argv)
             have_onset = 1;
         }
     }
-    pg_progress pr;
-    pg_progress_init(&pr, prog, ids.n);
-    size_t failed = 0;
+    pg_stage_loop loop;
+    pg_stage_loop_init(&loop, prog, ids.n);
     for (size_t i = 0; i < ids.n && !status; i++) {
         clip_data a, b;
         int64_t partner;
         memset(&e, 0, sizeof e);
         memset(&b, 0, sizeof b);
         int rc = clip_data_read(&s, ids.v[i], &a, &e);
-        pg_progress_update(&pr, i, a.info.name);
+        pg_stage_loop_show(&loop, i, a.info.name);
         int prc = rc ? -1 : pg_store_clip_partner(&s, ids.v[i], &partner, &e);
         if (prc == 0)
             rc = clip_data_read(&s, partner, &b, &e);
         else if (prc < 0)
             rc = -1;
         if (rc == 0)
-            rc = run_clip(&s, &o, params, &tr, &a, prc == 0 ? &b : NULL, &e);
-        if (rc < 0) {
-            pg_progress_done(&pr);
-            fprintf(stderr, "%s: %s\n", prog, e.msg);
-            failed++;
-        }
+            rc = run_clip(&s, &o, &tr, &a, prc == 0 ? &b : NULL, &e);
+        pg_stage_loop_result(&loop, rc, &e);
         clip_data_free(&a);
         clip_data_free(&b);
     }
-    pg_progress_update(&pr, ids.n, "");
-    pg_progress_done(&pr);
+    size_t failed = pg_stage_loop_finish(&loop);
     if (have_onset)
         pg_onset_free(&tr.onset);
     pg_store_close(&s);
     free(ids.v);
-    free(params);
-    free(o.defaults);
+    pg_stage_cli_free(&o.cli);
     free(sessions);
     free(clips);
     return status ? status : failed ? 1 : 0;

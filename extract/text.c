@@ -13,6 +13,8 @@
 #include "pg_phrase.h"
 #include "pg_progress.h"
 #include "pg_stage.h"
+#include "pg_stage_cli.h"
+#include "pg_stage_loop.h"
 #include "pg_store.h"
 #include "pg_tsv.h"
 #include "pg_vocab_store.h"
@@ -53,11 +55,12 @@ static void usage(FILE *f)
 }
 
 typedef struct options {
-    const char *store, *vectors, *clip;
+    pg_stage_cli cli; /* --store, --clip, --force, --record-failure; the defaults are those of
+                         a run without options over the same vectors */
+    const char *vectors;
     size_t dim;
     double fps, pause;
-    int import_only, force, record_failure;
-    char *defaults; /* params_json of a run without options (same vectors) */
+    int import_only;
 } options;
 
 static int params_json(const options *o, const pg_vocab_ref *ref, char **out, pg_err *e)
@@ -147,14 +150,21 @@ static int write_phrases(pg_store *s, int64_t id, const pg_phrase *ph, size_t n,
     return 0;
 }
 
-/* 0 done, 1 up to date, -1 failed (message in e). */
-static int run_clip(pg_store *s, const options *o, const pg_vocab_ref *ref, const char *params,
-                    const char *path, pg_err *e)
+/* What every transcript's run uses: the vocabulary is the store's. */
+typedef struct text_run {
+    const options *o;
+    const pg_vocab_ref *ref;
+} text_run;
+
+/* One transcript (a pg_stage_file_fn): 0 done, 1 up to date, -1 failed
+ * (message in e). */
+static int run_clip(void *ctx, pg_store *s, const char *path, pg_err *e)
 {
+    const text_run *run = ctx;
+    const options *o = run->o;
+    const pg_vocab_ref *ref = run->ref;
     pg_clipname cn;
-    pg_clipname_from_path(&cn, path);
-    if (o->clip)
-        snprintf(cn.name, sizeof cn.name, "%s", o->clip);
+    pg_stage_cli_clipname(&o->cli, path, &cn);
     if (pg_file_check_input(path, "a TSV transcript file", e) != 0)
         return -1;
     pg_file fb;
@@ -165,27 +175,15 @@ static int run_clip(pg_store *s, const options *o, const pg_vocab_ref *ref, cons
     int64_t bytes = (int64_t)fb.size;
 
     int64_t id;
-    if (pg_store_clip_ensure(s, cn.name, cn.session[0] ? cn.session : NULL,
-                             cn.split[0] ? cn.split : NULL, cn.role[0] ? cn.role : NULL, &id, e)) {
-        pg_file_free(&fb);
-        return -1;
-    }
-    const char *inputs[2] = {hash, ref->hash};
     pg_stage st;
-    if (pg_stage_init(&st, s, id, "text", TEXT_CODE_VERSION, params, inputs, 2, o->force, e)) {
+    const char *inputs[2] = {hash, ref->hash};
+    /* the clip's split and role come from its name only (no --split, --role) */
+    int src = pg_stage_cli_clip_ensure(&o->cli, s, &cn, &id, e);
+    if (src == 0)
+        src = pg_stage_cli_start(&o->cli, &st, s, id, cn.name, inputs, 2, e);
+    if (src != 0) {
         pg_file_free(&fb);
-        return -1;
-    }
-    if (o->defaults && pg_stage_set_defaults(&st, o->defaults, e) != 0) {
-        pg_stage_free(&st);
-        pg_file_free(&fb);
-        return -1;
-    }
-    if (st.up_to_date) {
-        fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, cn.name);
-        pg_stage_free(&st);
-        pg_file_free(&fb);
-        return 1;
+        return src;
     }
     pg_tsv t = {0};
     pg_glove g = {0};
@@ -237,7 +235,7 @@ static int run_clip(pg_store *s, const options *o, const pg_vocab_ref *ref, cons
 fail:
     if (strncmp(e->msg, path, strlen(path)) != 0)
         pg_err_prefix(e, "%s", path);
-    pg_stage_abort(&st, o->record_failure, e->msg);
+    pg_stage_abort(&st, o->cli.record_failure, e->msg);
 done:
     free(ph);
     pg_glove_free(&g);
@@ -256,28 +254,30 @@ static int parse_positive(const char *s, double *v)
 
 int main(int argc, char **argv)
 {
-    enum { O_DIM = 256, O_IMPORT, O_CLIP, O_FPS, O_PAUSE, O_FORCE, O_RECORD };
+    enum { O_DIM = PG_STAGE_OPT_OWN, O_IMPORT, O_FPS, O_PAUSE };
     static const struct option lopts[] = {
-        {"store", required_argument, NULL, 's'},
+        PG_STAGE_LONGOPT_STORE,
         {"vectors", required_argument, NULL, 'v'},
         {"dim", required_argument, NULL, O_DIM},
         {"import-only", no_argument, NULL, O_IMPORT},
-        {"clip", required_argument, NULL, O_CLIP},
+        PG_STAGE_LONGOPT_CLIP,
         {"fps", required_argument, NULL, O_FPS},
         {"pause", required_argument, NULL, O_PAUSE},
-        {"force", no_argument, NULL, O_FORCE},
-        {"record-failure", no_argument, NULL, O_RECORD},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0}};
+        PG_STAGE_LONGOPTS_END};
     options o;
     memset(&o, 0, sizeof o);
+    pg_stage_cli_init(&o.cli, prog, "text", TEXT_CODE_VERSION);
     o.fps = 30;
     o.pause = PG_PHRASE_PAUSE;
     int c;
     double d;
     while ((c = getopt_long(argc, argv, "s:v:h", lopts, NULL)) != -1) {
+        int taken = pg_stage_cli_option(&o.cli, c, optarg);
+        if (taken < 0)
+            return 2;
+        if (taken)
+            continue;
         switch (c) {
-        case 's': o.store = optarg; break;
         case 'v': o.vectors = optarg; break;
         case O_DIM:
             if (parse_positive(optarg, &d) || d != floor(d) || d > PG_VOCAB_MAX_DIM) {
@@ -288,7 +288,6 @@ int main(int argc, char **argv)
             o.dim = (size_t)d;
             break;
         case O_IMPORT: o.import_only = 1; break;
-        case O_CLIP: o.clip = optarg; break;
         case O_FPS:
             if (parse_positive(optarg, &o.fps) || o.fps > 1000) {
                 fprintf(stderr, "%s: --fps: expected a frame rate in (0, 1000], got '%s'\n", prog,
@@ -303,13 +302,11 @@ int main(int argc, char **argv)
                 return 2;
             }
             break;
-        case O_FORCE: o.force = 1; break;
-        case O_RECORD: o.record_failure = 1; break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }
     }
-    if (!o.store || !o.vectors) {
+    if (!o.cli.store || !o.vectors) {
         fprintf(stderr, "%s: expected --store STORE and --vectors FILE (see --help)\n", prog);
         return 2;
     }
@@ -321,14 +318,11 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s: --import-only takes no TSV files\n", prog);
         return 2;
     }
-    if (o.clip && argc - optind != 1) {
-        fprintf(stderr, "%s: --clip names one clip: expected exactly one FILE, got %d\n", prog,
-                argc - optind);
+    if (pg_stage_cli_check_clip(&o.cli, argc - optind))
         return 2;
-    }
     pg_err e = {{0}};
     pg_store s;
-    if (pg_store_open(&s, o.store, 0, &e) != 0) {
+    if (pg_store_open(&s, o.cli.store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
@@ -349,33 +343,20 @@ int main(int argc, char **argv)
         pg_store_close(&s);
         return 0;
     }
-    char *params = NULL;
     options dflt = {0};
     dflt.fps = 30;
     dflt.pause = PG_PHRASE_PAUSE;
-    if (params_json(&o, &ref, &params, &e) != 0 || params_json(&dflt, &ref, &o.defaults, &e) != 0) {
+    if (params_json(&o, &ref, &o.cli.params, &e) != 0 ||
+        params_json(&dflt, &ref, &o.cli.defaults, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
-        free(params);
+        pg_stage_cli_free(&o.cli);
         pg_store_close(&s);
         return 1;
     }
-    size_t n = (size_t)(argc - optind), failed = 0;
-    pg_progress pr;
-    pg_progress_init(&pr, prog, n);
-    for (size_t i = 0; i < n; i++) {
-        const char *path = argv[optind + (int)i];
-        pg_progress_update(&pr, i, path);
-        memset(&e, 0, sizeof e);
-        if (run_clip(&s, &o, &ref, params, path, &e) < 0) {
-            pg_progress_done(&pr);
-            fprintf(stderr, "%s: %s\n", prog, e.msg);
-            failed++;
-        }
-    }
-    pg_progress_update(&pr, n, "");
-    pg_progress_done(&pr);
+    text_run run = {&o, &ref};
+    size_t failed =
+        pg_stage_loop_files(prog, &s, argv + optind, (size_t)(argc - optind), run_clip, &run);
     pg_store_close(&s);
-    free(params);
-    free(o.defaults);
+    pg_stage_cli_free(&o.cli);
     return failed ? 1 : 0;
 }
