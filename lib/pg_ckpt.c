@@ -2,6 +2,8 @@
 #include "pg_ckpt.h"
 #include "pg_json.h"
 
+#include <assert.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,6 +15,78 @@ size_t pg_tensor_numel(const pg_tensor *t)
     for (int i = 0; i < t->ndim; i++)
         n *= t->shape[i];
     return n;
+}
+
+pg_tensor *pg_tensor_push(pg_tensor *t, char *names, size_t name_cap, size_t *n, size_t cap,
+                          const char *prefix, const char *name)
+{
+    assert(*n < cap);
+    char *dst = names + *n * name_cap;
+    snprintf(dst, name_cap, "%s%s", prefix, name);
+    pg_tensor *v = &t[(*n)++];
+    v->name = dst;
+    return v;
+}
+
+void pg_ckpt_u64_put(unsigned char *p, uint64_t v)
+{
+    for (int i = 0; i < 8; i++)
+        p[i] = (unsigned char)(v >> (8 * i));
+}
+
+uint64_t pg_ckpt_u64_get(const unsigned char *p)
+{
+    uint64_t v = 0;
+    for (int i = 0; i < 8; i++)
+        v |= (uint64_t)p[i] << (8 * i);
+    return v;
+}
+
+void pg_ckpt_state_head_put(unsigned char *out, const char *magic, int version,
+                            const pg_ckpt_state_head *h)
+{
+    memcpy(out, magic, 7);
+    out[7] = (unsigned char)version;
+    for (int i = 0; i < 4; i++)
+        pg_ckpt_u64_put(out + 8 + 8 * i, h->rng[i]);
+    pg_ckpt_u64_put(out + 40, (uint64_t)h->adam_t);
+    uint64_t bits;
+    memcpy(&bits, &h->best_val, sizeof bits);
+    pg_ckpt_u64_put(out + 48, bits);
+    pg_ckpt_u64_put(out + 56, (uint64_t)(uint32_t)h->best_epoch |
+                                  (uint64_t)(uint32_t)h->bad_epochs << 32);
+}
+
+int pg_ckpt_state_head_get(const unsigned char *in, const char *magic, int version,
+                           const char *kind, pg_ckpt_state_head *h, pg_err *err)
+{
+    if (memcmp(in, magic, 7) != 0)
+        return pg_fail(err, "checkpoint: the trainer state is not a %s trainer's", kind);
+    if (in[7] != version)
+        return pg_fail(err, "checkpoint: trainer state version %d (this build reads %d)", in[7],
+                       version);
+    for (int i = 0; i < 4; i++)
+        h->rng[i] = pg_ckpt_u64_get(in + 8 + 8 * i);
+    h->adam_t = (int64_t)pg_ckpt_u64_get(in + 40);
+    uint64_t bits = pg_ckpt_u64_get(in + 48), eb = pg_ckpt_u64_get(in + 56);
+    memcpy(&h->best_val, &bits, sizeof bits);
+    h->best_epoch = (int32_t)(uint32_t)eb;
+    h->bad_epochs = (int32_t)(uint32_t)(eb >> 32);
+    return 0;
+}
+
+int pg_model_config_int(const char *json, const char *key, int *v, pg_err *err)
+{
+    char buf[64], *end;
+    if (pg_json_get(json, key, buf, sizeof buf) != 0)
+        return pg_fail(err, "model configuration: no '%s'", key);
+    errno = 0;
+    long x = strtol(buf, &end, 10);
+    if (*end || end == buf || errno || x < 1 || x > 1000000)
+        return pg_fail(err, "model configuration: '%s' is '%s' (expected a positive integer)", key,
+                       buf);
+    *v = (int)x;
+    return 0;
 }
 
 void pg_model_info_free(pg_model_info *m)
@@ -116,6 +190,64 @@ int pg_model_get(pg_store *s, int64_t id, pg_model_info *info, pg_err *err)
         rc = pg_store_fail(s, err, "cannot read model");
     sqlite3_finalize(st);
     return rc;
+}
+
+int pg_model_set_config(pg_store *s, int64_t id, const char *config_json, pg_err *err)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "UPDATE model SET config = ? WHERE id = ?", err) != 0)
+        return -1;
+    sqlite3_bind_text(st, 1, config_json, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(st, 2, id);
+    int ok = sqlite3_step(st) == SQLITE_DONE;
+    sqlite3_finalize(st);
+    return ok ? 0 : pg_store_fail(s, err, "cannot update the model's configuration");
+}
+
+/* 1 and the first child's name when some model names id as its parent. */
+static int model_child(pg_store *s, int64_t id, char *child, size_t cap, pg_err *err)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "SELECT name FROM model WHERE parent_id = ? ORDER BY id LIMIT 1",
+                         err) != 0)
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    int r = sqlite3_step(st), rc = 0;
+    if (r == SQLITE_ROW) {
+        snprintf(child, cap, "%s", (const char *)sqlite3_column_text(st, 0));
+        rc = 1;
+    } else if (r != SQLITE_DONE) {
+        rc = pg_store_fail(s, err, "cannot look up models");
+    }
+    sqlite3_finalize(st);
+    return rc;
+}
+
+int pg_model_delete(pg_store *s, const pg_model_info *info, pg_err *err)
+{
+    char child[256];
+    int r = model_child(s, info->id, child, sizeof child, err);
+    if (r < 0)
+        return -1;
+    if (r == 1)
+        return pg_fail(err, "model '%s' is the parent of model '%s' (--init-from) and cannot be "
+                            "replaced; train under another --name", info->name, child);
+    if (pg_store_begin(s, err) != 0)
+        return -1;
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "DELETE FROM model WHERE id = ?", err) != 0) {
+        pg_store_rollback(s);
+        return -1;
+    }
+    sqlite3_bind_int64(st, 1, info->id);
+    int ok = sqlite3_step(st) == SQLITE_DONE;
+    sqlite3_finalize(st);
+    if (!ok) {
+        pg_store_fail(s, err, "cannot delete the old model");
+        pg_store_rollback(s);
+        return -1;
+    }
+    return pg_store_commit(s, err);
 }
 
 static void bind_nan_null(sqlite3_stmt *st, int i, double v)

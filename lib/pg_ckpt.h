@@ -27,6 +27,13 @@ typedef struct pg_tensor {
 
 size_t pg_tensor_numel(const pg_tensor *t);
 
+/* Appends a view named prefix + name to a model kind's fixed tensor list:
+ * views t[cap], their names in names (cap rows of name_cap bytes), *n used.
+ * Returns the new view, with name set and data/shape left to the caller.
+ * Every kind's pg_*_tensors list is filled through this. */
+pg_tensor *pg_tensor_push(pg_tensor *t, char *names, size_t name_cap, size_t *n, size_t cap,
+                          const char *prefix, const char *name);
+
 typedef struct pg_model_info {
     int64_t id;
     char name[256];
@@ -54,6 +61,13 @@ int pg_model_create(pg_store *s, const char *name, const char *kind, const char 
 int pg_model_find(pg_store *s, const char *name, pg_model_info *info, pg_err *err);
 int pg_model_get(pg_store *s, int64_t id, pg_model_info *info, pg_err *err);
 
+/* Replaces a model's configuration JSON (a resumed run records the epochs
+ * now asked for; the training key is unchanged). */
+int pg_model_set_config(pg_store *s, int64_t id, const char *config_json, pg_err *err);
+/* Deletes a model with its tensors and log, in one transaction; a model
+ * that is another's parent (--init-from) is refused, naming the child. */
+int pg_model_delete(pg_store *s, const pg_model_info *info, pg_err *err);
+
 /* Writes a checkpoint atomically: replaces every tensor listed, sets the
  * epoch and status, stores the RNG state, appends the log row (log may be
  * NULL). */
@@ -71,6 +85,34 @@ int pg_ckpt_load(pg_store *s, int64_t model, const pg_tensor *tensors, size_t n,
  * skipping others: --init-from takes parameters, not optimiser state. */
 int pg_ckpt_load_prefix(pg_store *s, int64_t model, const pg_tensor *tensors, size_t n,
                         const char *prefix, pg_err *err);
+
+/* The trainer state blob (a model's rng_state) of every kind starts with
+ * the same head: a 7-byte magic naming the kind, a version byte, then
+ * little-endian 64-bit fields: the RNG's four words, the optimiser's step
+ * count, the best validation loss, and the best epoch (low 32 bits) with
+ * the epochs since it (high 32 bits). What follows is the kind's own. */
+#define PG_CKPT_STATE_HEAD_BYTES 64
+
+typedef struct pg_ckpt_state_head {
+    uint64_t rng[4];
+    int64_t adam_t;
+    double best_val;
+    int32_t best_epoch, bad_epochs;
+} pg_ckpt_state_head;
+
+void pg_ckpt_u64_put(unsigned char *p, uint64_t v);
+uint64_t pg_ckpt_u64_get(const unsigned char *p);
+
+void pg_ckpt_state_head_put(unsigned char *out, const char *magic, int version,
+                            const pg_ckpt_state_head *h);
+/* Refuses another kind's blob (naming kind, e.g. "PAE") or another version;
+ * *h is written only when both match. */
+int pg_ckpt_state_head_get(const unsigned char *in, const char *magic, int version,
+                           const char *kind, pg_ckpt_state_head *h, pg_err *err);
+
+/* A positive integer (1..1000000) of a model's configuration JSON; a
+ * missing or bad key is an error naming it. */
+int pg_model_config_int(const char *json, const char *key, int *v, pg_err *err);
 
 /* The training log, oldest first: *rows malloc'ed, *n entries (extra_json
  * not returned). */

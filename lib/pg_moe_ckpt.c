@@ -11,14 +11,11 @@
 
 static void add(pg_moe_tensors *tt, const char *prefix, const char *name, float *data, size_t n)
 {
-    assert(tt->n < PG_MOE_TENSORS_MAX);
-    pg_tensor *t = &tt->t[tt->n];
-    snprintf(tt->names[tt->n], sizeof tt->names[tt->n], "%s%s", prefix, name);
-    t->name = tt->names[tt->n];
+    pg_tensor *t = pg_tensor_push(tt->t, tt->names[0], sizeof tt->names[0], &tt->n,
+                                  PG_MOE_TENSORS_MAX, prefix, name);
     t->data = data;
     t->ndim = 1;
     t->shape[0] = n;
-    tt->n++;
 }
 
 void pg_moe_tensors_add_params(pg_moe_tensors *tt, const pg_moe *m, const char *prefix,
@@ -54,49 +51,25 @@ void pg_moe_tensors_add_norm(pg_moe_tensors *tt, pg_moe_norm *n)
 #define STATE_MAGIC "PGMOEST"
 #define STATE_VERSION 1
 
-static void put_u64(unsigned char *p, uint64_t v)
-{
-    for (int i = 0; i < 8; i++)
-        p[i] = (unsigned char)(v >> (8 * i));
-}
-
-static uint64_t get_u64(const unsigned char *p)
-{
-    uint64_t v = 0;
-    for (int i = 0; i < 8; i++)
-        v |= (uint64_t)p[i] << (8 * i);
-    return v;
-}
-
 void pg_moe_state_encode(const pg_moe_train_state *s, unsigned char out[PG_MOE_STATE_BYTES])
 {
     memset(out, 0, PG_MOE_STATE_BYTES);
-    memcpy(out, STATE_MAGIC, 7);
-    out[7] = STATE_VERSION;
-    for (int i = 0; i < 4; i++)
-        put_u64(out + 8 + 8 * i, s->rng.s[i]);
-    put_u64(out + 40, (uint64_t)s->adam_t);
-    uint64_t bits;
-    memcpy(&bits, &s->best_val, sizeof bits);
-    put_u64(out + 48, bits);
-    put_u64(out + 56, (uint64_t)(uint32_t)s->best_epoch);
+    pg_ckpt_state_head h = {{s->rng.s[0], s->rng.s[1], s->rng.s[2], s->rng.s[3]}, s->adam_t,
+                            s->best_val, s->best_epoch, 0};
+    pg_ckpt_state_head_put(out, STATE_MAGIC, STATE_VERSION, &h);
 }
 
 int pg_moe_state_decode(pg_moe_train_state *s, const unsigned char in[PG_MOE_STATE_BYTES],
                         pg_err *err)
 {
-    if (memcmp(in, STATE_MAGIC, 7) != 0)
-        return pg_fail(err, "checkpoint: the trainer state is not a motion generator trainer's");
-    if (in[7] != STATE_VERSION)
-        return pg_fail(err, "checkpoint: trainer state version %d (this build reads %d)", in[7],
-                       STATE_VERSION);
+    pg_ckpt_state_head h;
+    if (pg_ckpt_state_head_get(in, STATE_MAGIC, STATE_VERSION, "motion generator", &h, err) != 0)
+        return -1;
     memset(s, 0, sizeof *s);
-    for (int i = 0; i < 4; i++)
-        s->rng.s[i] = get_u64(in + 8 + 8 * i);
-    s->adam_t = (int64_t)get_u64(in + 40);
-    uint64_t bits = get_u64(in + 48);
-    memcpy(&s->best_val, &bits, sizeof bits);
-    s->best_epoch = (int32_t)(uint32_t)get_u64(in + 56);
+    memcpy(s->rng.s, h.rng, sizeof h.rng);
+    s->adam_t = h.adam_t;
+    s->best_val = h.best_val;
+    s->best_epoch = h.best_epoch;
     if ((s->rng.s[0] | s->rng.s[1] | s->rng.s[2] | s->rng.s[3]) == 0 || s->adam_t < 0 ||
         s->best_epoch < 0)
         return pg_fail(err, "checkpoint: the trainer state is damaged");
@@ -122,20 +95,6 @@ void pg_moe_config_json(const pg_moe_config *c, pg_json *j)
     pg_json_kv_num(j, "dropout", c->dropout);
 }
 
-static int get_int(const char *json, const char *key, int *v, pg_err *err)
-{
-    char buf[64], *end;
-    if (pg_json_get(json, key, buf, sizeof buf) != 0)
-        return pg_fail(err, "model configuration: no '%s'", key);
-    errno = 0;
-    long x = strtol(buf, &end, 10);
-    if (*end || end == buf || errno || x < 1 || x > 1000000)
-        return pg_fail(err, "model configuration: '%s' is '%s' (expected a positive integer)", key,
-                       buf);
-    *v = (int)x;
-    return 0;
-}
-
 static int get_prob(const char *json, const char *key, float *v, pg_err *err)
 {
     char buf[64], *end;
@@ -158,7 +117,7 @@ int pg_moe_config_parse(pg_moe_config *c, const char *json, pg_err *err)
         {"gating_in", &c->gating_in}, {"gating_hidden", &c->gating_hidden},
         {"experts", &c->experts}, {"hidden", &c->hidden}, {"output", &c->output}};
     for (size_t i = 0; i < sizeof ints / sizeof ints[0]; i++)
-        if (get_int(json, ints[i].k, ints[i].v, err) != 0)
+        if (pg_model_config_int(json, ints[i].k, ints[i].v, err) != 0)
             return -1;
     if (get_prob(json, "enc_dropout", &c->enc_dropout, err) != 0 ||
         get_prob(json, "dropout", &c->dropout, err) != 0)

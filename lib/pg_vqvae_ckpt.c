@@ -32,13 +32,10 @@ static int param_shape(const pg_vqvae_config *c, int i, size_t sh[PG_CKPT_MAX_DI
     }
 }
 
-static pg_tensor *next_tensor(pg_vqvae_tensors *tt, const char *name)
+static pg_tensor *next_tensor(pg_vqvae_tensors *tt, const char *prefix, const char *name)
 {
-    assert(tt->n < PG_VQVAE_MAX_TENSORS);
-    pg_tensor *t = &tt->t[tt->n];
-    snprintf(tt->names[tt->n], sizeof tt->names[tt->n], "%s", name);
-    t->name = tt->names[tt->n++];
-    return t;
+    return pg_tensor_push(tt->t, tt->names[0], sizeof tt->names[0], &tt->n, PG_VQVAE_MAX_TENSORS,
+                          prefix, name);
 }
 
 void pg_vqvae_tensors_add(pg_vqvae_tensors *tt, const pg_vqvae *m, const char *prefix,
@@ -46,9 +43,7 @@ void pg_vqvae_tensors_add(pg_vqvae_tensors *tt, const pg_vqvae *m, const char *p
 {
     size_t off = 0;
     for (int i = 0; i < PG_VQVAE_NPARAMS; i++) {
-        char name[64];
-        snprintf(name, sizeof name, "%s%s", prefix, pg_vqvae_param_names[i]);
-        pg_tensor *t = next_tensor(tt, name);
+        pg_tensor *t = next_tensor(tt, prefix, pg_vqvae_param_names[i]);
         t->data = base + off;
         t->ndim = param_shape(&m->cfg, i, t->shape);
         assert(pg_tensor_numel(t) == pg_vqvae_param_size(m, i));
@@ -59,11 +54,11 @@ void pg_vqvae_tensors_add(pg_vqvae_tensors *tt, const pg_vqvae *m, const char *p
 void pg_vqvae_tensors_add_state(pg_vqvae_tensors *tt, pg_vqvae *m, float *usage)
 {
     size_t N = (size_t)m->cfg.codes, D = (size_t)m->cfg.dim;
-    pg_tensor *t = next_tensor(tt, "ema/cluster_size");
+    pg_tensor *t = next_tensor(tt, "", "ema/cluster_size");
     t->data = m->ema_size, t->ndim = 1, t->shape[0] = N;
-    t = next_tensor(tt, "ema/w");
+    t = next_tensor(tt, "", "ema/w");
     t->data = m->ema_w, t->ndim = 2, t->shape[0] = N, t->shape[1] = D;
-    t = next_tensor(tt, "usage/train");
+    t = next_tensor(tt, "", "usage/train");
     t->data = usage, t->ndim = 1, t->shape[0] = N;
 }
 
@@ -72,48 +67,28 @@ void pg_vqvae_tensors_add_state(pg_vqvae_tensors *tt, pg_vqvae *m, float *usage)
 #define STATE_MAGIC "PGVQVST"
 #define STATE_VERSION 1
 
-static void put_u64(unsigned char *p, uint64_t v)
-{
-    for (int i = 0; i < 8; i++) p[i] = (unsigned char)(v >> (8 * i));
-}
-
-static uint64_t get_u64(const unsigned char *p)
-{
-    uint64_t v = 0;
-    for (int i = 0; i < 8; i++) v |= (uint64_t)p[i] << (8 * i);
-    return v;
-}
-
 void pg_vqvae_state_encode(const pg_vqvae_train_state *s, unsigned char out[PG_VQVAE_STATE_BYTES])
 {
     memset(out, 0, PG_VQVAE_STATE_BYTES);
-    memcpy(out, STATE_MAGIC, 7);
-    out[7] = STATE_VERSION;
-    for (int i = 0; i < 4; i++) put_u64(out + 8 + 8 * i, s->rng.s[i]);
-    put_u64(out + 40, (uint64_t)s->adam_t);
-    uint64_t bits;
-    memcpy(&bits, &s->best_val, sizeof bits);
-    put_u64(out + 48, bits);
-    put_u64(out + 56, (uint64_t)(uint32_t)s->best_epoch | (uint64_t)(uint32_t)s->bad_epochs << 32);
-    put_u64(out + 64, (uint64_t)(uint32_t)s->stopped);
+    pg_ckpt_state_head h = {{s->rng.s[0], s->rng.s[1], s->rng.s[2], s->rng.s[3]}, s->adam_t,
+                            s->best_val, s->best_epoch, s->bad_epochs};
+    pg_ckpt_state_head_put(out, STATE_MAGIC, STATE_VERSION, &h);
+    pg_ckpt_u64_put(out + 64, (uint64_t)(uint32_t)s->stopped);
 }
 
 int pg_vqvae_state_decode(pg_vqvae_train_state *s, const unsigned char in[PG_VQVAE_STATE_BYTES],
                           pg_err *err)
 {
-    if (memcmp(in, STATE_MAGIC, 7) != 0)
-        return pg_fail(err, "checkpoint: the trainer state is not a VQ-VAE trainer's");
-    if (in[7] != STATE_VERSION)
-        return pg_fail(err, "checkpoint: trainer state version %d (this build reads %d)", in[7],
-                       STATE_VERSION);
+    pg_ckpt_state_head h;
+    if (pg_ckpt_state_head_get(in, STATE_MAGIC, STATE_VERSION, "VQ-VAE", &h, err) != 0)
+        return -1;
     memset(s, 0, sizeof *s);
-    for (int i = 0; i < 4; i++) s->rng.s[i] = get_u64(in + 8 + 8 * i);
-    s->adam_t = (int64_t)get_u64(in + 40);
-    uint64_t bits = get_u64(in + 48), eb = get_u64(in + 56);
-    memcpy(&s->best_val, &bits, sizeof bits);
-    s->best_epoch = (int32_t)(uint32_t)eb;
-    s->bad_epochs = (int32_t)(uint32_t)(eb >> 32);
-    s->stopped = (int32_t)(uint32_t)get_u64(in + 64);
+    memcpy(s->rng.s, h.rng, sizeof h.rng);
+    s->adam_t = h.adam_t;
+    s->best_val = h.best_val;
+    s->best_epoch = h.best_epoch;
+    s->bad_epochs = h.bad_epochs;
+    s->stopped = (int32_t)(uint32_t)pg_ckpt_u64_get(in + 64);
     if ((s->rng.s[0] | s->rng.s[1] | s->rng.s[2] | s->rng.s[3]) == 0 || s->adam_t < 0 ||
         s->best_epoch < 0 || s->bad_epochs < 0 || (s->stopped != 0 && s->stopped != 1))
         return pg_fail(err, "checkpoint: the trainer state is damaged");
@@ -139,20 +114,6 @@ void pg_vqvae_config_json(const pg_vqvae_config *c, pg_json *j)
     pg_json_bool(j, c->codebook_adam);
 }
 
-static int get_int(const char *json, const char *key, int *v, pg_err *err)
-{
-    char buf[64], *end;
-    if (pg_json_get(json, key, buf, sizeof buf) != 0)
-        return pg_fail(err, "model configuration: no '%s'", key);
-    errno = 0;
-    long x = strtol(buf, &end, 10);
-    if (*end || end == buf || errno || x < 1 || x > 1000000)
-        return pg_fail(err, "model configuration: '%s' is '%s' (expected a positive integer)", key,
-                       buf);
-    *v = (int)x;
-    return 0;
-}
-
 static int get_num(const char *json, const char *key, double *v, pg_err *err)
 {
     char buf[64], *end;
@@ -169,11 +130,11 @@ int pg_vqvae_config_parse(pg_vqvae_config *c, const char *json, pg_err *err)
 {
     pg_vqvae_config_default(c);
     char buf[64];
-    if (get_int(json, "in_channels", &c->in_channels, err) != 0 ||
-        get_int(json, "frames", &c->frames, err) != 0 ||
-        get_int(json, "hidden", &c->hidden, err) != 0 ||
-        get_int(json, "kernel", &c->kernel, err) != 0 ||
-        get_int(json, "codes", &c->codes, err) != 0 || get_int(json, "dim", &c->dim, err) != 0 ||
+    if (pg_model_config_int(json, "in_channels", &c->in_channels, err) != 0 ||
+        pg_model_config_int(json, "frames", &c->frames, err) != 0 ||
+        pg_model_config_int(json, "hidden", &c->hidden, err) != 0 ||
+        pg_model_config_int(json, "kernel", &c->kernel, err) != 0 ||
+        pg_model_config_int(json, "codes", &c->codes, err) != 0 || pg_model_config_int(json, "dim", &c->dim, err) != 0 ||
         get_num(json, "beta", &c->beta, err) != 0 || get_num(json, "decay", &c->decay, err) != 0 ||
         get_num(json, "epsilon", &c->epsilon, err) != 0 ||
         get_num(json, "reset_count", &c->reset_count, err) != 0)
