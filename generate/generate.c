@@ -26,6 +26,7 @@
 #include "pg_moe_data.h"
 #include "pg_moe_gen.h"
 #include "pg_motion.h"
+#include "pg_opt.h"
 #include "pg_progress.h"
 #include "pg_store.h"
 
@@ -326,17 +327,6 @@ static int split_sessions(pg_store *s, const char *split, char (**out)[128], siz
     return r == SQLITE_DONE ? 0 : pg_store_fail(s, e, "cannot list sessions");
 }
 
-static int parse_int(const char *s, long lo, long hi, int *v)
-{
-    char *end;
-    errno = 0;
-    long x = strtol(s, &end, 10);
-    if (*end || end == s || errno || x < lo || x > hi)
-        return -1;
-    *v = (int)x;
-    return 0;
-}
-
 int main(int argc, char **argv)
 {
     enum { O_SPLIT = 256, O_TEMPLATE, O_LAMBDA, O_SMOOTH, O_SEED, O_TOGETHER, O_BATCH, O_THREADS };
@@ -383,9 +373,9 @@ int main(int argc, char **argv)
             errno = 0;
             if (strtoll(optarg, &end, 10) < 0 || *end || end == optarg || errno) bad = "seed: expected a non-negative integer";
             break;
-        case O_TOGETHER: if (parse_int(optarg, 1, 4096, &together)) bad = "together: expected 1..4096"; break;
-        case O_BATCH: if (parse_int(optarg, 1, 65536, &batch)) bad = "batch: expected 1..65536"; break;
-        case O_THREADS: if (parse_int(optarg, 1, 256, &threads)) bad = "threads: expected 1..256"; break;
+        case O_TOGETHER: if (pg_opt_int(optarg, 1, 4096, &together)) bad = "together: expected 1..4096"; break;
+        case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &batch)) bad = "batch: expected 1..65536"; break;
+        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &threads)) bad = "threads: expected 1..256"; break;
         case 'h': usage(stdout); free(sessions); return 0;
         default: usage(stderr); free(sessions); return 2;
         }
