@@ -17,16 +17,15 @@
 #include "pg_ckpt.h"
 #include "pg_hash.h"
 #include "pg_json.h"
+#include "pg_opt.h"
 #include "pg_moe_ckpt.h"
 #include "pg_moe_data.h"
-#include "pg_progress.h"
 #include "pg_store.h"
+#include "pg_trainer.h"
 
 #include <cblas.h>
-#include <errno.h>
 #include <getopt.h>
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -112,43 +111,6 @@ static void train_defaults(train_opts *o)
     o->threads = n < 1 ? 1 : n > 64 ? 64 : (int)n;
 }
 
-static int parse_int(const char *s, long lo, long hi, int *v)
-{
-    char *end;
-    errno = 0;
-    long x = strtol(s, &end, 10);
-    if (*end || end == s || errno || x < lo || x > hi)
-        return -1;
-    *v = (int)x;
-    return 0;
-}
-
-static int parse_num(const char *s, double lo, double hi, double *v)
-{
-    char *end;
-    errno = 0;
-    double x = strtod(s, &end);
-    if (*end || end == s || errno || !isfinite(x) || x < lo || x > hi)
-        return -1;
-    *v = x;
-    return 0;
-}
-
-static int valid_split(const char *s)
-{
-    return !strcmp(s, "trn") || !strcmp(s, "val") || !strcmp(s, "tst");
-}
-
-static int copy_opt(char *dst, size_t cap, const char *src, const char *opt)
-{
-    if (strlen(src) >= cap) {
-        fprintf(stderr, "%s: --%s: value too long (at most %zu characters)\n", prog, opt, cap - 1);
-        return -1;
-    }
-    snprintf(dst, cap, "%s", src);
-    return 0;
-}
-
 enum {
     O_SPLIT = 256, O_VAL, O_STATE, O_CONTROL, O_PHASE, O_EPOCHS, O_BATCH, O_LR, O_SEED,
     O_THREADS, O_HIDDEN, O_EXPERTS, O_GHIDDEN, O_ENCW, O_DROPOUT, O_ENCDROP, O_LAST, O_MAXB,
@@ -182,57 +144,56 @@ static int parse_train(int argc, char **argv, train_opts *o, const char **store)
     optind = 0;
     while ((c = getopt_long(argc, argv, "s:n:h", train_lopts, NULL)) != -1) {
         const char *bad = NULL;
+        pg_err oe = {{0}};
+        int toolong = 0;
         switch (c) {
         case 's': *store = optarg; break;
         case 'n':
             if (!*optarg) bad = "name: expected a model name";
-            else if (copy_opt(o->name, sizeof o->name, optarg, "name")) return 2;
+            else toolong = pg_opt_copy(o->name, sizeof o->name, optarg, "name", &oe);
             break;
         case O_SPLIT:
-            if (!valid_split(optarg)) bad = "split: expected trn, val or tst";
+            if (!pg_opt_is_split(optarg)) bad = "split: expected trn, val or tst";
             else snprintf(o->split, sizeof o->split, "%s", optarg);
             break;
         case O_VAL:
-            if (!valid_split(optarg) && strcmp(optarg, "none")) bad = "val-split: expected trn, val, tst or none";
+            if (!pg_opt_is_split(optarg) && strcmp(optarg, "none")) bad = "val-split: expected trn, val, tst or none";
             else snprintf(o->val_split, sizeof o->val_split, "%s", optarg);
             break;
-        case O_STATE: if (copy_opt(o->state, sizeof o->state, optarg, "state")) return 2; break;
-        case O_CONTROL: if (copy_opt(o->control, sizeof o->control, optarg, "control")) return 2; break;
+        case O_STATE: toolong = pg_opt_copy(o->state, sizeof o->state, optarg, "state", &oe); break;
+        case O_CONTROL: toolong = pg_opt_copy(o->control, sizeof o->control, optarg, "control", &oe); break;
         case O_PHASE:
             if (!*optarg) bad = "phase: expected a feature name";
-            else if (copy_opt(o->phase, sizeof o->phase - 4, optarg, "phase")) return 2;
+            else toolong = pg_opt_copy(o->phase, sizeof o->phase - 4, optarg, "phase", &oe);
             break;
-        case O_EPOCHS: if (parse_int(optarg, 1, 1000000, &o->epochs)) bad = "epochs: expected 1..1000000"; break;
-        case O_BATCH: if (parse_int(optarg, 1, 65536, &o->batch)) bad = "batch: expected 1..65536"; break;
-        case O_LR: if (parse_num(optarg, 0, 10, &o->lr)) bad = "lr: expected a number in 0..10"; break;
-        case O_SEED: {
-            char *end;
-            errno = 0;
-            long long v = strtoll(optarg, &end, 10);
-            if (*end || end == optarg || errno || v < 0) bad = "seed: expected a non-negative integer";
-            else o->seed = v;
-            break;
-        }
-        case O_THREADS: if (parse_int(optarg, 1, 256, &o->threads)) bad = "threads: expected 1..256"; break;
-        case O_HIDDEN: if (parse_int(optarg, 1, 65536, &o->hidden)) bad = "hidden: expected 1..65536"; break;
-        case O_EXPERTS: if (parse_int(optarg, 1, 256, &o->experts)) bad = "experts: expected 1..256"; break;
-        case O_GHIDDEN: if (parse_int(optarg, 1, 65536, &o->gating_hidden)) bad = "gating-hidden: expected 1..65536"; break;
-        case O_ENCW: if (parse_int(optarg, 1, 65536, &o->enc_width)) bad = "enc-width: expected 1..65536"; break;
-        case O_DROPOUT: if (parse_num(optarg, 0, 0.99, &o->dropout)) bad = "dropout: expected a probability in 0..0.99"; break;
-        case O_ENCDROP: if (parse_num(optarg, 0, 0.99, &o->enc_dropout)) bad = "enc-dropout: expected a probability in 0..0.99"; break;
+        case O_EPOCHS: if (pg_opt_int(optarg, 1, 1000000, &o->epochs)) bad = "epochs: expected 1..1000000"; break;
+        case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &o->batch)) bad = "batch: expected 1..65536"; break;
+        case O_LR: if (pg_opt_num(optarg, 0, 10, &o->lr)) bad = "lr: expected a number in 0..10"; break;
+        case O_SEED: if (pg_opt_seed(optarg, &o->seed)) bad = "seed: expected a non-negative integer"; break;
+        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &o->threads)) bad = "threads: expected 1..256"; break;
+        case O_HIDDEN: if (pg_opt_int(optarg, 1, 65536, &o->hidden)) bad = "hidden: expected 1..65536"; break;
+        case O_EXPERTS: if (pg_opt_int(optarg, 1, 256, &o->experts)) bad = "experts: expected 1..256"; break;
+        case O_GHIDDEN: if (pg_opt_int(optarg, 1, 65536, &o->gating_hidden)) bad = "gating-hidden: expected 1..65536"; break;
+        case O_ENCW: if (pg_opt_int(optarg, 1, 65536, &o->enc_width)) bad = "enc-width: expected 1..65536"; break;
+        case O_DROPOUT: if (pg_opt_num(optarg, 0, 0.99, &o->dropout)) bad = "dropout: expected a probability in 0..0.99"; break;
+        case O_ENCDROP: if (pg_opt_num(optarg, 0, 0.99, &o->enc_dropout)) bad = "enc-dropout: expected a probability in 0..0.99"; break;
         case O_LAST: o->include_last = 1; break;
-        case O_MAXB: if (parse_int(optarg, 0, 100000000, &o->max_batches)) bad = "max-batches: expected a count (0: all)"; break;
-        case O_LOGEVERY: if (parse_num(optarg, 0, 1e6, &o->log_every)) bad = "log-every: expected seconds >= 0"; break;
+        case O_MAXB: if (pg_opt_int(optarg, 0, 100000000, &o->max_batches)) bad = "max-batches: expected a count (0: all)"; break;
+        case O_LOGEVERY: if (pg_opt_num(optarg, 0, 1e6, &o->log_every)) bad = "log-every: expected seconds >= 0"; break;
         case O_RESUME: o->resume = 1; break;
         case O_UPDATE: o->update = 1; break;
         case O_REPLACE: o->replace = 1; break;
         case O_PRINTKEY: o->print_key = 1; break;
         case O_INIT:
             if (!*optarg) bad = "init-from: expected a model name";
-            else if (copy_opt(o->init_from, sizeof o->init_from, optarg, "init-from")) return 2;
+            else toolong = pg_opt_copy(o->init_from, sizeof o->init_from, optarg, "init-from", &oe);
             break;
         case 'h': usage(stdout); return -1;
         default: usage(stderr); return 2;
+        }
+        if (toolong) {
+            fprintf(stderr, "%s: %s\n", prog, oe.msg);
+            return 2;
         }
         if (bad) {
             fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
@@ -249,8 +210,9 @@ static int parse_train(int argc, char **argv, train_opts *o, const char **store)
 /* The options that shape the weights (the training key hashes them with
  * the data). Epochs, threads and the log interval are left out: a longer
  * run passes through the same weights, and --resume may extend a run. */
-static void key_json(const train_opts *o, pg_json *j)
+static void key_json(const void *opts, pg_json *j)
 {
+    const train_opts *o = opts;
     pg_json_kv_str(j, "split", o->split);
     pg_json_kv_str(j, "val_split", o->val_split);
     pg_json_kv_str(j, "state_features", o->state);
@@ -329,13 +291,13 @@ static int opts_from_json(train_opts *o, const char *json, pg_err *e)
     char buf[64];
     for (size_t i = 0; i < sizeof ints / sizeof ints[0]; i++)
         if (pg_json_get(json, ints[i].key, buf, sizeof buf) != 0 ||
-            parse_int(buf, 0, 100000000, ints[i].dst) != 0)
+            pg_opt_int(buf, 0, 100000000, ints[i].dst) != 0)
             return pg_fail(e, "model configuration: no valid '%s'", ints[i].key);
     struct { const char *key; double *dst; } nums[] = {
         {"lr", &o->lr}, {"dropout_opt", &o->dropout}, {"enc_dropout_opt", &o->enc_dropout}};
     for (size_t i = 0; i < sizeof nums / sizeof nums[0]; i++)
         if (pg_json_get(json, nums[i].key, buf, sizeof buf) != 0 ||
-            parse_num(buf, 0, 1e9, nums[i].dst) != 0)
+            pg_opt_num(buf, 0, 1e9, nums[i].dst) != 0)
             return pg_fail(e, "model configuration: no valid '%s'", nums[i].key);
     char *end;
     if (pg_json_get(json, "seed", buf, sizeof buf) != 0 || (o->seed = strtoll(buf, &end, 10), *end))
@@ -475,6 +437,12 @@ typedef struct trainer {
     pg_moe_tensors tt;     /* what a checkpoint holds */
     float *state, *control, *phase, *target; /* one batch */
     size_t *perm;
+    /* the run, for pg_trainer's callbacks */
+    pg_store *s;
+    const train_opts *o;
+    split_data *trn, *val;
+    int64_t parent_id;
+    uint64_t parent_hash;
 } trainer;
 
 static void trainer_free(trainer *t)
@@ -546,67 +514,6 @@ static double validate(trainer *t, const pg_moe_set *d, int batch)
     return sum / (double)n;
 }
 
-static int model_delete(pg_store *s, const pg_model_info *info, pg_err *e)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT name FROM model WHERE parent_id = ? ORDER BY id LIMIT 1", e) != 0)
-        return -1;
-    sqlite3_bind_int64(st, 1, info->id);
-    if (sqlite3_step(st) == SQLITE_ROW) {
-        pg_fail(e, "model '%s' is the parent of model '%s' (--init-from) and cannot be replaced; "
-                   "train under another --name", info->name, (const char *)sqlite3_column_text(st, 0));
-        sqlite3_finalize(st);
-        return -1;
-    }
-    sqlite3_finalize(st);
-    if (pg_store_begin(s, e) != 0)
-        return -1;
-    if (pg_store_prepare(s, &st, "DELETE FROM model WHERE id = ?", e) != 0) {
-        pg_store_rollback(s);
-        return -1;
-    }
-    sqlite3_bind_int64(st, 1, info->id);
-    int ok = sqlite3_step(st) == SQLITE_DONE;
-    sqlite3_finalize(st);
-    if (!ok) {
-        pg_store_fail(s, e, "cannot delete the old model");
-        pg_store_rollback(s);
-        return -1;
-    }
-    return pg_store_commit(s, e);
-}
-
-static int set_config(pg_store *s, int64_t id, const char *cfg, pg_err *e)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "UPDATE model SET config = ? WHERE id = ?", e) != 0)
-        return -1;
-    sqlite3_bind_text(st, 1, cfg, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_int64(st, 2, id);
-    int ok = sqlite3_step(st) == SQLITE_DONE;
-    sqlite3_finalize(st);
-    return ok ? 0 : pg_store_fail(s, e, "cannot update the model's configuration");
-}
-
-static int compute_key(const train_opts *o, uint64_t trn_key, uint64_t val_key,
-                       uint64_t parent_hash, char out[17], pg_err *e)
-{
-    pg_json j;
-    pg_json_init(&j);
-    pg_json_begin_object(&j);
-    key_json(o, &j);
-    pg_json_end_object(&j);
-    if (pg_json_finish(&j, e) != 0) {
-        pg_json_free(&j);
-        return -1;
-    }
-    uint64_t k = pg_hash64(j.buf, j.len, 0x6d6f656b6579ull);
-    pg_json_free(&j);
-    uint64_t parts[3] = {trn_key, val_key, parent_hash};
-    pg_hash_hex(pg_hash64(parts, sizeof parts, k), out);
-    return 0;
-}
-
 /* Loads a parent's parameters, statistics and normalisation into t. */
 static int load_parent(pg_store *s, int64_t id, trainer *t, pg_err *e)
 {
@@ -621,6 +528,75 @@ static int load_parent(pg_store *s, int64_t id, trainer *t, pg_err *e)
         return -1;
     return 0;
 }
+
+/* pg_trainer's callbacks over a trainer. */
+
+static int cb_fresh(void *p, pg_err *e)
+{
+    trainer *t = p;
+    pg_rng_seed(&t->st.rng, (uint64_t)t->o->seed);
+    pg_moe_init_params(&t->m, &t->st.rng);
+    if (t->parent_id > 0) {
+        if (load_parent(t->s, t->parent_id, t, e) != 0)
+            return -1;
+        if (pg_moe_params_hash(&t->m) != t->parent_hash)
+            return pg_fail(e, "the parent model's weights changed since this run started; start "
+                              "again with --replace");
+    } else {
+        pg_moe_norm_compute(&t->norm, t->trn->set.clips, t->trn->set.nclips);
+    }
+    return 0;
+}
+
+static int cb_restore(void *p, int64_t id, pg_err *e)
+{
+    trainer *t = p;
+    unsigned char blob[PG_MOE_STATE_BYTES];
+    if (pg_ckpt_load(t->s, id, t->tt.t, t->tt.n, blob, sizeof blob, e) != 0 ||
+        pg_moe_state_decode(&t->st, blob, e) != 0)
+        return -1;
+    t->opt.t = (long)t->st.adam_t;
+    return 0;
+}
+
+static float cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
+{
+    trainer *t = p;
+    (void)ep, (void)j;
+    pg_moe_set_batch(&t->trn->set, idx, B, t->state, t->control, t->phase, t->target);
+    float loss = pg_moe_forward(&t->m, t->state, t->control, t->phase, t->target, (int)B, 1,
+                                &t->st.rng);
+    if (!isfinite(loss))
+        return loss;
+    pg_moe_zero_grad(&t->m);
+    pg_moe_backward(&t->m);
+    pg_adam_step(&t->opt, t->m.params_mem, t->m.grads_mem, (float)t->o->lr);
+    return loss;
+}
+
+static double cb_validate(void *p)
+{
+    trainer *t = p;
+    return validate(t, &t->val->set, t->o->batch);
+}
+
+static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
+{
+    trainer *t = p;
+    t->st.adam_t = t->opt.t;
+    unsigned char blob[PG_MOE_STATE_BYTES];
+    pg_moe_state_encode(&t->st, blob);
+    char extra[256];
+    snprintf(extra, sizeof extra,
+             "{\"seconds\":%.3f,\"samples_per_s\":%.1f,\"batches\":%d,\"samples\":%zu}",
+             ep->seconds, (double)ep->samples / ep->seconds, ep->batches, ep->samples);
+    pg_train_log lg = {ep->epoch, ep->train_loss, ep->val_loss, t->o->lr, extra};
+    return pg_ckpt_save(t->s, id, ep->epoch, ep->last ? "done" : "training", t->tt.t, t->tt.n,
+                        blob, sizeof blob, &lg, e);
+}
+
+static const pg_trainer_ops moe_ops = {cb_fresh, cb_restore, cb_step, cb_validate, NULL, cb_save,
+                                       NULL};
 
 /* Runs (or continues) a training from the model's checkpoint (or epoch 0)
  * to o->epochs, a checkpoint after each epoch. trn and val are raw; they
@@ -640,49 +616,21 @@ static int train_run(pg_store *s, const train_opts *o, const pg_moe_config *mc,
         trainer_free(&t);
         return -1;
     }
+    t.s = s, t.o = o, t.trn = trn, t.val = val;
+    t.parent_id = parent_id, t.parent_hash = parent_hash;
     openblas_set_num_threads(o->threads);
+    pg_trainer run = {prog, o->name, "PG_MOE_TEST_KILL_AFTER_EPOCH", o->epochs, o->batch, batches,
+                      0, o->log_every, n, per_epoch, t.perm, val != NULL, &t.st.rng,
+                      &t.st.best_val, &t.st.best_epoch, NULL};
     char phex[17] = "", *cfg = NULL;
     if (parent_id > 0)
         pg_hash_hex(parent_hash, phex);
     int rc = -1, epoch0 = 0;
     int64_t id = 0;
-    if (config_json(o, mc, di, keyhex, phex, &cfg, e) != 0)
+    if (config_json(o, mc, di, keyhex, phex, &cfg, e) != 0 ||
+        pg_trainer_open(&run, &moe_ops, &t, s, "moe", cfg, info, resume, parent_id, &id, &epoch0,
+                        e) != 0)
         goto done;
-    if (!resume || info->epoch == 0) {
-        if (resume) {
-            id = info->id;
-            if (set_config(s, id, cfg, e) != 0)
-                goto done;
-        } else if (pg_model_create(s, o->name, "moe", cfg, parent_id, &id, e) != 0) {
-            goto done;
-        }
-        pg_rng_seed(&t.st.rng, (uint64_t)o->seed);
-        pg_moe_init_params(&t.m, &t.st.rng);
-        if (parent_id > 0) {
-            if (load_parent(s, parent_id, &t, e) != 0)
-                goto done;
-            if (pg_moe_params_hash(&t.m) != parent_hash) {
-                pg_fail(e, "the parent model's weights changed since this run started; start "
-                           "again with --replace");
-                goto done;
-            }
-        } else {
-            pg_moe_norm_compute(&t.norm, trn->set.clips, trn->set.nclips);
-        }
-    } else {
-        id = info->id;
-        unsigned char blob[PG_MOE_STATE_BYTES];
-        if (pg_ckpt_load(s, id, t.tt.t, t.tt.n, blob, sizeof blob, e) != 0 ||
-            pg_moe_state_decode(&t.st, blob, e) != 0) {
-            pg_err_prefix(e, "cannot resume model '%s'", o->name);
-            goto done;
-        }
-        t.opt.t = (long)t.st.adam_t;
-        epoch0 = info->epoch;
-        if (set_config(s, id, cfg, e) != 0)
-            goto done;
-        fprintf(stderr, "%s: model %s: resuming after epoch %d\n", prog, o->name, epoch0);
-    }
     for (size_t i = 0; i < trn->set.nclips; i++)
         pg_moe_norm_apply(&t.norm, &trn->set.clips[i]);
     for (size_t i = 0; val && i < val->set.nclips; i++)
@@ -693,76 +641,7 @@ static int train_run(pg_store *s, const train_opts *o, const pg_moe_config *mc,
             prog, o->name, n, trn->set.nclips, per_epoch, batches, o->batch,
             val ? pg_moe_set_count(&val->set) : 0, mc->state, mc->window, mc->control,
             mc->gating_in / PG_MOE_PHASE_SAMPLES, t.m.n_params, o->threads);
-    const char *kill_env = getenv("PG_MOE_TEST_KILL_AFTER_EPOCH"); /* test hook: a hard kill */
-    int kill_after = kill_env ? atoi(kill_env) : 0;
-    for (int ep = epoch0; ep < o->epochs; ep++) {
-        for (size_t i = 0; i < n; i++)
-            t.perm[i] = i;
-        pg_rng_shuffle_size(&t.st.rng, t.perm, n);
-        double t0 = pg_now(), last_log = t0, sum = 0;
-        size_t seen = 0;
-        for (int j = 0; j < batches; j++) {
-            size_t off = (size_t)j * (size_t)o->batch;
-            size_t B = per_epoch - off < (size_t)o->batch ? per_epoch - off : (size_t)o->batch;
-            pg_moe_set_batch(&trn->set, t.perm + off, B, t.state, t.control, t.phase, t.target);
-            float loss = pg_moe_forward(&t.m, t.state, t.control, t.phase, t.target, (int)B, 1,
-                                        &t.st.rng);
-            if (!isfinite(loss)) {
-                pg_fail(e, "epoch %d, batch %d: the loss is not finite (training diverged; try "
-                           "a lower --lr)", ep + 1, j + 1);
-                goto done;
-            }
-            pg_moe_zero_grad(&t.m);
-            pg_moe_backward(&t.m);
-            pg_adam_step(&t.opt, t.m.params_mem, t.m.grads_mem, (float)o->lr);
-            sum += (double)loss * (double)B;
-            seen += B;
-            double now = pg_now();
-            if (o->log_every > 0 && now - last_log >= o->log_every && j + 1 < batches) {
-                fprintf(stderr, "%s: epoch %d/%d batch %d/%d loss %.6g %.0f samples/s\n", prog,
-                        ep + 1, o->epochs, j + 1, batches, sum / (double)seen,
-                        (double)seen / (now - t0));
-                last_log = now;
-            }
-        }
-        double secs = pg_now() - t0, train_loss = sum / (double)seen;
-        double val_loss = val ? validate(&t, &val->set, o->batch) : NAN;
-        int improved = 0;
-        if (val) {
-            if (!isfinite(val_loss)) {
-                pg_fail(e, "epoch %d: the validation loss is not finite", ep + 1);
-                goto done;
-            }
-            if (isnan(t.st.best_val) || val_loss < t.st.best_val) {
-                t.st.best_val = val_loss;
-                t.st.best_epoch = ep + 1;
-                improved = 1;
-            }
-        }
-        int last = ep + 1 == o->epochs;
-        t.st.adam_t = t.opt.t;
-        unsigned char blob[PG_MOE_STATE_BYTES];
-        pg_moe_state_encode(&t.st, blob);
-        char extra[256];
-        snprintf(extra, sizeof extra,
-                 "{\"seconds\":%.3f,\"samples_per_s\":%.1f,\"batches\":%d,\"samples\":%zu}", secs,
-                 (double)seen / secs, batches, seen);
-        pg_train_log lg = {ep + 1, train_loss, val_loss, o->lr, extra};
-        if (pg_ckpt_save(s, id, ep + 1, last ? "done" : "training", t.tt.t, t.tt.n, blob,
-                         sizeof blob, &lg, e) != 0)
-            goto done;
-        if (val)
-            fprintf(stderr, "%s: epoch %d/%d: train loss %.6g, val loss %.6g%s (%.1f s, %.0f "
-                            "samples/s)\n", prog, ep + 1, o->epochs, train_loss, val_loss,
-                    improved ? " (best)" : "", secs, (double)seen / secs);
-        else
-            fprintf(stderr, "%s: epoch %d/%d: train loss %.6g (%.1f s, %.0f samples/s)\n", prog,
-                    ep + 1, o->epochs, train_loss, secs, (double)seen / secs);
-        if (kill_after > 0 && ep + 1 == kill_after)
-            raise(SIGKILL);
-    }
-    fprintf(stderr, "%s: model %s: done\n", prog, o->name);
-    rc = 0;
+    rc = pg_trainer_epochs(&run, &moe_ops, &t, id, epoch0, e);
 done:
     free(cfg);
     trainer_free(&t);
@@ -781,25 +660,12 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: train needs --store STORE and --name NAME (see --help)\n", prog);
         return 2;
     }
-    if (o.resume + o.update + o.replace > 1) {
-        fprintf(stderr, "%s: --resume, --update and --replace exclude each other\n", prog);
-        return 2;
-    }
-    if (o.print_key && o.resume) {
-        fprintf(stderr, "%s: --print-key prints the key of a new run; it cannot be combined with "
-                        "--resume\n", prog);
-        return 2;
-    }
-    if (o.resume && o.init_from[0]) {
-        fprintf(stderr, "%s: --init-from starts a new run; a resumed run keeps its own start\n", prog);
-        return 2;
-    }
-    if (o.init_from[0] && !strcmp(o.init_from, o.name)) {
-        fprintf(stderr, "%s: --init-from names the model being trained ('%s'); use another --name\n",
-                prog, o.name);
-        return 2;
-    }
     pg_err e = {{0}};
+    if (pg_trainer_check_modes(o.resume, o.update, o.replace, o.print_key, o.init_from, o.name,
+                               &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        return 2;
+    }
     pg_moe_features feats;
     memset(&feats, 0, sizeof feats);
     if (pg_moe_parse_list(feats.state, &feats.nstate, o.state, "--state", &e) != 0 ||
@@ -847,28 +713,15 @@ static int cmd_train(int argc, char **argv)
         train_opts merged = stored;
         const char *ignored = NULL;
         parse_train(argc, argv, &merged, &ignored);
-        for (size_t k = 0; k < sizeof key_names / sizeof key_names[0]; k++) {
-            pg_json a, b;
-            pg_json_init(&a);
-            pg_json_init(&b);
-            pg_json_begin_object(&a);
-            key_json(&stored, &a);
-            pg_json_end_object(&a);
-            pg_json_begin_object(&b);
-            key_json(&merged, &b);
-            pg_json_end_object(&b);
-            char va[600] = "?", vb[600] = "?";
-            if (a.buf) pg_json_get(a.buf, key_names[k], va, sizeof va);
-            if (b.buf) pg_json_get(b.buf, key_names[k], vb, sizeof vb);
-            pg_json_free(&a);
-            pg_json_free(&b);
-            if (strcmp(va, vb)) {
-                fprintf(stderr, "%s: --resume keeps the run's configuration: its %s is '%s', the "
-                                "command line asks for '%s' (start a new run with --replace or "
-                                "another --name)\n", prog, key_names[k], va, vb);
-                rc = 2;
-                goto out;
-            }
+        char va[PG_TRAINER_VALUE_MAX], vb[PG_TRAINER_VALUE_MAX];
+        int k = pg_trainer_resume_diff(key_json, &stored, &merged, key_names,
+                                       sizeof key_names / sizeof key_names[0], 0, va, vb);
+        if (k >= 0) {
+            fprintf(stderr, "%s: --resume keeps the run's configuration: its %s is '%s', the "
+                            "command line asks for '%s' (start a new run with --replace or "
+                            "another --name)\n", prog, key_names[k], va, vb);
+            rc = 2;
+            goto out;
         }
         o = merged;
         o.resume = 1;
@@ -931,18 +784,8 @@ static int cmd_train(int argc, char **argv)
 
     /* the parent of a new run */
     if (!resume && o.init_from[0]) {
-        if (pg_model_find(&s, o.init_from, &parent, &e) != 0) {
-            pg_err_prefix(&e, "--init-from");
+        if (pg_trainer_find_parent(&s, o.init_from, "moe", &parent, &e) != 0)
             goto fail;
-        }
-        if (strcmp(parent.kind, "moe") != 0) {
-            pg_fail(&e, "--init-from: model '%s' is a %s model, not a moe", o.init_from, parent.kind);
-            goto fail;
-        }
-        if (parent.epoch == 0) {
-            pg_fail(&e, "--init-from: model '%s' has no checkpoint yet", o.init_from);
-            goto fail;
-        }
         trainer tmp;
         if (trainer_init(&tmp, &mc, 1, 1, &e) != 0 || load_parent(&s, parent.id, &tmp, &e) != 0) {
             trainer_free(&tmp);
@@ -953,7 +796,8 @@ static int cmd_train(int argc, char **argv)
         parent_id = parent.id;
         trainer_free(&tmp);
     }
-    if (compute_key(&o, trn.key, validate_on ? val.key : 0, parent_hash, keyhex, &e) != 0)
+    if (pg_trainer_key(key_json, &o, 0x6d6f656b6579ull, trn.key, validate_on ? val.key : 0,
+                       parent_hash, keyhex, &e) != 0)
         goto fail;
     if (o.print_key) {
         printf("%s\n", keyhex);
@@ -972,27 +816,13 @@ static int cmd_train(int argc, char **argv)
             goto fail;
         }
     } else if (have) {
-        int same = strcmp(stored_key, keyhex) == 0;
-        if (o.update && same) {
-            if (info.epoch == o.epochs) {
-                fprintf(stderr, "%s: model %s: up to date (%d epochs), skipped\n", prog, o.name,
-                        info.epoch);
-                rc = 0;
-                goto out;
-            }
-            if (info.epoch < o.epochs)
-                resume = 1;
-        }
-        if (!resume) {
-            if (!o.update && !o.replace) {
-                pg_fail(&e, "%s: a model named '%s' exists already (use --resume, --update, "
-                            "--replace, or another --name)", store, o.name);
-                goto fail;
-            }
-            if (model_delete(&s, &info, &e) != 0)
-                goto fail;
-            fprintf(stderr, "%s: model %s: replaced (%s)\n", prog, o.name,
-                    o.replace ? "--replace" : "its options or data changed");
+        int r = pg_trainer_existing(&s, prog, &info, o.update, o.replace,
+                                    strcmp(stored_key, keyhex) == 0, o.epochs, 0, &resume, &e);
+        if (r < 0)
+            goto fail;
+        if (r == 1) {
+            rc = 0;
+            goto out;
         }
     }
     if (resume && info.epoch >= o.epochs) {

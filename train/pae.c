@@ -16,19 +16,18 @@
 #include "pg_ckpt.h"
 #include "pg_hash.h"
 #include "pg_json.h"
+#include "pg_opt.h"
 #include "pg_pae_ckpt.h"
 #include "pg_pae_phase.h"
 #include "pg_pae_windows.h"
-#include "pg_progress.h"
 #include "pg_stage.h"
 #include "pg_store.h"
 #include "pg_svg.h"
+#include "pg_trainer.h"
 
 #include <cblas.h>
-#include <errno.h>
 #include <getopt.h>
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -140,45 +139,6 @@ static void train_defaults(train_opts *o)
     o->threads = n < 1 ? 1 : n > 64 ? 64 : (int)n;
 }
 
-static int parse_int(const char *s, long lo, long hi, int *v)
-{
-    char *end;
-    errno = 0;
-    long x = strtol(s, &end, 10);
-    if (*end || end == s || errno || x < lo || x > hi)
-        return -1;
-    *v = (int)x;
-    return 0;
-}
-
-static int parse_num(const char *s, double lo, double hi, double *v)
-{
-    char *end;
-    errno = 0;
-    double x = strtod(s, &end);
-    if (*end || end == s || errno || !isfinite(x) || x < lo || x > hi)
-        return -1;
-    *v = x;
-    return 0;
-}
-
-static int valid_split(const char *s)
-{
-    return !strcmp(s, "trn") || !strcmp(s, "val") || !strcmp(s, "tst");
-}
-
-static int valid_role(const char *s) { return !strcmp(s, "main-agent") || !strcmp(s, "interloctr"); }
-
-static int copy_opt(char *dst, size_t cap, const char *src, const char *opt)
-{
-    if (strlen(src) >= cap) {
-        fprintf(stderr, "%s: --%s: value too long (at most %zu characters)\n", prog, opt, cap - 1);
-        return -1;
-    }
-    snprintf(dst, cap, "%s", src);
-    return 0;
-}
-
 enum {
     O_SPLIT = 256, O_VAL, O_ROLE, O_FEATURE, O_EPOCHS, O_BATCH, O_LR, O_LRMIN, O_WD, O_PERIOD,
     O_MULT, O_SEED, O_THREADS, O_EARLY, O_PMODE, O_PHASES, O_HIDDEN, O_WINDOW, O_FPS, O_KERNEL,
@@ -213,68 +173,67 @@ static int parse_train(int argc, char **argv, train_opts *o, const char **store)
     optind = 0; /* GNU: full re-initialisation, so argv can be parsed twice */
     while ((c = getopt_long(argc, argv, "s:n:h", train_lopts, NULL)) != -1) {
         const char *bad = NULL;
+        pg_err oe = {{0}};
+        int toolong = 0;
         switch (c) {
         case 's': *store = optarg; break;
         case 'n':
             if (!*optarg) bad = "name: expected a model name";
-            else if (copy_opt(o->name, sizeof o->name, optarg, "name")) return 2;
+            else toolong = pg_opt_copy(o->name, sizeof o->name, optarg, "name", &oe);
             break;
         case O_SPLIT:
-            if (!valid_split(optarg)) bad = "split: expected trn, val or tst";
+            if (!pg_opt_is_split(optarg)) bad = "split: expected trn, val or tst";
             else snprintf(o->split, sizeof o->split, "%s", optarg);
             break;
         case O_VAL:
-            if (!valid_split(optarg) && strcmp(optarg, "none")) bad = "val-split: expected trn, val, tst or none";
+            if (!pg_opt_is_split(optarg) && strcmp(optarg, "none")) bad = "val-split: expected trn, val, tst or none";
             else snprintf(o->val_split, sizeof o->val_split, "%s", optarg);
             break;
         case O_ROLE:
-            if (!valid_role(optarg)) bad = "role: expected main-agent or interloctr";
+            if (!pg_opt_is_role(optarg)) bad = "role: expected main-agent or interloctr";
             else snprintf(o->role, sizeof o->role, "%s", optarg);
             break;
         case O_FEATURE:
             if (!*optarg) bad = "feature: expected a feature name";
-            else if (copy_opt(o->feature, sizeof o->feature, optarg, "feature")) return 2;
+            else toolong = pg_opt_copy(o->feature, sizeof o->feature, optarg, "feature", &oe);
             break;
-        case O_EPOCHS: if (parse_int(optarg, 1, 1000000, &o->epochs)) bad = "epochs: expected 1..1000000"; break;
-        case O_BATCH: if (parse_int(optarg, 1, 65536, &o->batch)) bad = "batch: expected 1..65536"; break;
-        case O_LR: if (parse_num(optarg, 0, 10, &o->lr)) bad = "lr: expected a number in 0..10"; break;
-        case O_LRMIN: if (parse_num(optarg, 0, 10, &o->lr_min)) bad = "lr-min: expected a number in 0..10"; break;
-        case O_WD: if (parse_num(optarg, 0, 1, &o->wd)) bad = "wd: expected a number in 0..1"; break;
-        case O_PERIOD: if (parse_int(optarg, 1, 1000000, &o->restart_period)) bad = "restart-period: expected 1..1000000 epochs"; break;
-        case O_MULT: if (parse_num(optarg, 1, 100, &o->restart_mult)) bad = "restart-mult: expected a factor in 1..100"; break;
-        case O_SEED: {
-            char *end;
-            errno = 0;
-            long long v = strtoll(optarg, &end, 10);
-            if (*end || end == optarg || errno || v < 0) bad = "seed: expected a non-negative integer";
-            else o->seed = v;
-            break;
-        }
-        case O_THREADS: if (parse_int(optarg, 1, 256, &o->threads)) bad = "threads: expected 1..256"; break;
-        case O_EARLY: if (parse_int(optarg, 0, 1000000, &o->early_stopping)) bad = "early-stopping: expected a patience in epochs (0: off)"; break;
+        case O_EPOCHS: if (pg_opt_int(optarg, 1, 1000000, &o->epochs)) bad = "epochs: expected 1..1000000"; break;
+        case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &o->batch)) bad = "batch: expected 1..65536"; break;
+        case O_LR: if (pg_opt_num(optarg, 0, 10, &o->lr)) bad = "lr: expected a number in 0..10"; break;
+        case O_LRMIN: if (pg_opt_num(optarg, 0, 10, &o->lr_min)) bad = "lr-min: expected a number in 0..10"; break;
+        case O_WD: if (pg_opt_num(optarg, 0, 1, &o->wd)) bad = "wd: expected a number in 0..1"; break;
+        case O_PERIOD: if (pg_opt_int(optarg, 1, 1000000, &o->restart_period)) bad = "restart-period: expected 1..1000000 epochs"; break;
+        case O_MULT: if (pg_opt_num(optarg, 1, 100, &o->restart_mult)) bad = "restart-mult: expected a factor in 1..100"; break;
+        case O_SEED: if (pg_opt_seed(optarg, &o->seed)) bad = "seed: expected a non-negative integer"; break;
+        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &o->threads)) bad = "threads: expected 1..256"; break;
+        case O_EARLY: if (pg_opt_int(optarg, 0, 1000000, &o->early_stopping)) bad = "early-stopping: expected a patience in epochs (0: off)"; break;
         case O_PMODE:
             if (!strcmp(optarg, "reference")) o->phase_mode = PG_PHASE_SHARED;
             else if (!strcmp(optarg, "deepphase")) o->phase_mode = PG_PHASE_PER_CHANNEL;
             else bad = "phase-mode: expected reference or deepphase";
             break;
-        case O_PHASES: if (parse_int(optarg, 1, 256, &o->phases)) bad = "phases: expected 1..256"; break;
-        case O_HIDDEN: if (parse_int(optarg, 1, 4096, &o->hidden)) bad = "hidden: expected 1..4096"; break;
-        case O_WINDOW: if (parse_num(optarg, 1e-3, 60, &o->window)) bad = "window: expected seconds in 0.001..60"; break;
-        case O_FPS: if (parse_num(optarg, 1, 1000, &o->fps)) bad = "fps: expected 1..1000"; break;
+        case O_PHASES: if (pg_opt_int(optarg, 1, 256, &o->phases)) bad = "phases: expected 1..256"; break;
+        case O_HIDDEN: if (pg_opt_int(optarg, 1, 4096, &o->hidden)) bad = "hidden: expected 1..4096"; break;
+        case O_WINDOW: if (pg_opt_num(optarg, 1e-3, 60, &o->window)) bad = "window: expected seconds in 0.001..60"; break;
+        case O_FPS: if (pg_opt_num(optarg, 1, 1000, &o->fps)) bad = "fps: expected 1..1000"; break;
         case O_KERNEL:
-            if (parse_int(optarg, 1, 4095, &o->kernel) || o->kernel % 2 == 0) bad = "kernel: expected an odd number 1..4095";
+            if (pg_opt_int(optarg, 1, 4095, &o->kernel) || o->kernel % 2 == 0) bad = "kernel: expected an odd number 1..4095";
             break;
-        case O_MAXB: if (parse_int(optarg, 0, 100000000, &o->max_batches)) bad = "max-batches: expected a count (0: all)"; break;
-        case O_LOGEVERY: if (parse_num(optarg, 0, 1e6, &o->log_every)) bad = "log-every: expected seconds >= 0"; break;
+        case O_MAXB: if (pg_opt_int(optarg, 0, 100000000, &o->max_batches)) bad = "max-batches: expected a count (0: all)"; break;
+        case O_LOGEVERY: if (pg_opt_num(optarg, 0, 1e6, &o->log_every)) bad = "log-every: expected seconds >= 0"; break;
         case O_RESUME: o->resume = 1; break;
         case O_UPDATE: o->update = 1; break;
         case O_REPLACE: o->replace = 1; break;
         case O_INIT:
             if (!*optarg) bad = "init-from: expected a model name";
-            else if (copy_opt(o->init_from, sizeof o->init_from, optarg, "init-from")) return 2;
+            else toolong = pg_opt_copy(o->init_from, sizeof o->init_from, optarg, "init-from", &oe);
             break;
         case 'h': usage(stdout); return -1;
         default: usage(stderr); return 2;
+        }
+        if (toolong) {
+            fprintf(stderr, "%s: %s\n", prog, oe.msg);
+            return 2;
         }
         if (bad) {
             fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
@@ -292,8 +251,9 @@ static int parse_train(int argc, char **argv, train_opts *o, const char **store)
  * is its hash with the data's). Epochs, threads and the log interval are
  * left out: a longer run passes through the same weights, and --resume may
  * extend a run. */
-static void key_json(const train_opts *o, pg_json *j)
+static void key_json(const void *opts, pg_json *j)
 {
+    const train_opts *o = opts;
     pg_pae_config c = {o->in_channels, o->hidden, o->phases, o->frames, o->kernel, o->window, o->phase_mode};
     pg_pae_config_json(&c, j);
     pg_json_kv_num(j, "fps", o->fps);
@@ -365,14 +325,14 @@ static int opts_from_json(train_opts *o, const char *json, pg_err *e)
     char buf[64];
     for (size_t i = 0; i < sizeof ints / sizeof ints[0]; i++)
         if (pg_json_get(json, ints[i].key, buf, sizeof buf) != 0 ||
-            parse_int(buf, 0, 100000000, ints[i].dst) != 0)
+            pg_opt_int(buf, 0, 100000000, ints[i].dst) != 0)
             return pg_fail(e, "model configuration: no valid '%s'", ints[i].key);
     struct { const char *key; double *dst; } nums[] = {
         {"fps", &o->fps}, {"lr", &o->lr}, {"lr_min", &o->lr_min}, {"wd", &o->wd},
         {"restart_mult", &o->restart_mult}};
     for (size_t i = 0; i < sizeof nums / sizeof nums[0]; i++)
         if (pg_json_get(json, nums[i].key, buf, sizeof buf) != 0 ||
-            parse_num(buf, 0, 1e9, nums[i].dst) != 0)
+            pg_opt_num(buf, 0, 1e9, nums[i].dst) != 0)
             return pg_fail(e, "model configuration: no valid '%s'", nums[i].key);
     char *end;
     if (pg_json_get(json, "seed", buf, sizeof buf) != 0 || (o->seed = strtoll(buf, &end, 10), *end))
@@ -460,6 +420,14 @@ typedef struct trainer {
     pg_pae_tensors tt;     /* what a checkpoint holds */
     float *x;              /* [batch][C][T] */
     size_t *perm;          /* [train samples] */
+    /* the run, for pg_trainer's callbacks */
+    pg_store *s;
+    const train_opts *o;
+    const split_data *trn, *val;
+    pg_cosine_wr sched;
+    double lr, lr0, wd0;   /* the last batch's rate; the epoch's first rate and decay */
+    int64_t parent_id;
+    uint64_t parent_hash;
 } trainer;
 
 static void trainer_free(trainer *t)
@@ -512,50 +480,6 @@ static double validate(trainer *t, const pg_pae_windows *w, int batch)
     return sum / (double)n;
 }
 
-static int model_has_children(pg_store *s, int64_t id, char *child, size_t cap, pg_err *e)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT name FROM model WHERE parent_id = ? ORDER BY id LIMIT 1", e) != 0)
-        return -1;
-    sqlite3_bind_int64(st, 1, id);
-    int r = sqlite3_step(st), rc = 0;
-    if (r == SQLITE_ROW) {
-        snprintf(child, cap, "%s", (const char *)sqlite3_column_text(st, 0));
-        rc = 1;
-    } else if (r != SQLITE_DONE) {
-        rc = pg_store_fail(s, e, "cannot look up models");
-    }
-    sqlite3_finalize(st);
-    return rc;
-}
-
-static int model_delete(pg_store *s, const pg_model_info *info, pg_err *e)
-{
-    char child[256];
-    int r = model_has_children(s, info->id, child, sizeof child, e);
-    if (r < 0)
-        return -1;
-    if (r == 1)
-        return pg_fail(e, "model '%s' is the parent of model '%s' (--init-from) and cannot be "
-                          "replaced; train under another --name", info->name, child);
-    if (pg_store_begin(s, e) != 0)
-        return -1;
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "DELETE FROM model WHERE id = ?", e) != 0) {
-        pg_store_rollback(s);
-        return -1;
-    }
-    sqlite3_bind_int64(st, 1, info->id);
-    int ok = sqlite3_step(st) == SQLITE_DONE;
-    sqlite3_finalize(st);
-    if (!ok) {
-        pg_store_fail(s, e, "cannot delete the old model");
-        pg_store_rollback(s);
-        return -1;
-    }
-    return pg_store_commit(s, e);
-}
-
 /* Loads a model's parameters (prefix "param/" or "best/") into m. */
 static int load_params(pg_store *s, int64_t id, pg_pae *m, const char *prefix, pg_err *e)
 {
@@ -565,47 +489,89 @@ static int load_params(pg_store *s, int64_t id, pg_pae *m, const char *prefix, p
     return pg_ckpt_load_prefix(s, id, tt.t, tt.n, prefix, e);
 }
 
-/* A JSON number (written %.17g) shown as %g in messages. */
-static void pretty_num(char *v, size_t cap)
-{
-    char *end;
-    double x = strtod(v, &end);
-    if (end != v && !*end)
-        snprintf(v, cap, "%g", x);
-}
+/* pg_trainer's callbacks over a trainer. */
 
-/* The training key: the options that shape the weights, the data of both
- * splits and the parent's weights. Equal keys: the same run. */
-static int compute_key(const train_opts *o, uint64_t trn_key, uint64_t val_key,
-                       uint64_t parent_hash, char out[17], pg_err *e)
+static int cb_fresh(void *p, pg_err *e)
 {
-    pg_json j;
-    pg_json_init(&j);
-    pg_json_begin_object(&j);
-    key_json(o, &j);
-    pg_json_end_object(&j);
-    if (pg_json_finish(&j, e) != 0) {
-        pg_json_free(&j);
-        return -1;
+    trainer *t = p;
+    pg_rng_seed(&t->st.rng, (uint64_t)t->o->seed);
+    pg_pae_init_params(&t->m, &t->st.rng);
+    if (t->parent_id > 0) {
+        if (load_params(t->s, t->parent_id, &t->m, "param/", e) != 0)
+            return -1;
+        if (pg_pae_params_hash(&t->m) != t->parent_hash)
+            return pg_fail(e, "the parent model's weights changed since this run started; start "
+                              "again with --replace");
     }
-    uint64_t k = pg_hash64(j.buf, j.len, 0x7061656b6579ull);
-    pg_json_free(&j);
-    uint64_t parts[3] = {trn_key, val_key, parent_hash};
-    pg_hash_hex(pg_hash64(parts, sizeof parts, k), out);
+    memcpy(t->best, t->m.params_mem, t->m.n_params * sizeof(float));
     return 0;
 }
 
-static int set_config(pg_store *s, int64_t id, const char *cfg, pg_err *e)
+static int cb_restore(void *p, int64_t id, pg_err *e)
 {
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "UPDATE model SET config = ? WHERE id = ?", e) != 0)
+    trainer *t = p;
+    unsigned char blob[PG_PAE_STATE_BYTES];
+    if (pg_ckpt_load(t->s, id, t->tt.t, t->tt.n, blob, sizeof blob, e) != 0 ||
+        pg_pae_state_decode(&t->st, blob, e) != 0)
         return -1;
-    sqlite3_bind_text(st, 1, cfg, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_int64(st, 2, id);
-    int ok = sqlite3_step(st) == SQLITE_DONE;
-    sqlite3_finalize(st);
-    return ok ? 0 : pg_store_fail(s, e, "cannot update the model's configuration");
+    t->opt.t = (long)t->st.adam_t;
+    return 0;
 }
+
+static float cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
+{
+    trainer *t = p;
+    double wd = 0;
+    pg_pae_windows_batch(&t->trn->w, idx, B, t->x);
+    pg_cosine_wr_at(&t->sched, ep, j, &t->lr, &wd);
+    if (j == 0)
+        t->lr0 = t->lr, t->wd0 = wd;
+    float loss = pg_pae_forward(&t->m, t->x, (int)B);
+    if (!isfinite(loss))
+        return loss;
+    pg_pae_zero_grad(&t->m);
+    pg_pae_backward(&t->m);
+    pg_adamw_step(&t->opt, t->m.params_mem, t->m.grads_mem, (float)t->lr, (float)wd);
+    return loss;
+}
+
+static double cb_validate(void *p)
+{
+    trainer *t = p;
+    return validate(t, &t->val->w, t->o->batch);
+}
+
+static void cb_improved(void *p)
+{
+    trainer *t = p;
+    memcpy(t->best, t->m.params_mem, t->m.n_params * sizeof(float));
+}
+
+static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
+{
+    trainer *t = p;
+    t->st.adam_t = t->opt.t;
+    t->st.stopped = ep->stopped;
+    unsigned char blob[PG_PAE_STATE_BYTES];
+    pg_pae_state_encode(&t->st, blob);
+    char extra[256];
+    snprintf(extra, sizeof extra,
+             "{\"wd\":%.9g,\"lr_last\":%.9g,\"seconds\":%.3f,\"samples_per_s\":%.1f,"
+             "\"batches\":%d,\"samples\":%zu}", t->wd0, t->lr, ep->seconds,
+             (double)ep->samples / ep->seconds, ep->batches, ep->samples);
+    pg_train_log lg = {ep->epoch, ep->train_loss, ep->val_loss, t->lr0, extra};
+    return pg_ckpt_save(t->s, id, ep->epoch, ep->last ? "done" : "training", t->tt.t, t->tt.n,
+                        blob, sizeof blob, &lg, e);
+}
+
+static void cb_note(void *p, char *buf, size_t cap)
+{
+    const trainer *t = p;
+    snprintf(buf, cap, ", lr %.3g", t->lr0);
+}
+
+static const pg_trainer_ops pae_ops = {cb_fresh, cb_restore, cb_step, cb_validate, cb_improved,
+                                       cb_save, cb_note};
 
 /* Runs (or continues) a training: epochs from the model's checkpoint (or
  * 0) to o->epochs, a checkpoint after each. */
@@ -629,137 +595,27 @@ static int train_run(pg_store *s, const train_opts *o, const pg_model_info *info
         trainer_free(&t);
         return -1;
     }
+    t.s = s, t.o = o, t.trn = trn, t.val = val, t.sched = sched;
+    t.parent_id = parent_id, t.parent_hash = parent_hash;
     openblas_set_num_threads(o->threads);
+    pg_trainer run = {prog, o->name, "PG_PAE_TEST_KILL_AFTER_EPOCH", o->epochs, o->batch,
+                      sched.batches, o->early_stopping, o->log_every, n, per_epoch, t.perm,
+                      val != NULL, &t.st.rng, &t.st.best_val, &t.st.best_epoch,
+                      &t.st.bad_epochs};
     char phex[17] = "", *cfg = NULL;
     if (parent_id > 0)
         pg_hash_hex(parent_hash, phex);
     int rc = -1, epoch0 = 0;
     int64_t id = 0;
-    if (config_json(o, keyhex, phex, &cfg, e) != 0)
+    if (config_json(o, keyhex, phex, &cfg, e) != 0 ||
+        pg_trainer_open(&run, &pae_ops, &t, s, "pae", cfg, info, resume, parent_id, &id, &epoch0,
+                        e) != 0)
         goto done;
-    if (!resume || info->epoch == 0) {
-        if (resume) {
-            id = info->id;
-            if (set_config(s, id, cfg, e) != 0)
-                goto done;
-        } else if (pg_model_create(s, o->name, "pae", cfg, parent_id, &id, e) != 0) {
-            goto done;
-        }
-        pg_rng_seed(&t.st.rng, (uint64_t)o->seed);
-        pg_pae_init_params(&t.m, &t.st.rng);
-        if (parent_id > 0) {
-            if (load_params(s, parent_id, &t.m, "param/", e) != 0)
-                goto done;
-            if (pg_pae_params_hash(&t.m) != parent_hash) {
-                pg_fail(e, "the parent model's weights changed since this run started; start "
-                           "again with --replace");
-                goto done;
-            }
-        }
-        memcpy(t.best, t.m.params_mem, t.m.n_params * sizeof(float));
-    } else {
-        id = info->id;
-        unsigned char blob[PG_PAE_STATE_BYTES];
-        if (pg_ckpt_load(s, id, t.tt.t, t.tt.n, blob, sizeof blob, e) != 0 ||
-            pg_pae_state_decode(&t.st, blob, e) != 0) {
-            pg_err_prefix(e, "cannot resume model '%s'", o->name);
-            goto done;
-        }
-        t.opt.t = (long)t.st.adam_t;
-        epoch0 = info->epoch;
-        if (set_config(s, id, cfg, e) != 0)
-            goto done;
-        fprintf(stderr, "%s: model %s: resuming after epoch %d\n", prog, o->name, epoch0);
-    }
     fprintf(stderr, "%s: model %s: %zu training windows from %zu clips (%zu per epoch, %d batches "
                     "of %d), %zu validation windows, %d threads\n",
             prog, o->name, n, trn->w.nclips, per_epoch, sched.batches, o->batch,
             val ? pg_pae_windows_count(&val->w) : 0, o->threads);
-    const char *kill_env = getenv("PG_PAE_TEST_KILL_AFTER_EPOCH"); /* test hook: a hard kill */
-    int kill_after = kill_env ? atoi(kill_env) : 0;
-    for (int ep = epoch0; ep < o->epochs; ep++) {
-        for (size_t i = 0; i < n; i++)
-            t.perm[i] = i;
-        pg_rng_shuffle_size(&t.st.rng, t.perm, n);
-        double t0 = pg_now(), last_log = t0, sum = 0, lr = 0, wd = 0, lr0 = 0, wd0 = 0;
-        size_t seen = 0;
-        for (int j = 0; j < sched.batches; j++) {
-            size_t off = (size_t)j * (size_t)o->batch;
-            size_t B = per_epoch - off < (size_t)o->batch ? per_epoch - off : (size_t)o->batch;
-            pg_pae_windows_batch(&trn->w, t.perm + off, B, t.x);
-            pg_cosine_wr_at(&sched, ep, j, &lr, &wd);
-            if (j == 0)
-                lr0 = lr, wd0 = wd;
-            float loss = pg_pae_forward(&t.m, t.x, (int)B);
-            if (!isfinite(loss)) {
-                pg_fail(e, "epoch %d, batch %d: the loss is not finite (training diverged; try "
-                           "a lower --lr)", ep + 1, j + 1);
-                goto done;
-            }
-            pg_pae_zero_grad(&t.m);
-            pg_pae_backward(&t.m);
-            pg_adamw_step(&t.opt, t.m.params_mem, t.m.grads_mem, (float)lr, (float)wd);
-            sum += (double)loss * (double)B;
-            seen += B;
-            double now = pg_now();
-            if (o->log_every > 0 && now - last_log >= o->log_every && j + 1 < sched.batches) {
-                fprintf(stderr, "%s: epoch %d/%d batch %d/%d loss %.6g %.0f samples/s\n", prog,
-                        ep + 1, o->epochs, j + 1, sched.batches, sum / (double)seen,
-                        (double)seen / (now - t0));
-                last_log = now;
-            }
-        }
-        double secs = pg_now() - t0, train_loss = sum / (double)seen;
-        double val_loss = val ? validate(&t, &val->w, o->batch) : NAN;
-        int improved = 0;
-        if (val) {
-            if (!isfinite(val_loss)) {
-                pg_fail(e, "epoch %d: the validation loss is not finite", ep + 1);
-                goto done;
-            }
-            if (isnan(t.st.best_val) || val_loss < t.st.best_val) {
-                t.st.best_val = val_loss;
-                t.st.best_epoch = ep + 1;
-                t.st.bad_epochs = 0;
-                improved = 1;
-                memcpy(t.best, t.m.params_mem, t.m.n_params * sizeof(float));
-            } else {
-                t.st.bad_epochs++;
-            }
-        }
-        int stop = o->early_stopping > 0 && t.st.bad_epochs >= o->early_stopping;
-        int last = stop || ep + 1 == o->epochs;
-        t.st.adam_t = t.opt.t;
-        t.st.stopped = stop;
-        unsigned char blob[PG_PAE_STATE_BYTES];
-        pg_pae_state_encode(&t.st, blob);
-        char extra[256];
-        snprintf(extra, sizeof extra,
-                 "{\"wd\":%.9g,\"lr_last\":%.9g,\"seconds\":%.3f,\"samples_per_s\":%.1f,"
-                 "\"batches\":%d,\"samples\":%zu}", wd0, lr, secs, (double)seen / secs,
-                 sched.batches, seen);
-        pg_train_log lg = {ep + 1, train_loss, val_loss, lr0, extra};
-        if (pg_ckpt_save(s, id, ep + 1, last ? "done" : "training", t.tt.t, t.tt.n, blob,
-                         sizeof blob, &lg, e) != 0)
-            goto done;
-        if (val)
-            fprintf(stderr, "%s: epoch %d/%d: train loss %.6g, val loss %.6g%s, lr %.3g (%.1f s, "
-                            "%.0f samples/s)\n", prog, ep + 1, o->epochs, train_loss, val_loss,
-                    improved ? " (best)" : "", lr0, secs, (double)seen / secs);
-        else
-            fprintf(stderr, "%s: epoch %d/%d: train loss %.6g, lr %.3g (%.1f s, %.0f samples/s)\n",
-                    prog, ep + 1, o->epochs, train_loss, lr0, secs, (double)seen / secs);
-        if (kill_after > 0 && ep + 1 == kill_after)
-            raise(SIGKILL);
-        if (stop) {
-            fprintf(stderr, "%s: early stopping: no lower validation loss for %d epochs (best %.6g "
-                            "after epoch %d)\n", prog, o->early_stopping, t.st.best_val,
-                    t.st.best_epoch);
-            break;
-        }
-    }
-    fprintf(stderr, "%s: model %s: done\n", prog, o->name);
-    rc = 0;
+    rc = pg_trainer_epochs(&run, &pae_ops, &t, id, epoch0, e);
 done:
     free(cfg);
     trainer_free(&t);
@@ -778,24 +634,15 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: train needs --store STORE and --name NAME (see --help)\n", prog);
         return 2;
     }
-    if (o.resume + o.update + o.replace > 1) {
-        fprintf(stderr, "%s: --resume, --update and --replace exclude each other\n", prog);
-        return 2;
-    }
-    if (o.resume && o.init_from[0]) {
-        fprintf(stderr, "%s: --init-from starts a new run; a resumed run keeps its own start\n", prog);
-        return 2;
-    }
-    if (o.init_from[0] && !strcmp(o.init_from, o.name)) {
-        fprintf(stderr, "%s: --init-from names the model being trained ('%s'); use another --name\n",
-                prog, o.name);
+    pg_err e = {{0}};
+    if (pg_trainer_check_modes(o.resume, o.update, o.replace, 0, o.init_from, o.name, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 2;
     }
     if (o.early_stopping && !strcmp(o.val_split, "none")) {
         fprintf(stderr, "%s: --early-stopping needs a validation split (--val-split)\n", prog);
         return 2;
     }
-    pg_err e = {{0}};
     pg_store s;
     if (pg_store_open(&s, store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
@@ -837,30 +684,15 @@ static int cmd_train(int argc, char **argv)
         train_opts merged = stored;
         const char *ignored = NULL;
         parse_train(argc, argv, &merged, &ignored);
-        for (size_t k = 0; k < sizeof key_names / sizeof key_names[0]; k++) {
-            pg_json a, b;
-            pg_json_init(&a);
-            pg_json_init(&b);
-            pg_json_begin_object(&a);
-            key_json(&stored, &a);
-            pg_json_end_object(&a);
-            pg_json_begin_object(&b);
-            key_json(&merged, &b);
-            pg_json_end_object(&b);
-            char va[256] = "?", vb[256] = "?";
-            if (a.buf) pg_json_get(a.buf, key_names[k], va, sizeof va);
-            if (b.buf) pg_json_get(b.buf, key_names[k], vb, sizeof vb);
-            pg_json_free(&a);
-            pg_json_free(&b);
-            if (strcmp(va, vb)) {
-                pretty_num(va, sizeof va);
-                pretty_num(vb, sizeof vb);
-                fprintf(stderr, "%s: --resume keeps the run's configuration: its %s is '%s', the "
-                                "command line asks for '%s' (start a new run with --replace or "
-                                "another --name)\n", prog, key_names[k], va, vb);
-                rc = 2;
-                goto out;
-            }
+        char va[PG_TRAINER_VALUE_MAX], vb[PG_TRAINER_VALUE_MAX];
+        int k = pg_trainer_resume_diff(key_json, &stored, &merged, key_names,
+                                       sizeof key_names / sizeof key_names[0], 1, va, vb);
+        if (k >= 0) {
+            fprintf(stderr, "%s: --resume keeps the run's configuration: its %s is '%s', the "
+                            "command line asks for '%s' (start a new run with --replace or "
+                            "another --name)\n", prog, key_names[k], va, vb);
+            rc = 2;
+            goto out;
         }
         /* threads: the run's own unless given again */
         o = merged;
@@ -926,18 +758,8 @@ static int cmd_train(int argc, char **argv)
 
     /* the parent of a new run (incremental retraining) */
     if (!resume && o.init_from[0]) {
-        if (pg_model_find(&s, o.init_from, &parent, &e) != 0) {
-            pg_err_prefix(&e, "--init-from");
+        if (pg_trainer_find_parent(&s, o.init_from, "pae", &parent, &e) != 0)
             goto fail;
-        }
-        if (strcmp(parent.kind, "pae") != 0) {
-            pg_fail(&e, "--init-from: model '%s' is a %s model, not a pae", o.init_from, parent.kind);
-            goto fail;
-        }
-        if (parent.epoch == 0) {
-            pg_fail(&e, "--init-from: model '%s' has no checkpoint yet", o.init_from);
-            goto fail;
-        }
         pg_pae_config pc = {o.in_channels, o.hidden, o.phases, o.frames, o.kernel, o.window,
                             o.phase_mode};
         pg_pae tmp;
@@ -952,7 +774,8 @@ static int cmd_train(int argc, char **argv)
         parent_id = parent.id;
         pg_pae_free(&tmp);
     }
-    if (compute_key(&o, trn.key, validate_on ? val.key : 0, parent_hash, keyhex, &e) != 0)
+    if (pg_trainer_key(key_json, &o, 0x7061656b6579ull, trn.key, validate_on ? val.key : 0,
+                       parent_hash, keyhex, &e) != 0)
         goto fail;
     char stored_key[64] = "";
     if (have)
@@ -967,33 +790,22 @@ static int cmd_train(int argc, char **argv)
             goto fail;
         }
     } else if (have) {
-        int same = strcmp(stored_key, keyhex) == 0;
+        int same = strcmp(stored_key, keyhex) == 0, stopped = 0;
         if (o.update && same) {
             train_opts so;
             train_defaults(&so);
             if (opts_from_json(&so, info.config_json, &e) != 0)
                 goto fail;
             /* done before its epochs: early stopping ended it */
-            int stopped = !strcmp(info.status, "done") && info.epoch < so.epochs;
-            if (info.epoch == o.epochs || (stopped && info.epoch < o.epochs)) {
-                fprintf(stderr, "%s: model %s: up to date (%d epochs), skipped\n", prog, o.name,
-                        info.epoch);
-                rc = 0;
-                goto out;
-            }
-            if (info.epoch < o.epochs)
-                resume = 1;
+            stopped = !strcmp(info.status, "done") && info.epoch < so.epochs;
         }
-        if (!resume) {
-            if (!o.update && !o.replace) {
-                pg_fail(&e, "%s: a model named '%s' exists already (use --resume, --update, "
-                            "--replace, or another --name)", store, o.name);
-                goto fail;
-            }
-            if (model_delete(&s, &info, &e) != 0)
-                goto fail;
-            fprintf(stderr, "%s: model %s: replaced (%s)\n", prog, o.name,
-                    o.replace ? "--replace" : "its options or data changed");
+        int r = pg_trainer_existing(&s, prog, &info, o.update, o.replace, same, o.epochs, stopped,
+                                    &resume, &e);
+        if (r < 0)
+            goto fail;
+        if (r == 1) {
+            rc = 0;
+            goto out;
         }
     }
     if (resume && info.epoch >= o.epochs) {
@@ -1261,15 +1073,15 @@ static int cmd_phases(int argc, char **argv)
         case 's': o.store = optarg; break;
         case 'm': o.model = optarg; break;
         case 'c': o.clips[o.nclips++] = optarg; break;
-        case O_SPLIT: if (!valid_split(optarg)) bad = "split: expected trn, val or tst"; else o.split = optarg; break;
-        case O_ROLE: if (!valid_role(optarg)) bad = "role: expected main-agent or interloctr"; else o.role = optarg; break;
+        case O_SPLIT: if (!pg_opt_is_split(optarg)) bad = "split: expected trn, val or tst"; else o.split = optarg; break;
+        case O_ROLE: if (!pg_opt_is_role(optarg)) bad = "role: expected main-agent or interloctr"; else o.role = optarg; break;
         case O_WEIGHTS:
             if (strcmp(optarg, "final") && strcmp(optarg, "best")) bad = "weights: expected final or best";
             else o.weights = optarg;
             break;
-        case O_BATCH: if (parse_int(optarg, 1, 65536, &o.batch)) bad = "batch: expected 1..65536"; break;
-        case O_THREADS: if (parse_int(optarg, 1, 256, &o.threads)) bad = "threads: expected 1..256"; break;
-        case O_CUTOFF: if (parse_num(optarg, 1e-6, 1e6, &o.cutoff)) bad = "smooth-cutoff: expected a positive number of Hz"; break;
+        case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &o.batch)) bad = "batch: expected 1..65536"; break;
+        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &o.threads)) bad = "threads: expected 1..256"; break;
+        case O_CUTOFF: if (pg_opt_num(optarg, 1e-6, 1e6, &o.cutoff)) bad = "smooth-cutoff: expected a positive number of Hz"; break;
         case O_FORCE: o.force = 1; break;
         case O_RECORD: o.record_failure = 1; break;
         case 'h': usage(stdout); rc = 0; goto out_opts;
@@ -1550,13 +1362,13 @@ static int cmd_plot(int argc, char **argv)
         case 'c': clip = optarg; break;
         case 'o': out = optarg; break;
         case O_LOSS: loss = 1; break;
-        case O_START: if (parse_num(optarg, 0, 1e7, &start)) bad = "start: expected seconds >= 0"; break;
-        case O_SECONDS: if (parse_num(optarg, 1e-3, 1e6, &seconds)) bad = "seconds: expected a positive number"; break;
+        case O_START: if (pg_opt_num(optarg, 0, 1e7, &start)) bad = "start: expected seconds >= 0"; break;
+        case O_SECONDS: if (pg_opt_num(optarg, 1e-3, 1e6, &seconds)) bad = "seconds: expected a positive number"; break;
         case O_WEIGHTS:
             if (strcmp(optarg, "final") && strcmp(optarg, "best")) bad = "weights: expected final or best";
             else weights = optarg;
             break;
-        case O_THREADS: if (parse_int(optarg, 1, 256, &threads)) bad = "threads: expected 1..256"; break;
+        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &threads)) bad = "threads: expected 1..256"; break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }

@@ -20,14 +20,15 @@
 #include "pg_ckpt.h"
 #include "pg_hash.h"
 #include "pg_json.h"
+#include "pg_opt.h"
 #include "pg_progress.h"
 #include "pg_stage.h"
 #include "pg_store.h"
+#include "pg_trainer.h"
 #include "pg_vqdata.h"
 #include "pg_vqvae_ckpt.h"
 
 #include <cblas.h>
-#include <errno.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
@@ -130,43 +131,6 @@ static void train_defaults(train_opts *o)
     o->threads = n < 1 ? 1 : n > 64 ? 64 : (int)n;
 }
 
-static int parse_int(const char *s, long lo, long hi, int *v)
-{
-    char *end;
-    errno = 0;
-    long x = strtol(s, &end, 10);
-    if (*end || end == s || errno || x < lo || x > hi) return -1;
-    *v = (int)x;
-    return 0;
-}
-
-static int parse_num(const char *s, double lo, double hi, double *v)
-{
-    char *end;
-    errno = 0;
-    double x = strtod(s, &end);
-    if (*end || end == s || errno || !isfinite(x) || x < lo || x > hi) return -1;
-    *v = x;
-    return 0;
-}
-
-static int valid_split(const char *s)
-{
-    return !strcmp(s, "trn") || !strcmp(s, "val") || !strcmp(s, "tst");
-}
-
-static int valid_role(const char *s) { return !strcmp(s, "main-agent") || !strcmp(s, "interloctr"); }
-
-static int copy_opt(char *dst, size_t cap, const char *src, const char *opt)
-{
-    if (strlen(src) >= cap) {
-        fprintf(stderr, "%s: --%s: value too long (at most %zu characters)\n", prog, opt, cap - 1);
-        return -1;
-    }
-    snprintf(dst, cap, "%s", src);
-    return 0;
-}
-
 enum {
     O_SPLIT = 256, O_VAL, O_ROLE, O_FEATURE, O_EPOCHS, O_EARLY, O_BATCH, O_LR, O_SEED, O_THREADS,
     O_FRAMES, O_HIDDEN, O_KERNEL, O_CODES, O_DIM, O_BETA, O_DECAY, O_EPSILON, O_RESET,
@@ -202,76 +166,75 @@ static int parse_train(int argc, char **argv, train_opts *o, const char **store)
     optind = 0; /* GNU: full re-initialisation, so argv can be parsed twice */
     while ((c = getopt_long(argc, argv, "s:n:h", train_lopts, NULL)) != -1) {
         const char *bad = NULL;
+        pg_err oe = {{0}};
+        int toolong = 0;
         pg_vqvae_config *a = &o->arch;
         switch (c) {
         case 's': *store = optarg; break;
         case 'n':
             if (!*optarg) bad = "name: expected a model name";
-            else if (copy_opt(o->name, sizeof o->name, optarg, "name")) return 2;
+            else toolong = pg_opt_copy(o->name, sizeof o->name, optarg, "name", &oe);
             break;
         case O_SPLIT:
-            if (!valid_split(optarg)) bad = "split: expected trn, val or tst";
+            if (!pg_opt_is_split(optarg)) bad = "split: expected trn, val or tst";
             else snprintf(o->split, sizeof o->split, "%s", optarg);
             break;
         case O_VAL:
-            if (!valid_split(optarg) && strcmp(optarg, "none"))
+            if (!pg_opt_is_split(optarg) && strcmp(optarg, "none"))
                 bad = "val-split: expected trn, val, tst or none";
             else snprintf(o->val_split, sizeof o->val_split, "%s", optarg);
             break;
         case O_ROLE:
-            if (!valid_role(optarg)) bad = "role: expected main-agent or interloctr";
+            if (!pg_opt_is_role(optarg)) bad = "role: expected main-agent or interloctr";
             else snprintf(o->role, sizeof o->role, "%s", optarg);
             break;
         case O_FEATURE:
             if (!*optarg) bad = "feature: expected a feature name";
-            else if (copy_opt(o->feature, sizeof o->feature, optarg, "feature")) return 2;
+            else toolong = pg_opt_copy(o->feature, sizeof o->feature, optarg, "feature", &oe);
             break;
-        case O_EPOCHS: if (parse_int(optarg, 1, 1000000, &o->epochs)) bad = "epochs: expected 1..1000000"; break;
-        case O_EARLY: if (parse_int(optarg, 0, 1000000, &o->early_stopping)) bad = "early-stopping: expected a patience in epochs (0: off)"; break;
-        case O_BATCH: if (parse_int(optarg, 1, 65536, &o->batch)) bad = "batch: expected 1..65536"; break;
-        case O_LR: if (parse_num(optarg, 0, 10, &o->lr)) bad = "lr: expected a number in 0..10"; break;
-        case O_SEED: {
-            char *end;
-            errno = 0;
-            long long v = strtoll(optarg, &end, 10);
-            if (*end || end == optarg || errno || v < 0) bad = "seed: expected a non-negative integer";
-            else o->seed = v;
-            break;
-        }
-        case O_THREADS: if (parse_int(optarg, 1, 256, &o->threads)) bad = "threads: expected 1..256"; break;
-        case O_FRAMES: if (parse_int(optarg, 1, 4096, &a->frames)) bad = "frames: expected 1..4096"; break;
-        case O_HIDDEN: if (parse_int(optarg, 1, 8192, &a->hidden)) bad = "hidden: expected 1..8192"; break;
+        case O_EPOCHS: if (pg_opt_int(optarg, 1, 1000000, &o->epochs)) bad = "epochs: expected 1..1000000"; break;
+        case O_EARLY: if (pg_opt_int(optarg, 0, 1000000, &o->early_stopping)) bad = "early-stopping: expected a patience in epochs (0: off)"; break;
+        case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &o->batch)) bad = "batch: expected 1..65536"; break;
+        case O_LR: if (pg_opt_num(optarg, 0, 10, &o->lr)) bad = "lr: expected a number in 0..10"; break;
+        case O_SEED: if (pg_opt_seed(optarg, &o->seed)) bad = "seed: expected a non-negative integer"; break;
+        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &o->threads)) bad = "threads: expected 1..256"; break;
+        case O_FRAMES: if (pg_opt_int(optarg, 1, 4096, &a->frames)) bad = "frames: expected 1..4096"; break;
+        case O_HIDDEN: if (pg_opt_int(optarg, 1, 8192, &a->hidden)) bad = "hidden: expected 1..8192"; break;
         case O_KERNEL:
-            if (parse_int(optarg, 1, 4095, &a->kernel) || a->kernel % 2 == 0) bad = "kernel: expected an odd number 1..4095";
+            if (pg_opt_int(optarg, 1, 4095, &a->kernel) || a->kernel % 2 == 0) bad = "kernel: expected an odd number 1..4095";
             break;
-        case O_CODES: if (parse_int(optarg, 1, 65536, &a->codes)) bad = "codes: expected 1..65536"; break;
-        case O_DIM: if (parse_int(optarg, 1, 8192, &a->dim)) bad = "dim: expected 1..8192"; break;
-        case O_BETA: if (parse_num(optarg, 0, 1e6, &a->beta)) bad = "beta: expected a number in 0..1e6"; break;
+        case O_CODES: if (pg_opt_int(optarg, 1, 65536, &a->codes)) bad = "codes: expected 1..65536"; break;
+        case O_DIM: if (pg_opt_int(optarg, 1, 8192, &a->dim)) bad = "dim: expected 1..8192"; break;
+        case O_BETA: if (pg_opt_num(optarg, 0, 1e6, &a->beta)) bad = "beta: expected a number in 0..1e6"; break;
         case O_DECAY:
-            if (parse_num(optarg, 0, 1, &a->decay) || a->decay >= 1) bad = "decay: expected 0 <= decay < 1";
+            if (pg_opt_num(optarg, 0, 1, &a->decay) || a->decay >= 1) bad = "decay: expected 0 <= decay < 1";
             break;
         case O_EPSILON:
-            if (parse_num(optarg, 0, 1, &a->epsilon) || a->epsilon <= 0) bad = "epsilon: expected 0 < epsilon <= 1";
+            if (pg_opt_num(optarg, 0, 1, &a->epsilon) || a->epsilon <= 0) bad = "epsilon: expected 0 < epsilon <= 1";
             break;
         case O_RESET:
             if (!strcmp(optarg, "stats")) a->reset_stats = 1;
             else if (!strcmp(optarg, "reference")) a->reset_stats = 0;
             else bad = "reset: expected stats or reference";
             break;
-        case O_RESETCOUNT: if (parse_num(optarg, 0, 1e9, &a->reset_count)) bad = "reset-count: expected a number in 0..1e9"; break;
+        case O_RESETCOUNT: if (pg_opt_num(optarg, 0, 1e9, &a->reset_count)) bad = "reset-count: expected a number in 0..1e9"; break;
         case O_NOCBADAM: a->codebook_adam = 0; break;
-        case O_MAXB: if (parse_int(optarg, 0, 100000000, &o->max_batches)) bad = "max-batches: expected a count (0: all)"; break;
-        case O_LOGEVERY: if (parse_num(optarg, 0, 1e6, &o->log_every)) bad = "log-every: expected seconds >= 0"; break;
+        case O_MAXB: if (pg_opt_int(optarg, 0, 100000000, &o->max_batches)) bad = "max-batches: expected a count (0: all)"; break;
+        case O_LOGEVERY: if (pg_opt_num(optarg, 0, 1e6, &o->log_every)) bad = "log-every: expected seconds >= 0"; break;
         case O_RESUME: o->resume = 1; break;
         case O_UPDATE: o->update = 1; break;
         case O_REPLACE: o->replace = 1; break;
         case O_PRINTKEY: o->print_key = 1; break;
         case O_INIT:
             if (!*optarg) bad = "init-from: expected a model name";
-            else if (copy_opt(o->init_from, sizeof o->init_from, optarg, "init-from")) return 2;
+            else toolong = pg_opt_copy(o->init_from, sizeof o->init_from, optarg, "init-from", &oe);
             break;
         case 'h': usage(stdout); return -1;
         default: usage(stderr); return 2;
+        }
+        if (toolong) {
+            fprintf(stderr, "%s: %s\n", prog, oe.msg);
+            return 2;
         }
         if (bad) {
             fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
@@ -289,8 +252,9 @@ static int parse_train(int argc, char **argv, train_opts *o, const char **store)
  * its hash with the data's). Epochs, threads and the log interval are left
  * out: a longer run passes through the same weights, and --resume may extend
  * a run. */
-static void key_json(const train_opts *o, pg_json *j)
+static void key_json(const void *opts, pg_json *j)
 {
+    const train_opts *o = opts;
     pg_vqvae_config_json(&o->arch, j);
     pg_json_kv_str(j, "feature", o->feature);
     pg_json_kv_str(j, "split", o->split);
@@ -342,9 +306,9 @@ static int opts_from_json(train_opts *o, const char *json, pg_err *e)
     char buf[64];
     for (size_t i = 0; i < sizeof ints / sizeof ints[0]; i++)
         if (pg_json_get(json, ints[i].key, buf, sizeof buf) != 0 ||
-            parse_int(buf, 0, 100000000, ints[i].dst) != 0)
+            pg_opt_int(buf, 0, 100000000, ints[i].dst) != 0)
             return pg_fail(e, "model configuration: no valid '%s'", ints[i].key);
-    if (pg_json_get(json, "lr", buf, sizeof buf) != 0 || parse_num(buf, 0, 10, &o->lr) != 0)
+    if (pg_json_get(json, "lr", buf, sizeof buf) != 0 || pg_opt_num(buf, 0, 10, &o->lr) != 0)
         return pg_fail(e, "model configuration: no valid 'lr'");
     char *end;
     if (pg_json_get(json, "seed", buf, sizeof buf) != 0 || (o->seed = strtoll(buf, &end, 10), *end))
@@ -449,49 +413,6 @@ static int count_usage(trainer *t, const pg_vqdata *d, int batch)
     return used;
 }
 
-static int model_has_children(pg_store *s, int64_t id, char *child, size_t cap, pg_err *e)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT name FROM model WHERE parent_id = ? ORDER BY id LIMIT 1",
-                         e) != 0)
-        return -1;
-    sqlite3_bind_int64(st, 1, id);
-    int r = sqlite3_step(st), rc = 0;
-    if (r == SQLITE_ROW) {
-        snprintf(child, cap, "%s", (const char *)sqlite3_column_text(st, 0));
-        rc = 1;
-    } else if (r != SQLITE_DONE) {
-        rc = pg_store_fail(s, e, "cannot look up models");
-    }
-    sqlite3_finalize(st);
-    return rc;
-}
-
-static int model_delete(pg_store *s, const pg_model_info *info, pg_err *e)
-{
-    char child[256];
-    int r = model_has_children(s, info->id, child, sizeof child, e);
-    if (r < 0) return -1;
-    if (r == 1)
-        return pg_fail(e, "model '%s' is the parent of model '%s' (--init-from) and cannot be "
-                          "replaced; train under another --name", info->name, child);
-    if (pg_store_begin(s, e) != 0) return -1;
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "DELETE FROM model WHERE id = ?", e) != 0) {
-        pg_store_rollback(s);
-        return -1;
-    }
-    sqlite3_bind_int64(st, 1, info->id);
-    int ok = sqlite3_step(st) == SQLITE_DONE;
-    sqlite3_finalize(st);
-    if (!ok) {
-        pg_store_fail(s, e, "cannot delete the old model");
-        pg_store_rollback(s);
-        return -1;
-    }
-    return pg_store_commit(s, e);
-}
-
 /* A model of another kind under this name is an error naming it. */
 static int find_vqvae(pg_store *s, const char *name, pg_model_info *info, pg_err *e)
 {
@@ -509,14 +430,8 @@ static int train_key_of(const train_opts *o, const char *data_key, const char *v
                         const char *parent_hash, char out[17], pg_err *e)
 {
     pg_json j;
-    pg_json_init(&j);
-    pg_json_begin_object(&j);
-    key_json(o, &j);
-    pg_json_end_object(&j);
-    if (pg_json_finish(&j, e) != 0) {
-        pg_json_free(&j);
+    if (pg_trainer_key_object(key_json, o, &j, e) != 0)
         return -1;
-    }
     const char *parts[4] = {j.buf, data_key, val_key, parent_hash};
     pg_stage_key(out, parts, 4);
     pg_json_free(&j);
@@ -701,7 +616,7 @@ static int cmd_train(int argc, char **argv)
             }
             resume = 1;
         } else if (o.update || o.replace) {
-            if (model_delete(&s, &info, &e) != 0) goto fail;
+            if (pg_model_delete(&s, &info, &e) != 0) goto fail;
             fprintf(stderr, "%s: model %s: %s, trained again\n", prog, o.name,
                     o.replace ? "replaced" : "options or data changed");
             pg_model_info_free(&info);
@@ -722,18 +637,9 @@ static int cmd_train(int argc, char **argv)
         t.opt.t = t.st.adam_t;
         fprintf(stderr, "%s: model %s: resuming after epoch %d\n", prog, o.name, info.epoch);
         /* the configuration records the epochs now asked for (the key is unchanged) */
-        sqlite3_stmt *q;
         if (config_json(&o, key, train.key, parent_hash, &cfg, &e) != 0 ||
-            pg_store_prepare(&s, &q, "UPDATE model SET config = ? WHERE id = ?", &e) != 0)
+            pg_model_set_config(&s, id, cfg, &e) != 0)
             goto fail;
-        sqlite3_bind_text(q, 1, cfg, -1, SQLITE_STATIC);
-        sqlite3_bind_int64(q, 2, id);
-        int ur = sqlite3_step(q);
-        sqlite3_finalize(q);
-        if (ur != SQLITE_DONE) {
-            pg_store_fail(&s, &e, "cannot update the model's configuration");
-            goto fail;
-        }
     } else {
         if (config_json(&o, key, train.key, parent_hash, &cfg, &e) != 0 ||
             pg_model_create(&s, o.name, "vqvae", cfg, have_parent ? parent.id : 0, &id, &e) != 0)
@@ -1124,12 +1030,12 @@ static int cmd_codes(int argc, char **argv)
         case 'm': o.model = optarg; break;
         case 'c': clips[nclips++] = optarg; break;
         case O_SPLIT:
-            if (!valid_split(optarg)) bad = "split: expected trn, val or tst";
+            if (!pg_opt_is_split(optarg)) bad = "split: expected trn, val or tst";
             else split = optarg;
             break;
         case O_ALL: all = 1; break;
-        case O_BATCH: if (parse_int(optarg, 1, 65536, &o.batch)) bad = "batch: expected 1..65536"; break;
-        case O_THREADS: if (parse_int(optarg, 1, 256, &o.threads)) bad = "threads: expected 1..256"; break;
+        case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &o.batch)) bad = "batch: expected 1..65536"; break;
+        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &o.threads)) bad = "threads: expected 1..256"; break;
         case O_FORCE: o.force = 1; break;
         case O_RECORD: o.record_failure = 1; break;
         case 'h': usage(stdout); free(clips); return 0;
