@@ -21,9 +21,11 @@ int pg_vfail(pg_err *err, const char *fmt, va_list ap);
 /* Prepends "prefix: " to an existing message (adds context on the way up). */
 int pg_err_prefix(pg_err *err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
-/* Prints a warning line "prog: msg" to stderr. Warnings are the one kind of
- * output the library may produce; they go through here so tests can silence
- * them with PG_QUIET=1. */
+/* Prints a warning line "prog: warning: msg" to stderr, prog being the
+ * executable's name as started (argv[0] without its folder, as the C library
+ * keeps it; a msg that starts with "prog: " already is not prefixed twice).
+ * Warnings are the one kind of output the library may produce; they go
+ * through here so tests can silence them with PG_QUIET=1. */
 void pg_warn(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
 #endif

@@ -56,10 +56,10 @@ row "truncated in the header (20 bytes)" 1 "cut20.wav: not an audio file libsndf
 head -c 44 "$T/ok.wav" > "$T/cut44.wav"
 row "header only, no samples" 1 "cut44.wav: contains no audio samples" $A "$T/cut44.wav"
 head -c 1000 "$T/ok.wav" > "$T/cut1000.wav"
-row "truncated in the data (accepted, warned)" 0 "warning: .*cut1000.wav: the header declares 4000 data bytes but the file holds 956 \(truncated\?\); using the 478 frames present" \
+row "truncated in the data (accepted, warned)" 0 "^pg-audio: warning: .*cut1000.wav: the header declares 4000 data bytes but the file holds 956 \(truncated\?\); using the 478 frames present" \
   env PG_QUIET=0 $A "$T/cut1000.wav"
 { wavhdr 1 1 44100 16 4294967280; head -c 400 /dev/zero; } > "$T/claim4g.wav"
-row "data chunk claiming 4 GB, 400 bytes present (accepted, warned)" 0 "the header declares 4294967280 data bytes but the file holds 400" \
+row "data chunk claiming 4 GB, 400 bytes present (accepted, warned)" 0 "^pg-audio: warning: .*claim4g.wav: the header declares 4294967280 data bytes but the file holds 400" \
   env PG_QUIET=0 $A "$T/claim4g.wav"
 printf 'this is not audio\n' > "$T/text.wav"
 row "text" 1 "text.wav: not an audio file libsndfile can read \(Format not recognised.\)" $A "$T/text.wav"

@@ -70,11 +70,11 @@ row "word2vec header: other dimension" 1 "vhdim.txt:2: 2 values for 'the', expec
 printf '2 999999\n' > "$T/vhuge.txt"
 row "word2vec header: dimension 999999" 1 "vhuge.txt:1: header dimension out of range \(1..100000\)" $V "$T/vhuge.txt"
 printf '100000000000 2\nthe 1 2\n' > "$T/vcount.txt"
-row "word2vec header: 10^11 words in 23 bytes (accepted, warned)" 0 "vcount.txt: the header announces 100000000000 words, the file has 1" env PG_QUIET=0 $V "$T/vcount.txt"
+row "word2vec header: 10^11 words in 23 bytes (accepted, warned)" 0 "^pg-text: warning: .*vcount.txt: the header announces 100000000000 words, the file has 1" env PG_QUIET=0 $V "$T/vcount.txt"
 awk 'BEGIN{printf "w"; for(i=0;i<200000;i++) printf " 1"; print ""}' > "$T/vwide.txt"
 row "200 000 values on a line" 1 "vector dimension 200000 out of range \(1..100000\)" $V "$T/vwide.txt"
 printf 'the 1 2\nthe 3 4\n' > "$T/vdup.txt"
-row "a duplicate word (accepted, first kept, warned)" 0 "vdup.txt:2: duplicate word 'the' \(first at index 2\); keeping the first occurrence" env PG_QUIET=0 $V "$T/vdup.txt"
+row "a duplicate word (accepted, first kept, warned)" 0 "^pg-text: warning: .*vdup.txt:2: duplicate word 'the' \(first at index 2\); keeping the first occurrence" env PG_QUIET=0 $V "$T/vdup.txt"
 awk 'BEGIN{for(i=0;i<1048576;i++) printf "w"; print " 1 2"}' > "$T/vlong.txt"
 row "a 1 MB word (accepted)" 0 "imported .*vlong.txt: 1 words x 2" $V "$T/vlong.txt"
 row "--dim other than the file's" 1 "glove.6B.50d.first50.txt:1: 50 values for 'the', expected 300" \

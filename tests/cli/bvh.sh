@@ -56,7 +56,7 @@ expect_fail "mismatch" "short.bvh:526: header says Frames: 3 but the data has 1 
 expect_ok "accept mismatch" "$BIN/pg-bvh" --accept-frame-mismatch "$T/short.bvh"
 grep -q "1 frames" "$T/out" && ok || bad "accepted frames"
 PG_QUIET=0 "$BIN/pg-bvh" -a "$T/short.bvh" >/dev/null 2>"$T/err2"
-grep -q "^warning: $T/short.bvh:526: header says Frames: 3 but the data has 1 frames; using 1$" "$T/err2" \
+grep -q "^pg-bvh: warning: $T/short.bvh:526: header says Frames: 3 but the data has 1 frames; using 1$" "$T/err2" \
   && ok || bad "mismatch warning: $(cat "$T/err2")"
 
 # usage errors: exit 2
