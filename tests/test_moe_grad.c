@@ -15,6 +15,7 @@
  *    init error messages, and a short training run.
  * Set NN_GRAD_VERBOSE=1 to print every measured error. */
 #include "check.h"
+#include "grad.h"
 #include "nn_act.h"
 #include "nn_batchnorm.h"
 #include "nn_expert.h"
@@ -35,166 +36,15 @@
 static int verbose;
 static double worst_fd; /* over the whole run, printed at the end */
 
-/* ---------------------------------------------------------------- helpers */
-
-static double *dalloc(size_t n) { return calloc(n ? n : 1, sizeof(double)); }
-static float *falloc(size_t n) { return calloc(n ? n : 1, sizeof(float)); }
-
-static void dfill(pg_rng *r, double *x, size_t n, double lo, double hi)
-{
-    for (size_t i = 0; i < n; i++) x[i] = pg_rng_range(r, lo, hi);
-}
-
-/* Rounds a double tensor to float and back, so both sides see the same values. */
-static float *to_float(double *d, size_t n)
-{
-    float *f = falloc(n);
-    for (size_t i = 0; i < n; i++) {
-        f[i] = (float)d[i];
-        d[i] = f[i];
-    }
-    return f;
-}
-
-static void f2d(double *d, const float *f, size_t n)
-{
-    for (size_t i = 0; i < n; i++) d[i] = f[i];
-}
-
-/* max|a − b| / max(max|b|, floor) (b the reference). */
-static double rel_err_floor(const double *a, const double *b, size_t n, double floor)
-{
-    double num = 0.0, den = floor;
-    for (size_t i = 0; i < n; i++) {
-        double d = fabs(a[i] - b[i]);
-        if (d > num || isnan(d)) num = d;
-        if (fabs(b[i]) > den) den = fabs(b[i]);
-    }
-    return den > 0.0 ? num / den : num;
-}
-
-static double max_abs(const double *x, size_t n)
-{
-    double m = 0.0;
-    for (size_t i = 0; i < n; i++) m = fmax(m, fabs(x[i]));
-    return m;
-}
-
-static double rel_err_f(const float *a, const double *b, size_t n, double floor)
-{
-    double *t = dalloc(n);
-    f2d(t, a, n);
-    double e = rel_err_floor(t, b, n, floor);
-    free(t);
-    return e;
-}
-
-static void cmp_f_floor(const char *what, const float *got, const double *want, size_t n,
-                        double tol, double floor)
-{
-    double e = rel_err_f(got, want, n, floor);
-    if (verbose) printf("  float vs double  %-40s %.2e (tol %.0e)\n", what, e, tol);
-    CHECK_MSG(e < tol, "%s: float32 vs double reference: relative error %.3e >= %.1e", what, e,
-              tol);
-}
-
-static void cmp_f(const char *what, const float *got, const double *want, size_t n, double tol)
-{
-    cmp_f_floor(what, got, want, n, tol, 0.0);
-}
-
-/* Finite-difference check. run(ctx, backward) evaluates the scalar L of the
- * layer (Σ w·y, or the model's loss) for the current tensor values; with
- * backward = 1 it also fills the analytic gradients of every listed tensor
- * (zeroed first by run). */
-typedef struct fd_tensor {
-    const char *name;
-    double *x, *g;
-    size_t n;
-} fd_tensor;
-typedef double (*fd_run)(void *ctx, int backward);
-
-#define FD_MAX 40
-
-static double fd_errors(fd_run run, void *ctx, fd_tensor *ts, int nt, double *errs, int *zero)
-{
-    run(ctx, 1);
-    double *nums[FD_MAX], global = 0.0, worst = 0.0;
-    for (int k = 0; k < nt; k++) {
-        double *num = nums[k] = dalloc(ts[k].n);
-        for (size_t i = 0; i < ts[k].n; i++) {
-            double save = ts[k].x[i], h = FD_H * fmax(1.0, fabs(save));
-            ts[k].x[i] = save + h;
-            double lp = run(ctx, 0);
-            ts[k].x[i] = save - h;
-            double lm = run(ctx, 0);
-            ts[k].x[i] = save;
-            num[i] = (lp - lm) / (2.0 * h);
-        }
-        global = fmax(global, max_abs(num, ts[k].n));
-    }
-    for (int k = 0; k < nt; k++) {
-        errs[k] = rel_err_floor(ts[k].g, nums[k], ts[k].n, 1e-3 * global);
-        zero[k] = max_abs(nums[k], ts[k].n) < 1e-9 * global;
-        if (errs[k] > worst || isnan(errs[k])) worst = errs[k];
-        free(nums[k]);
-    }
-    run(ctx, 1);
-    return worst;
-}
-
-static void fd_check(const char *what, fd_run run, void *ctx, fd_tensor *ts, int nt)
-{
-    double errs[FD_MAX];
-    int zero[FD_MAX];
-    double w = fd_errors(run, ctx, ts, nt, errs, zero);
-    if (w > worst_fd || isnan(w)) worst_fd = w;
-    for (int k = 0; k < nt; k++) {
-        if (verbose)
-            printf("  finite diff      %-24s %-36s %.2e%s\n", what, ts[k].name, errs[k],
-                   zero[k] ? " (gradient 0)" : "");
-        CHECK_MSG(errs[k] < FD_TOL, "%s: d/d%s: analytic vs finite differences: relative error %.3e",
-                  what, ts[k].name, errs[k]);
-    }
-}
-
-static double dot(const double *a, const double *b, size_t n)
-{
-    double s = 0.0;
-    for (size_t i = 0; i < n; i++) s += a[i] * b[i];
-    return s;
-}
+/* Every finite-difference check here: step FD_H, tolerance FD_TOL. */
+#define fd_check(what, run, ctx, ts, nt) \
+    GRAD_FD_CHECK(&worst_fd, what, run, ctx, ts, nt, FD_H, FD_TOL)
 
 /* ------------------------------------------------ naive double reference */
 
 static double ref_sigmoid(double x) { return 1.0 / (1.0 + exp(-x)); }
 static double ref_elu(double x) { return x > 0 ? x : exp(x) - 1.0; }
 static double ref_delu(double x) { return x > 0 ? 1.0 : exp(x); }
-
-static void ref_linear_fwd(double *y, const double *x, const double *W, const double *b, int B,
-                           int IC, int OC)
-{
-    for (int n = 0; n < B; n++)
-        for (int o = 0; o < OC; o++) {
-            double s = b[o];
-            for (int i = 0; i < IC; i++) s += W[(size_t)o * IC + i] * x[(size_t)n * IC + i];
-            y[(size_t)n * OC + o] = s;
-        }
-}
-
-static void ref_linear_bwd(double *dx, double *dW, double *db, const double *dy, const double *x,
-                           const double *W, int B, int IC, int OC)
-{
-    for (int n = 0; n < B; n++)
-        for (int o = 0; o < OC; o++) {
-            double g = dy[(size_t)n * OC + o];
-            db[o] += g;
-            for (int i = 0; i < IC; i++) {
-                dW[(size_t)o * IC + i] += g * x[(size_t)n * IC + i];
-                if (dx) dx[(size_t)n * IC + i] += g * W[(size_t)o * IC + i];
-            }
-        }
-}
 
 /* Batch norm over [B][C][L] by its definition. Training: batch statistics
  * (biased variance); inference: rm/rv. */
@@ -294,11 +144,11 @@ static void rgru_alloc(rgru *g, int NI, int H, int L, int D, int T, int B)
     g->NI = NI, g->H = H, g->L = L, g->D = D, g->T = T, g->B = B;
     size_t BT = (size_t)B * T;
     for (int l = 0; l < L; l++) {
-        g->y[l] = dalloc(BT * D * H);
+        g->y[l] = grad_dalloc(BT * D * H);
         for (int d = 0; d < D; d++) {
             int k = l * 2 + d;
-            g->r[k] = dalloc(BT * H), g->z[k] = dalloc(BT * H);
-            g->n[k] = dalloc(BT * H), g->hn[k] = dalloc(BT * H);
+            g->r[k] = grad_dalloc(BT * H), g->z[k] = grad_dalloc(BT * H);
+            g->n[k] = grad_dalloc(BT * H), g->hn[k] = grad_dalloc(BT * H);
         }
     }
 }
@@ -356,13 +206,13 @@ static void rgru_bwd(rgru *g, double *dx, double *dp, const double *dy, const do
 {
     int H = g->H, T = g->T, DH = g->D * H, B = g->B;
     size_t BT = (size_t)B * T;
-    double *dyl = dalloc(BT * DH);
+    double *dyl = grad_dalloc(BT * DH);
     memcpy(dyl, dy, sizeof(double) * BT * DH);
     double dh[64], dhp[64], dar[64], daz[64], dan[64], dhn[64];
     for (int l = g->L - 1; l >= 0; l--) {
         const double *in = l == 0 ? x : g->y[l - 1];
         int NI = l == 0 ? g->NI : DH;
-        double *dxl = dalloc(BT * NI);
+        double *dxl = grad_dalloc(BT * NI);
         for (int d = 0; d < g->D; d++) {
             const double *Wi = p + rgru_off(g, l, d, 0), *Wh = p + rgru_off(g, l, d, 1);
             double *dWi = dp + rgru_off(g, l, d, 0), *dWh = dp + rgru_off(g, l, d, 1);
@@ -493,38 +343,42 @@ static double bn_run(void *p, int backward)
         memset(c->db, 0, sizeof(double) * c->C);
         ref_bn_bwd(c->dx, c->dw, c->db, c->wy, c->x, c->w, c->rm, c->rv, c->B, c->C, c->L, c->training);
     }
-    return dot(c->wy, c->y, n);
+    return grad_dot(c->wy, c->y, n);
 }
 
 static void check_bn(pg_rng *r, const char *what, int B, int C, int L, int training)
 {
     bn_ctx c = {.B = B, .C = C, .L = L, .training = training};
     size_t n = (size_t)B * C * L;
-    c.x = dalloc(n), c.w = dalloc(C), c.b = dalloc(C), c.rm = dalloc(C), c.rv = dalloc(C);
-    c.wy = dalloc(n), c.y = dalloc(n), c.dx = dalloc(n), c.dw = dalloc(C), c.db = dalloc(C);
-    dfill(r, c.x, n, -2, 3), dfill(r, c.w, C, 0.5, 1.5), dfill(r, c.b, C, -1, 1);
-    dfill(r, c.rm, C, -0.5, 0.5), dfill(r, c.rv, C, 0.5, 2), dfill(r, c.wy, n, -1, 1);
-    fd_tensor ts[] = {{"x", c.x, c.dx, n}, {"weight", c.w, c.dw, (size_t)C},
+    c.x = grad_dalloc(n), c.w = grad_dalloc(C), c.b = grad_dalloc(C), c.rm = grad_dalloc(C),
+    c.rv = grad_dalloc(C);
+    c.wy = grad_dalloc(n), c.y = grad_dalloc(n), c.dx = grad_dalloc(n), c.dw = grad_dalloc(C),
+    c.db = grad_dalloc(C);
+    grad_dfill(r, c.x, n, -2, 3), grad_dfill(r, c.w, C, 0.5, 1.5), grad_dfill(r, c.b, C, -1, 1);
+    grad_dfill(r, c.rm, C, -0.5, 0.5), grad_dfill(r, c.rv, C, 0.5, 2),
+        grad_dfill(r, c.wy, n, -1, 1);
+    grad_tensor ts[] = {{"x", c.x, c.dx, n}, {"weight", c.w, c.dw, (size_t)C},
                       {"bias", c.b, c.db, (size_t)C}};
     fd_check(what, bn_run, &c, ts, 3);
 
-    float *fx = to_float(c.x, n), *fw = to_float(c.w, C), *fb = to_float(c.b, C);
-    float *frm = to_float(c.rm, C), *frv = to_float(c.rv, C), *fwy = to_float(c.wy, n);
+    float *fx = grad_to_float(c.x, n), *fw = grad_to_float(c.w, C), *fb = grad_to_float(c.b, C);
+    float *frm = grad_to_float(c.rm, C), *frv = grad_to_float(c.rv, C),
+          *fwy = grad_to_float(c.wy, n);
     bn_run(&c, 1);
-    float *fy = falloc(n), *fdx = falloc(n), *fdw = falloc(C), *fdb = falloc(C);
-    float *mean = falloc(C), *rstd = falloc(C);
+    float *fy = grad_falloc(n), *fdx = grad_falloc(n), *fdw = grad_falloc(C), *fdb = grad_falloc(C);
+    float *mean = grad_falloc(C), *rstd = grad_falloc(C);
     pg_batchnorm_forward(fy, mean, rstd, frm, frv, fx, fw, fb, B, C, L, PG_BN_EPS,
                          PG_BN_MOMENTUM, training);
     pg_batchnorm_backward(fdx, fdw, fdb, fwy, fx, mean, rstd, fw, B, C, L, training);
     char name[96];
     snprintf(name, sizeof name, "%s out", what);
-    cmp_f(name, fy, c.y, n, 1e-6);
+    GRAD_CMP_F(name, fy, c.y, n, 1e-6);
     snprintf(name, sizeof name, "%s dx", what);
-    cmp_f(name, fdx, c.dx, n, 1e-5);
+    GRAD_CMP_F(name, fdx, c.dx, n, 1e-5);
     snprintf(name, sizeof name, "%s dweight", what);
-    cmp_f(name, fdw, c.dw, C, 1e-5);
+    GRAD_CMP_F(name, fdw, c.dw, C, 1e-5);
     snprintf(name, sizeof name, "%s dbias", what);
-    cmp_f(name, fdb, c.db, C, 1e-6);
+    GRAD_CMP_F(name, fdb, c.db, C, 1e-6);
     /* inference leaves the running statistics alone */
     if (!training) {
         double ermv = 0.0;
@@ -610,7 +464,7 @@ static double gru_run(void *q, int backward)
         rgru_bwd(g, c->dx, c->dp, c->wy, c->x, c->p);
         c->dp[5] += c->fault;
     }
-    return dot(c->wy, g->y[g->L - 1], ny);
+    return grad_dot(c->wy, g->y[g->L - 1], ny);
 }
 
 static void check_gru(pg_rng *r, int NI, int H, int L, int D, int T, int B, int t_out,
@@ -621,8 +475,10 @@ static void check_gru(pg_rng *r, int NI, int H, int L, int D, int T, int B, int 
     rgru_alloc(g, NI, H, L, D, T, B);
     size_t nx = (size_t)B * T * NI, DH = (size_t)D * H, ny = (size_t)B * T * DH;
     size_t np = rgru_nparams(g);
-    c.x = dalloc(nx), c.p = dalloc(np), c.wy = dalloc(ny), c.dx = dalloc(nx), c.dp = dalloc(np);
-    dfill(r, c.x, nx, -1, 1), dfill(r, c.p, np, -0.6, 0.6), dfill(r, c.wy, ny, -1, 1);
+    c.x = grad_dalloc(nx), c.p = grad_dalloc(np), c.wy = grad_dalloc(ny), c.dx = grad_dalloc(nx),
+    c.dp = grad_dalloc(np);
+    grad_dfill(r, c.x, nx, -1, 1), grad_dfill(r, c.p, np, -0.6, 0.6),
+        grad_dfill(r, c.wy, ny, -1, 1);
     if (t_out >= 0) /* only that step's output counts */
         for (int b = 0; b < B; b++)
             for (int t = 0; t < T; t++)
@@ -630,14 +486,14 @@ static void check_gru(pg_rng *r, int NI, int H, int L, int D, int T, int B, int 
     char what[96];
     snprintf(what, sizeof what, "gru I%d H%d L%d D%d T%d%s", NI, H, L, D, T,
              t_out >= 0 ? " t_out" : "");
-    fd_tensor ts[] = {{"x", c.x, c.dx, nx}, {"params", c.p, c.dp, np}};
+    grad_tensor ts[] = {{"x", c.x, c.dx, nx}, {"params", c.p, c.dp, np}};
     fd_check(what, gru_run, &c, ts, 2);
     if (L == 1 && D == 1) {
         /* The checker catches a gradient that is off by 1e-5 in one element. */
         double errs[2];
         int zero[2];
         c.fault = 1e-5;
-        CHECK(fd_errors(gru_run, &c, ts, 2, errs, zero) > FD_TOL);
+        CHECK(grad_fd_errors(gru_run, &c, ts, 2, FD_H, errs, zero) > FD_TOL);
         CHECK(errs[1] > FD_TOL && errs[0] < FD_TOL);
         c.fault = 0.0;
     }
@@ -651,12 +507,15 @@ static void check_gru(pg_rng *r, int NI, int H, int L, int D, int T, int B, int 
                 size_t sz;
                 CHECK(pg_gru_param_offset(&s, l, d, w, &sz) == rgru_off(g, l, d, w));
             }
-    float *fx = to_float(c.x, nx), *fp = to_float(c.p, np), *fwy = to_float(c.wy, ny);
+    float *fx = grad_to_float(c.x, nx), *fp = grad_to_float(c.p, np),
+          *fwy = grad_to_float(c.wy, ny);
     gru_run(&c, 1);
     size_t nout = t_out >= 0 ? (size_t)B * DH : ny;
-    float *fy = falloc(nout), *fdout = falloc(nout), *fdx = falloc(nx), *fdp = falloc(np);
-    float *cache = falloc(pg_gru_cache_floats(&s, B)), *scratch = falloc(pg_gru_scratch_floats(&s, B));
-    double *want_y = dalloc(nout);
+    float *fy = grad_falloc(nout), *fdout = grad_falloc(nout), *fdx = grad_falloc(nx),
+          *fdp = grad_falloc(np);
+    float *cache = grad_falloc(pg_gru_cache_floats(&s, B)),
+          *scratch = grad_falloc(pg_gru_scratch_floats(&s, B));
+    double *want_y = grad_dalloc(nout);
     for (int b = 0; b < B; b++)
         for (int t = 0; t < T; t++) {
             if (t_out >= 0 && t != t_out) continue;
@@ -668,16 +527,16 @@ static void check_gru(pg_rng *r, int NI, int H, int L, int D, int T, int B, int 
     pg_gru_backward(fdx, fdp, scratch, fdout, cache, fp, &s, B);
     char name[128];
     snprintf(name, sizeof name, "%s out (naive steps)", what);
-    cmp_f(name, fy, want_y, nout, tol);
+    GRAD_CMP_F(name, fy, want_y, nout, tol);
     snprintf(name, sizeof name, "%s dx", what);
-    cmp_f(name, fdx, c.dx, nx, tol);
+    GRAD_CMP_F(name, fdx, c.dx, nx, tol);
     snprintf(name, sizeof name, "%s dparams", what);
-    cmp_f(name, fdp, c.dp, np, tol);
+    GRAD_CMP_F(name, fdp, c.dp, np, tol);
     /* backward accumulates; a NULL dinp skips the input gradient */
     pg_gru_backward(NULL, fdp, scratch, fdout, cache, fp, &s, B);
     for (size_t i = 0; i < np; i++) c.dp[i] *= 2;
     snprintf(name, sizeof name, "%s dparams accumulate", what);
-    cmp_f(name, fdp, c.dp, np, tol);
+    GRAD_CMP_F(name, fdp, c.dp, np, tol);
     free(fx), free(fp), free(fwy), free(fy), free(fdout), free(fdx), free(fdp), free(cache);
     free(scratch), free(want_y);
     free(c.x), free(c.p), free(c.wy), free(c.dx), free(c.dp);
@@ -717,7 +576,7 @@ static double exp_run(void *p, int backward)
         ref_expert_bwd(c->dx, c->dal, c->dW, c->db, c->wy, c->x, c->al, c->W, c->b, c->B, c->K,
                        c->IC, c->OC);
     }
-    return dot(c->wy, c->y, (size_t)c->B * c->OC);
+    return grad_dot(c->wy, c->y, (size_t)c->B * c->OC);
 }
 
 static void test_expert(pg_rng *r)
@@ -725,34 +584,38 @@ static void test_expert(pg_rng *r)
     exp_ctx c = {.B = 5, .K = 3, .IC = 4, .OC = 6};
     size_t nx = (size_t)c.B * c.IC, na = (size_t)c.B * c.K, nW = (size_t)c.K * c.IC * c.OC;
     size_t nb = (size_t)c.K * c.OC, ny = (size_t)c.B * c.OC;
-    c.x = dalloc(nx), c.al = dalloc(na), c.W = dalloc(nW), c.b = dalloc(nb), c.wy = dalloc(ny);
-    c.y = dalloc(ny), c.dx = dalloc(nx), c.dal = dalloc(na), c.dW = dalloc(nW), c.db = dalloc(nb);
-    dfill(r, c.x, nx, -1, 1), dfill(r, c.al, na, 0, 1), dfill(r, c.W, nW, -1, 1);
-    dfill(r, c.b, nb, -1, 1), dfill(r, c.wy, ny, -1, 1);
-    fd_tensor ts[] = {{"x", c.x, c.dx, nx}, {"alpha", c.al, c.dal, na}, {"W", c.W, c.dW, nW},
+    c.x = grad_dalloc(nx), c.al = grad_dalloc(na), c.W = grad_dalloc(nW), c.b = grad_dalloc(nb),
+    c.wy = grad_dalloc(ny);
+    c.y = grad_dalloc(ny), c.dx = grad_dalloc(nx), c.dal = grad_dalloc(na), c.dW = grad_dalloc(nW),
+    c.db = grad_dalloc(nb);
+    grad_dfill(r, c.x, nx, -1, 1), grad_dfill(r, c.al, na, 0, 1), grad_dfill(r, c.W, nW, -1, 1);
+    grad_dfill(r, c.b, nb, -1, 1), grad_dfill(r, c.wy, ny, -1, 1);
+    grad_tensor ts[] = {{"x", c.x, c.dx, nx}, {"alpha", c.al, c.dal, na}, {"W", c.W, c.dW, nW},
                       {"b", c.b, c.db, nb}};
     fd_check("expert", exp_run, &c, ts, 4);
 
-    float *fx = to_float(c.x, nx), *fal = to_float(c.al, na), *fW = to_float(c.W, nW);
-    float *fb = to_float(c.b, nb), *fwy = to_float(c.wy, ny);
+    float *fx = grad_to_float(c.x, nx), *fal = grad_to_float(c.al, na),
+          *fW = grad_to_float(c.W, nW);
+    float *fb = grad_to_float(c.b, nb), *fwy = grad_to_float(c.wy, ny);
     exp_run(&c, 1);
-    float *fy = falloc(ny), *xa = falloc(nx * c.K), *dxa = falloc(nx * c.K), *fdx = falloc(nx);
-    float *fdal = falloc(na), *fdW = falloc(nW), *fdb = falloc(nb);
+    float *fy = grad_falloc(ny), *xa = grad_falloc(nx * c.K), *dxa = grad_falloc(nx * c.K),
+          *fdx = grad_falloc(nx);
+    float *fdal = grad_falloc(na), *fdW = grad_falloc(nW), *fdb = grad_falloc(nb);
     pg_expert_forward(fy, xa, fx, fal, fW, fb, c.B, c.K, c.IC, c.OC);
     pg_expert_backward(fdx, fdal, fdW, fdb, dxa, fwy, fx, xa, fal, fW, fb, c.B, c.K, c.IC, c.OC);
-    cmp_f("expert out (one GEMM vs per-expert loop)", fy, c.y, ny, 1e-6);
-    cmp_f("expert dx", fdx, c.dx, nx, 1e-6);
-    cmp_f("expert dalpha", fdal, c.dal, na, 1e-6);
-    cmp_f("expert dW", fdW, c.dW, nW, 1e-6);
-    cmp_f("expert db", fdb, c.db, nb, 1e-6);
+    GRAD_CMP_F("expert out (one GEMM vs per-expert loop)", fy, c.y, ny, 1e-6);
+    GRAD_CMP_F("expert dx", fdx, c.dx, nx, 1e-6);
+    GRAD_CMP_F("expert dalpha", fdal, c.dal, na, 1e-6);
+    GRAD_CMP_F("expert dW", fdW, c.dW, nW, 1e-6);
+    GRAD_CMP_F("expert db", fdb, c.db, nb, 1e-6);
     /* NULL outputs are skipped, the rest still accumulate */
     pg_expert_backward(NULL, NULL, fdW, NULL, dxa, fwy, fx, xa, fal, fW, fb, c.B, c.K, c.IC, c.OC);
     for (size_t i = 0; i < nW; i++) c.dW[i] *= 2;
-    cmp_f("expert dW accumulates", fdW, c.dW, nW, 1e-6);
+    GRAD_CMP_F("expert dW accumulates", fdW, c.dW, nW, 1e-6);
 
     /* the reference's initialisation bounds, and values that fill them */
     int K = 8, IC = 40, OC = 30;
-    float *w = falloc((size_t)K * IC * OC), *bb = falloc((size_t)K * OC);
+    float *w = grad_falloc((size_t)K * IC * OC), *bb = grad_falloc((size_t)K * OC);
     pg_expert_init(w, bb, K, IC, OC, r);
     double wb = sqrt(6.0 / (IC * OC)), bbd = sqrt(6.0 / OC), wmax = 0, bmax = 0;
     for (int i = 0; i < K * IC * OC; i++) wmax = fmax(wmax, fabs(w[i]));
@@ -806,30 +669,33 @@ static void refm_init(refm *r, pg_moe *m, int B)
     r->np = m->n_params, r->ns = m->n_stats;
     for (int i = 0; i < PG_MOE_NPARAMS; i++) r->off[i] = (size_t)(pg_moe_param(m, i, 0) - m->params_mem);
     for (int i = 0; i < PG_MOE_NSTATS; i++) r->soff[i] = (size_t)(pg_moe_stat(m, i) - m->stats_mem);
-    r->p = dalloc(r->np), r->g = dalloc(r->np), r->st = dalloc(r->ns);
-    f2d(r->p, m->params_mem, r->np);
-    f2d(r->st, m->stats_mem, r->ns);
+    r->p = grad_dalloc(r->np), r->g = grad_dalloc(r->np), r->st = grad_dalloc(r->ns);
+    grad_f2d(r->p, m->params_mem, r->np);
+    grad_f2d(r->st, m->stats_mem, r->ns);
     size_t R = (size_t)B * c->window, E = (size_t)c->enc_width, E2 = 2 * E;
     size_t SX = (size_t)(c->state + c->xc), GH = (size_t)c->gating_hidden, K = (size_t)c->experts;
     size_t HID = (size_t)c->hidden, OUT = (size_t)c->output, GI = (size_t)c->gating_in;
-    r->state = dalloc(B * (size_t)c->state), r->control = dalloc(R * c->control);
-    r->phase = dalloc(B * GI), r->target = dalloc(B * OUT);
+    r->state = grad_dalloc(B * (size_t)c->state), r->control = grad_dalloc(R * c->control);
+    r->phase = grad_dalloc(B * GI), r->target = grad_dalloc(B * OUT);
     for (int l = 0; l < 3; l++) {
-        r->enc_mask[l] = dalloc(R * E), r->lin[l] = dalloc(R * E), r->bn[l] = dalloc(R * E);
-        r->enc[l] = dalloc(R * E);
+        r->enc_mask[l] = grad_dalloc(R * E), r->lin[l] = grad_dalloc(R * E),
+        r->bn[l] = grad_dalloc(R * E);
+        r->enc[l] = grad_dalloc(R * E);
     }
-    r->mid_mask = dalloc(B * E2), r->gyc = dalloc(B * E2), r->mid_bn = dalloc(B * E2);
-    r->mid = dalloc(B * E2), r->xc = dalloc(B * (size_t)c->xc), r->xin = dalloc(B * SX);
+    r->mid_mask = grad_dalloc(B * E2), r->gyc = grad_dalloc(B * E2),
+    r->mid_bn = grad_dalloc(B * E2);
+    r->mid = grad_dalloc(B * E2), r->xc = grad_dalloc(B * (size_t)c->xc),
+    r->xin = grad_dalloc(B * SX);
     size_t gin[3] = {GI, GH, GH}, gout[3] = {GH, GH, K}, ein[3] = {SX, HID, HID};
     size_t eout[3] = {HID, HID, OUT};
     for (int l = 0; l < 3; l++) {
-        r->g_mask[l] = dalloc(B * gin[l]), r->gi[l] = dalloc(B * gin[l]);
-        r->gl[l] = dalloc(B * gout[l]);
-        r->e_mask[l] = dalloc(B * ein[l]), r->ei[l] = dalloc(B * ein[l]);
-        r->eo[l] = dalloc(B * eout[l]);
+        r->g_mask[l] = grad_dalloc(B * gin[l]), r->gi[l] = grad_dalloc(B * gin[l]);
+        r->gl[l] = grad_dalloc(B * gout[l]);
+        r->e_mask[l] = grad_dalloc(B * ein[l]), r->ei[l] = grad_dalloc(B * ein[l]);
+        r->eo[l] = grad_dalloc(B * eout[l]);
     }
-    for (int l = 0; l < 2; l++) r->ge[l] = dalloc(B * GH), r->ee[l] = dalloc(B * HID);
-    r->alpha = dalloc(B * K);
+    for (int l = 0; l < 2; l++) r->ge[l] = grad_dalloc(B * GH), r->ee[l] = grad_dalloc(B * HID);
+    r->alpha = grad_dalloc(B * K);
     rgru_alloc(&r->gru, c->enc_width, c->enc_width, c->gru_layers, 2, c->window, B);
 }
 
@@ -883,7 +749,7 @@ static double refm_run(void *q, int backward)
     const double *x = r->control;
     int in = c->control;
     for (int l = 0; l < 3; l++) {
-        ref_linear_fwd(r->lin[l], x, RP(r, P_ENC_W(l)), RP(r, P_ENC_B(l)), R, in, E);
+        grad_ref_linear_fwd(r->lin[l], x, RP(r, P_ENC_W(l)), RP(r, P_ENC_B(l)), R, in, E);
         ref_bn_fwd(r->bn[l], r->lin[l], RP(r, P_ENC_BNW(l)), RP(r, P_ENC_BNB(l)), RS(r, 2 * l),
                    RS(r, 2 * l + 1), B, W, E, tr);
         for (size_t i = 0; i < nRE; i++) r->enc[l][i] = fmax(r->bn[l][i], 0.0) * r->enc_mask[l][i];
@@ -897,7 +763,7 @@ static double refm_run(void *q, int backward)
     ref_bn_fwd(r->mid_bn, r->gyc, RP(r, P_BN_W), RP(r, P_BN_B), RS(r, S_MEAN), RS(r, S_VAR), B, E2,
                1, tr);
     for (int i = 0; i < B * E2; i++) r->mid[i] = fmax(r->mid_bn[i], 0.0) * r->mid_mask[i];
-    ref_linear_fwd(r->xc, r->mid, RP(r, P_OUT_W), RP(r, P_OUT_B), B, E2, XC);
+    grad_ref_linear_fwd(r->xc, r->mid, RP(r, P_OUT_W), RP(r, P_OUT_B), B, E2, XC);
     for (int b = 0; b < B; b++)
         for (int j = 0; j < SX; j++)
             r->xin[(size_t)b * SX + j] = j < S ? r->state[(size_t)b * S + j] : r->xc[(size_t)b * XC + j - S];
@@ -906,7 +772,7 @@ static double refm_run(void *q, int backward)
     const double *gx = r->phase;
     for (int l = 0; l < 3; l++) {
         mul(r->gi[l], gx, r->g_mask[l], (size_t)B * gin[l]);
-        ref_linear_fwd(r->gl[l], r->gi[l], RP(r, P_GATE + 2 * l), RP(r, P_GATE + 2 * l + 1), B,
+        grad_ref_linear_fwd(r->gl[l], r->gi[l], RP(r, P_GATE + 2 * l), RP(r, P_GATE + 2 * l + 1), B,
                        gin[l], gout[l]);
         if (l < 2) {
             for (int i = 0; i < B * GH; i++) r->ge[l][i] = ref_elu(r->gl[l][i]);
@@ -935,7 +801,8 @@ static double refm_run(void *q, int backward)
     /* backward */
     memset(r->g, 0, sizeof(double) * r->np);
     size_t big = (size_t)B * (SX > HID ? SX : HID);
-    double *dy = dalloc(nOut), *dal = dalloc((size_t)B * K), *da = dalloc(big), *db = dalloc(big);
+    double *dy = grad_dalloc(nOut), *dal = grad_dalloc((size_t)B * K), *da = grad_dalloc(big),
+           *db = grad_dalloc(big);
     for (size_t i = 0; i < nOut; i++) dy[i] = 2.0 * (r->eo[2][i] - r->target[i]) / (double)nOut;
     double *dcur = dy;
     for (int l = 2; l >= 0; l--) {
@@ -950,26 +817,28 @@ static double refm_run(void *q, int backward)
         memcpy(db, da, sizeof(double) * big);
         dcur = db; /* d of E_l's pre-activation input, or of xin for l = 0 */
     }
-    double *dxin = dalloc((size_t)B * SX);
+    double *dxin = grad_dalloc((size_t)B * SX);
     memcpy(dxin, db, sizeof(double) * B * SX);
-    double *dgl = dalloc((size_t)B * (GH > K ? GH : K)), *dgi = dalloc((size_t)B * GH);
+    double *dgl = grad_dalloc((size_t)B * (GH > K ? GH : K)), *dgi = grad_dalloc((size_t)B * GH);
     ref_softmax_bwd(dgl, dal, r->alpha, B, K);
     for (int l = 2; l >= 0; l--) {
         memset(dgi, 0, sizeof(double) * B * GH);
-        ref_linear_bwd(l > 0 ? dgi : NULL, RG(r, P_GATE + 2 * l), RG(r, P_GATE + 2 * l + 1), dgl,
-                       r->gi[l], RP(r, P_GATE + 2 * l), B, gin[l], gout[l]);
+        grad_ref_linear_bwd(l > 0 ? dgi : NULL, RG(r, P_GATE + 2 * l), RG(r, P_GATE + 2 * l + 1),
+                            dgl, r->gi[l], RP(r, P_GATE + 2 * l), B, gin[l], gout[l]);
         if (l > 0)
             for (int i = 0; i < B * GH; i++)
                 dgl[i] = dgi[i] * r->g_mask[l][i] * ref_delu(r->gl[l - 1][i]);
     }
-    double *dxc = dalloc((size_t)B * XC), *dmid = dalloc((size_t)B * E2), *dgyc = dalloc((size_t)B * E2);
+    double *dxc = grad_dalloc((size_t)B * XC), *dmid = grad_dalloc((size_t)B * E2),
+           *dgyc = grad_dalloc((size_t)B * E2);
     for (int b = 0; b < B; b++)
         memcpy(dxc + (size_t)b * XC, dxin + (size_t)b * SX + S, sizeof(double) * XC);
-    ref_linear_bwd(dmid, RG(r, P_OUT_W), RG(r, P_OUT_B), dxc, r->mid, RP(r, P_OUT_W), B, E2, XC);
+    grad_ref_linear_bwd(dmid, RG(r, P_OUT_W), RG(r, P_OUT_B), dxc, r->mid, RP(r, P_OUT_W), B, E2,
+                        XC);
     for (int i = 0; i < B * E2; i++) dmid[i] *= r->mid_mask[i] * (r->mid_bn[i] > 0);
     ref_bn_bwd(dgyc, RG(r, P_BN_W), RG(r, P_BN_B), dmid, r->gyc, RP(r, P_BN_W), RS(r, S_MEAN), RS(r, S_VAR), B, E2,
                1, tr);
-    double *dgy = dalloc((size_t)R * E2), *denc = dalloc(nRE), *dlin = dalloc(nRE);
+    double *dgy = grad_dalloc((size_t)R * E2), *denc = grad_dalloc(nRE), *dlin = grad_dalloc(nRE);
     for (int b = 0; b < B; b++)
         memcpy(dgy + ((size_t)b * W + mid_t) * E2, dgyc + (size_t)b * E2, sizeof(double) * E2);
     rgru_bwd(&r->gru, denc, RG(r, P_GRU), dgy, r->enc[2], RP(r, P_GRU));
@@ -979,7 +848,7 @@ static double refm_run(void *q, int backward)
         ref_bn_bwd(dlin, RG(r, P_ENC_BNW(l)), RG(r, P_ENC_BNB(l)), denc, r->lin[l],
                    RP(r, P_ENC_BNW(l)), RS(r, 2 * l), RS(r, 2 * l + 1), B, W, E, tr);
         memset(denc, 0, sizeof(double) * nRE);
-        ref_linear_bwd(l > 0 ? denc : NULL, RG(r, P_ENC_W(l)), RG(r, P_ENC_B(l)), dlin,
+        grad_ref_linear_bwd(l > 0 ? denc : NULL, RG(r, P_ENC_W(l)), RG(r, P_ENC_B(l)), dlin,
                        l > 0 ? r->enc[l - 1] : r->control, RP(r, P_ENC_W(l)), R,
                        l > 0 ? E : c->control, E);
     }
@@ -1012,7 +881,8 @@ static void batch_alloc(moe_batch *b, const pg_moe_config *c, int B, pg_rng *r)
 {
     size_t ns = (size_t)B * c->state, nc = (size_t)B * c->window * c->control;
     size_t np = (size_t)B * c->gating_in, nt = (size_t)B * c->output;
-    b->state = falloc(ns), b->control = falloc(nc), b->phase = falloc(np), b->target = falloc(nt);
+    b->state = grad_falloc(ns), b->control = grad_falloc(nc), b->phase = grad_falloc(np),
+    b->target = grad_falloc(nt);
     pg_rng_fill_uniform(r, b->state, ns, -1, 1);
     pg_rng_fill_uniform(r, b->control, nc, -1, 2);
     pg_rng_fill_uniform(r, b->phase, np, -1, 1);
@@ -1025,32 +895,32 @@ static void refm_inputs(refm *r, const moe_batch *bt)
 {
     const pg_moe_config *c = &r->c;
     size_t B = (size_t)r->B;
-    f2d(r->state, bt->state, B * c->state);
-    f2d(r->control, bt->control, B * c->window * c->control);
-    f2d(r->phase, bt->phase, B * c->gating_in);
-    f2d(r->target, bt->target, B * c->output);
+    grad_f2d(r->state, bt->state, B * c->state);
+    grad_f2d(r->control, bt->control, B * c->window * c->control);
+    grad_f2d(r->phase, bt->phase, B * c->gating_in);
+    grad_f2d(r->target, bt->target, B * c->output);
 }
 
 static void compare_model(const char *what, pg_moe *m, refm *r, double tol)
 {
     char name[160];
-    double global = max_abs(r->g, r->np);
+    double global = grad_max_abs(r->g, r->np);
     snprintf(name, sizeof name, "%s prediction", what);
-    cmp_f(name, pg_moe_prediction(m), r->eo[2], (size_t)r->B * r->c.output, tol);
+    GRAD_CMP_F(name, pg_moe_prediction(m), r->eo[2], (size_t)r->B * r->c.output, tol);
     CHECK_MSG(fabs(m->loss - r->loss) <= tol * r->loss, "%s: loss %.9g, reference %.9g", what,
               (double)m->loss, r->loss);
     for (int i = 0; i < PG_MOE_NPARAMS; i++) {
         snprintf(name, sizeof name, "%s d %s", what, pg_moe_param_names[i]);
-        cmp_f_floor(name, pg_moe_param(m, i, 1), RG(r, i), pg_moe_param_size(m, i), tol,
+        GRAD_CMP_F_FLOOR(name, pg_moe_param(m, i, 1), RG(r, i), pg_moe_param_size(m, i), tol,
                     1e-3 * global);
     }
 }
 
 static void fd_model(const char *what, refm *r, pg_moe *m)
 {
-    fd_tensor ts[PG_MOE_NPARAMS];
+    grad_tensor ts[PG_MOE_NPARAMS];
     for (int i = 0; i < PG_MOE_NPARAMS; i++)
-        ts[i] = (fd_tensor){pg_moe_param_names[i], RP(r, i), RG(r, i), pg_moe_param_size(m, i)};
+        ts[i] = (grad_tensor){pg_moe_param_names[i], RP(r, i), RG(r, i), pg_moe_param_size(m, i)};
     fd_check(what, refm_run, r, ts, PG_MOE_NPARAMS);
 }
 
@@ -1094,21 +964,21 @@ static void test_moe_model(pg_rng *rng)
     /* running statistics after one step: 0.9·(0, 1) + 0.1·(mean, unbiased var) */
     {
         int W = cfg.window, E = cfg.enc_width;
-        double *want_m = dalloc(W), *want_v = dalloc(W);
+        double *want_m = grad_dalloc(W), *want_v = grad_dalloc(W);
         for (int cc = 0; cc < W; cc++) {
             double mu, var, n = (double)B * E;
             ref_bn_stats(r.lin[1], B, W, E, cc, &mu, &var);
             want_m[cc] = 0.1 * mu;
             want_v[cc] = 0.9 + 0.1 * var * n / (n - 1);
         }
-        cmp_f("moe running mean (encoder layer 1)", m.stats.enc_mean[1], want_m, W, 1e-5);
-        cmp_f("moe running var (encoder layer 1)", m.stats.enc_var[1], want_v, W, 1e-5);
+        GRAD_CMP_F("moe running mean (encoder layer 1)", m.stats.enc_mean[1], want_m, W, 1e-5);
+        GRAD_CMP_F("moe running var (encoder layer 1)", m.stats.enc_var[1], want_v, W, 1e-5);
         free(want_m), free(want_v);
     }
 
     /* inference mode, with those running statistics */
     r.training = 0;
-    f2d(r.st, m.stats_mem, r.ns);
+    grad_f2d(r.st, m.stats_mem, r.ns);
     refm_masks(&r, &m);
     pg_moe_forward(&m, bt.state, bt.control, bt.phase, bt.target, B, 0, NULL);
     pg_moe_zero_grad(&m);
@@ -1117,9 +987,9 @@ static void test_moe_model(pg_rng *rng)
     refm_run(&r, 1);
     compare_model("moe inference", &m, &r, 1e-4);
     /* inference leaves the statistics alone */
-    double *st = dalloc(m.n_stats);
-    f2d(st, m.stats_mem, m.n_stats);
-    CHECK(rel_err_floor(st, r.st, m.n_stats, 1.0) == 0.0);
+    double *st = grad_dalloc(m.n_stats);
+    grad_f2d(st, m.stats_mem, m.n_stats);
+    CHECK(grad_rel_err(st, r.st, m.n_stats, 1.0) == 0.0);
     free(st);
 
     refm_free(&r);
@@ -1156,26 +1026,27 @@ static void test_moe_inference(pg_rng *rng)
     size_t nOut = (size_t)B * cfg.output, nxc = (size_t)B * cfg.xc;
     pg_moe_forward(&m, bt.state, bt.control, bt.phase, NULL, B, 0, NULL);
     CHECK(m.loss == 0.0f);
-    float *full = falloc(nOut), *xc = falloc(nxc), *out = falloc(nOut), *one = falloc(cfg.output);
+    float *full = grad_falloc(nOut), *xc = grad_falloc(nxc), *out = grad_falloc(nOut),
+          *one = grad_falloc(cfg.output);
     memcpy(full, pg_moe_prediction(&m), sizeof(float) * nOut);
     pg_moe_encode(&m, xc, bt.control, B);
     pg_moe_predict(&m, out, bt.state, xc, bt.phase, B);
-    double *dfull = dalloc(nOut);
-    f2d(dfull, full, nOut);
-    cmp_f("encode + predict = forward", out, dfull, nOut, 1e-6);
+    double *dfull = grad_dalloc(nOut);
+    grad_f2d(dfull, full, nOut);
+    GRAD_CMP_F("encode + predict = forward", out, dfull, nOut, 1e-6);
     /* one sample at a time */
     double worst = 0.0;
     for (int b = 0; b < B; b++) {
         pg_moe_predict(&m, one, bt.state + (size_t)b * cfg.state, xc + (size_t)b * cfg.xc,
                        bt.phase + (size_t)b * cfg.gating_in, 1);
-        worst = fmax(worst, rel_err_f(one, dfull + (size_t)b * cfg.output, cfg.output, 0.0));
+        worst = fmax(worst, grad_rel_err_f(one, dfull + (size_t)b * cfg.output, cfg.output, 0.0));
     }
     CHECK_MSG(worst < 1e-5, "per-sample predict vs batched: relative error %.3e", worst);
 
     /* clip encoding in chunks of batch_max vs windows built by hand */
     size_t nf = (size_t)T * cfg.control, nw = (size_t)cfg.window * cfg.control;
-    float *feat = falloc(nf), *xclip = falloc((size_t)T * cfg.xc), *win = falloc(nw);
-    float *xone = falloc(cfg.xc);
+    float *feat = grad_falloc(nf), *xclip = grad_falloc((size_t)T * cfg.xc), *win = grad_falloc(nw);
+    float *xone = grad_falloc(cfg.xc);
     pg_rng_fill_uniform(rng, feat, nf, -1, 1);
     pg_moe_encode_clip(&m, xclip, feat, T);
     worst = 0.0;
@@ -1186,14 +1057,14 @@ static void test_moe_inference(pg_rng *rng)
             for (int j = 0; j < cfg.control; j++)
                 win[(size_t)k * cfg.control + j] = f >= 0 && f < T ? feat[(size_t)f * cfg.control + j] : 0.0f;
         }
-        float *auto_win = falloc(nw);
+        float *auto_win = grad_falloc(nw);
         pg_moe_control_window(auto_win, feat, T, cfg.control, cfg.window, i);
         zeros_ok &= memcmp(auto_win, win, sizeof(float) * nw) == 0;
         free(auto_win);
         pg_moe_encode(&m, xone, win, 1);
-        double *d = dalloc(cfg.xc);
-        f2d(d, xone, cfg.xc);
-        worst = fmax(worst, rel_err_f(xclip + (size_t)i * cfg.xc, d, cfg.xc, 0.0));
+        double *d = grad_dalloc(cfg.xc);
+        grad_f2d(d, xone, cfg.xc);
+        worst = fmax(worst, grad_rel_err_f(xclip + (size_t)i * cfg.xc, d, cfg.xc, 0.0));
         free(d);
     }
     CHECK(zeros_ok);
@@ -1299,8 +1170,7 @@ static void test_moe_train(void)
 
 int main(void)
 {
-    const char *v = getenv("NN_GRAD_VERBOSE");
-    verbose = v && *v && *v != '0';
+    verbose = grad_verbose();
     openblas_set_num_threads(1);
     pg_rng r;
     pg_rng_seed(&r, 20230802);

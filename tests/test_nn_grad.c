@@ -13,6 +13,7 @@
  *    bit-identical PAE training losses for the same seed and thread count.
  * Set NN_GRAD_VERBOSE=1 to print every measured error. */
 #include "check.h"
+#include "grad.h"
 #include "nn_act.h"
 #include "nn_conv1d.h"
 #include "nn_dropout.h"
@@ -36,158 +37,14 @@
 static int verbose;
 static double worst_fd; /* over the whole run, printed at the end */
 
-/* ---------------------------------------------------------------- helpers */
-
-static double *dalloc(size_t n) { return calloc(n ? n : 1, sizeof(double)); }
-static float *falloc(size_t n) { return calloc(n ? n : 1, sizeof(float)); }
-
-static void dfill(pg_rng *r, double *x, size_t n, double lo, double hi)
-{
-    for (size_t i = 0; i < n; i++) x[i] = pg_rng_range(r, lo, hi);
-}
-
-/* Rounds a double tensor to float and back, so both sides see the same values. */
-static float *to_float(double *d, size_t n)
-{
-    float *f = falloc(n);
-    for (size_t i = 0; i < n; i++) {
-        f[i] = (float)d[i];
-        d[i] = f[i];
-    }
-    return f;
-}
-
-/* max|a - b| / max(max|b|, floor) (b the reference). The floor, a small
- * fraction of the largest gradient of the whole model, keeps a gradient that
- * is exactly zero in theory (a conv bias right before LN_v2: the per-row mean
- * removes it) from being judged by its rounding noise. */
-static double rel_err_floor(const double *a, const double *b, size_t n, double floor)
-{
-    double num = 0.0, den = floor;
-    for (size_t i = 0; i < n; i++) {
-        double d = fabs(a[i] - b[i]);
-        if (d > num || isnan(d)) num = d;
-        if (fabs(b[i]) > den) den = fabs(b[i]);
-    }
-    return den > 0.0 ? num / den : num;
-}
-
-static double max_abs(const double *x, size_t n)
-{
-    double m = 0.0;
-    for (size_t i = 0; i < n; i++) m = fmax(m, fabs(x[i]));
-    return m;
-}
-
-static double rel_err_f(const float *a, const double *b, size_t n, double floor)
-{
-    double *t = dalloc(n);
-    for (size_t i = 0; i < n; i++) t[i] = a[i];
-    double e = rel_err_floor(t, b, n, floor);
-    free(t);
-    return e;
-}
-
-static void cmp_f_floor(const char *what, const float *got, const double *want, size_t n,
-                        double tol, double floor)
-{
-    double e = rel_err_f(got, want, n, floor);
-    if (verbose) printf("  float vs double  %-34s %.2e (tol %.0e)\n", what, e, tol);
-    CHECK_MSG(e < tol, "%s: float32 vs double reference: relative error %.3e >= %.1e", what, e,
-              tol);
-}
-
-static void cmp_f(const char *what, const float *got, const double *want, size_t n, double tol)
-{
-    cmp_f_floor(what, got, want, n, tol, 0.0);
-}
-
-/* Finite-difference check. run(ctx, backward) evaluates L = Σ w·y of the
- * layer for the current tensor values; with backward = 1 it also fills the
- * analytic gradients of every listed tensor (zeroed first by run). */
-typedef struct fd_tensor {
-    const char *name;
-    double *x, *g;
-    size_t n;
-} fd_tensor;
-typedef double (*fd_run)(void *ctx, int backward);
-
-/* Worst relative error over the tensors; errs[k] per tensor. */
-static double fd_errors(fd_run run, void *ctx, fd_tensor *ts, int nt, double *errs, int *zero)
-{
-    run(ctx, 1);
-    double *nums[32], global = 0.0, worst = 0.0;
-    for (int k = 0; k < nt; k++) {
-        double *num = nums[k] = dalloc(ts[k].n);
-        for (size_t i = 0; i < ts[k].n; i++) {
-            double save = ts[k].x[i], h = FD_H * fmax(1.0, fabs(save));
-            ts[k].x[i] = save + h;
-            double lp = run(ctx, 0);
-            ts[k].x[i] = save - h;
-            double lm = run(ctx, 0);
-            ts[k].x[i] = save;
-            num[i] = (lp - lm) / (2.0 * h);
-        }
-        global = fmax(global, max_abs(num, ts[k].n));
-    }
-    for (int k = 0; k < nt; k++) {
-        errs[k] = rel_err_floor(ts[k].g, nums[k], ts[k].n, 1e-3 * global);
-        zero[k] = max_abs(nums[k], ts[k].n) < 1e-9 * global;
-        if (errs[k] > worst || isnan(errs[k])) worst = errs[k];
-        free(nums[k]);
-    }
-    run(ctx, 0);
-    return worst;
-}
-
-static void fd_check(const char *what, fd_run run, void *ctx, fd_tensor *ts, int nt)
-{
-    double errs[32];
-    int zero[32];
-    double w = fd_errors(run, ctx, ts, nt, errs, zero);
-    if (w > worst_fd || isnan(w)) worst_fd = w;
-    for (int k = 0; k < nt; k++) {
-        if (verbose)
-            printf("  finite diff      %-20s %-13s %.2e%s\n", what, ts[k].name, errs[k],
-                   zero[k] ? " (gradient 0)" : "");
-        CHECK_MSG(errs[k] < FD_TOL, "%s: d/d%s: analytic vs finite differences: relative error %.3e",
-                  what, ts[k].name, errs[k]);
-    }
-}
-
-static double dot(const double *a, const double *b, size_t n)
-{
-    double s = 0.0;
-    for (size_t i = 0; i < n; i++) s += a[i] * b[i];
-    return s;
-}
+/* Every finite-difference check here: step FD_H, tolerance FD_TOL. The
+ * error's floor (1e-3 of the largest gradient of the whole model) keeps a
+ * gradient that is exactly zero in theory (a conv bias right before LN_v2:
+ * the per-row mean removes it) from being judged by its rounding noise. */
+#define fd_check(what, run, ctx, ts, nt) \
+    GRAD_FD_CHECK(&worst_fd, what, run, ctx, ts, nt, FD_H, FD_TOL)
 
 /* ------------------------------------------------ naive double reference */
-
-static void ref_linear_fwd(double *y, const double *x, const double *W, const double *b, int B,
-                           int IC, int OC)
-{
-    for (int n = 0; n < B; n++)
-        for (int o = 0; o < OC; o++) {
-            double s = b ? b[o] : 0.0;
-            for (int i = 0; i < IC; i++) s += W[o * IC + i] * x[n * IC + i];
-            y[n * OC + o] = s;
-        }
-}
-
-static void ref_linear_bwd(double *dx, double *dW, double *db, const double *dy, const double *x,
-                           const double *W, int B, int IC, int OC)
-{
-    for (int n = 0; n < B; n++)
-        for (int o = 0; o < OC; o++) {
-            double g = dy[n * OC + o];
-            db[o] += g;
-            for (int i = 0; i < IC; i++) {
-                dW[o * IC + i] += g * x[n * IC + i];
-                dx[n * IC + i] += g * W[o * IC + i];
-            }
-        }
-}
 
 /* Conv1d by its definition. */
 static void ref_conv_fwd(double *y, const double *x, const double *W, const double *b, int B,
@@ -450,49 +307,51 @@ typedef struct lin_ctx {
 static double lin_run(void *p, int backward)
 {
     lin_ctx *c = p;
-    ref_linear_fwd(c->y, c->x, c->W, c->b, c->B, c->IC, c->OC);
+    grad_ref_linear_fwd(c->y, c->x, c->W, c->b, c->B, c->IC, c->OC);
     if (backward) {
         memset(c->dx, 0, sizeof(double) * c->B * c->IC);
         memset(c->dW, 0, sizeof(double) * c->OC * c->IC);
         memset(c->db, 0, sizeof(double) * c->OC);
-        ref_linear_bwd(c->dx, c->dW, c->db, c->w, c->x, c->W, c->B, c->IC, c->OC);
+        grad_ref_linear_bwd(c->dx, c->dW, c->db, c->w, c->x, c->W, c->B, c->IC, c->OC);
         c->dW[3] += c->fault;
     }
-    return dot(c->w, c->y, (size_t)c->B * c->OC);
+    return grad_dot(c->w, c->y, (size_t)c->B * c->OC);
 }
 
 static void test_linear(pg_rng *r)
 {
     lin_ctx c = {.B = 5, .IC = 7, .OC = 4, .fault = 0.0};
     size_t nx = (size_t)c.B * c.IC, nW = (size_t)c.OC * c.IC, ny = (size_t)c.B * c.OC;
-    c.x = dalloc(nx), c.W = dalloc(nW), c.b = dalloc(c.OC), c.w = dalloc(ny), c.y = dalloc(ny);
-    c.dx = dalloc(nx), c.dW = dalloc(nW), c.db = dalloc(c.OC);
-    dfill(r, c.x, nx, -1, 1), dfill(r, c.W, nW, -1, 1), dfill(r, c.b, c.OC, -1, 1);
-    dfill(r, c.w, ny, -1, 1);
-    fd_tensor ts[] = {{"x", c.x, c.dx, nx}, {"W", c.W, c.dW, nW}, {"b", c.b, c.db, (size_t)c.OC}};
+    c.x = grad_dalloc(nx), c.W = grad_dalloc(nW), c.b = grad_dalloc(c.OC), c.w = grad_dalloc(ny),
+    c.y = grad_dalloc(ny);
+    c.dx = grad_dalloc(nx), c.dW = grad_dalloc(nW), c.db = grad_dalloc(c.OC);
+    grad_dfill(r, c.x, nx, -1, 1), grad_dfill(r, c.W, nW, -1, 1), grad_dfill(r, c.b, c.OC, -1, 1);
+    grad_dfill(r, c.w, ny, -1, 1);
+    grad_tensor ts[] = {{"x", c.x, c.dx, nx}, {"W", c.W, c.dW, nW}, {"b", c.b, c.db, (size_t)c.OC}};
     fd_check("linear", lin_run, &c, ts, 3);
     /* The checker catches a gradient that is off by 1e-5 in one element. */
     double errs[3];
     int zero[3];
     c.fault = 1e-5;
-    CHECK(fd_errors(lin_run, &c, ts, 3, errs, zero) > FD_TOL);
+    CHECK(grad_fd_errors(lin_run, &c, ts, 3, FD_H, errs, zero) > FD_TOL);
     CHECK(errs[1] > FD_TOL && errs[0] < FD_TOL && errs[2] < FD_TOL);
     c.fault = 0.0;
 
-    float *fx = to_float(c.x, nx), *fW = to_float(c.W, nW), *fb = to_float(c.b, c.OC),
-          *fw = to_float(c.w, ny);
+    float *fx = grad_to_float(c.x, nx), *fW = grad_to_float(c.W, nW),
+          *fb = grad_to_float(c.b, c.OC), *fw = grad_to_float(c.w, ny);
     lin_run(&c, 1);
-    float *fy = falloc(ny), *fdx = falloc(nx), *fdW = falloc(nW), *fdb = falloc(c.OC);
+    float *fy = grad_falloc(ny), *fdx = grad_falloc(nx), *fdW = grad_falloc(nW),
+          *fdb = grad_falloc(c.OC);
     pg_linear_forward(fy, fx, fW, fb, c.B, c.IC, c.OC);
     pg_linear_backward(fdx, fdW, fdb, fw, fx, fW, c.B, c.IC, c.OC);
-    cmp_f("linear out", fy, c.y, ny, 1e-6);
-    cmp_f("linear dx", fdx, c.dx, nx, 1e-6);
-    cmp_f("linear dW", fdW, c.dW, nW, 1e-6);
-    cmp_f("linear db", fdb, c.db, c.OC, 1e-6);
+    GRAD_CMP_F("linear out", fy, c.y, ny, 1e-6);
+    GRAD_CMP_F("linear dx", fdx, c.dx, nx, 1e-6);
+    GRAD_CMP_F("linear dW", fdW, c.dW, nW, 1e-6);
+    GRAD_CMP_F("linear db", fdb, c.db, c.OC, 1e-6);
     /* Backward accumulates: a second call doubles the gradients. */
     pg_linear_backward(fdx, fdW, fdb, fw, fx, fW, c.B, c.IC, c.OC);
     for (size_t i = 0; i < nW; i++) c.dW[i] *= 2;
-    cmp_f("linear dW accumulates", fdW, c.dW, nW, 1e-6);
+    GRAD_CMP_F("linear dW accumulates", fdW, c.dW, nW, 1e-6);
     free(fx), free(fW), free(fb), free(fw), free(fy), free(fdx), free(fdW), free(fdb);
     free(c.x), free(c.W), free(c.b), free(c.w), free(c.y), free(c.dx), free(c.dW), free(c.db);
 }
@@ -519,7 +378,7 @@ static double conv_run(void *p, int backward)
         else
             ref_conv_bwd(c->dx, c->dW, c->db, c->w, c->x, c->W, c->B, c->IC, c->OC, c->T, c->K);
     }
-    return dot(c->w, c->y, ny);
+    return grad_dot(c->w, c->y, ny);
 }
 
 /* One conv configuration: finite differences on the reference (if small
@@ -531,19 +390,22 @@ static void check_conv(pg_rng *r, int B, int IC, int OC, int T, int K, int trans
              OC, T, K);
     conv_ctx c = {B, IC, OC, T, K, transposed, 0, 0, 0, 0, 0, 0, 0, 0};
     size_t nx = (size_t)B * IC * T, ny = (size_t)B * OC * T, nW = conv_nw(&c);
-    c.x = dalloc(nx), c.W = dalloc(nW), c.b = dalloc(OC), c.w = dalloc(ny), c.y = dalloc(ny);
-    c.dx = dalloc(nx), c.dW = dalloc(nW), c.db = dalloc(OC);
-    dfill(r, c.x, nx, -1, 1), dfill(r, c.W, nW, -1, 1), dfill(r, c.b, OC, -1, 1);
-    dfill(r, c.w, ny, -1, 1);
+    c.x = grad_dalloc(nx), c.W = grad_dalloc(nW), c.b = grad_dalloc(OC), c.w = grad_dalloc(ny),
+    c.y = grad_dalloc(ny);
+    c.dx = grad_dalloc(nx), c.dW = grad_dalloc(nW), c.db = grad_dalloc(OC);
+    grad_dfill(r, c.x, nx, -1, 1), grad_dfill(r, c.W, nW, -1, 1), grad_dfill(r, c.b, OC, -1, 1);
+    grad_dfill(r, c.w, ny, -1, 1);
     if (nx + nW < 2000) {
-        fd_tensor ts[] = {{"x", c.x, c.dx, nx}, {"W", c.W, c.dW, nW}, {"b", c.b, c.db, (size_t)OC}};
+        grad_tensor ts[] = {
+            {"x", c.x, c.dx, nx}, {"W", c.W, c.dW, nW}, {"b", c.b, c.db, (size_t)OC}};
         fd_check(what, conv_run, &c, ts, 3);
     }
-    float *fx = to_float(c.x, nx), *fW = to_float(c.W, nW), *fb = to_float(c.b, OC),
-          *fw = to_float(c.w, ny);
+    float *fx = grad_to_float(c.x, nx), *fW = grad_to_float(c.W, nW), *fb = grad_to_float(c.b, OC),
+          *fw = grad_to_float(c.w, ny);
     conv_run(&c, 1);
-    float *fy = falloc(ny), *fdx = falloc(nx), *fdW = falloc(nW), *fdb = falloc(OC);
-    float *scratch = falloc(pg_conv1d_scratch_floats(IC, OC, T, K));
+    float *fy = grad_falloc(ny), *fdx = grad_falloc(nx), *fdW = grad_falloc(nW),
+          *fdb = grad_falloc(OC);
+    float *scratch = grad_falloc(pg_conv1d_scratch_floats(IC, OC, T, K));
     char name[160];
     if (transposed) {
         pg_convt1d_forward(fy, fx, fW, fb, B, IC, OC, T, K, scratch);
@@ -552,22 +414,23 @@ static void check_conv(pg_rng *r, int B, int IC, int OC, int T, int K, int trans
         pg_conv1d_forward(fy, fx, fW, fb, B, IC, OC, T, K, scratch);
         pg_conv1d_backward(fdx, fdW, fdb, fw, fx, fW, B, IC, OC, T, K, scratch);
     }
-    snprintf(name, sizeof name, "%s out", what), cmp_f(name, fy, c.y, ny, tol);
-    snprintf(name, sizeof name, "%s dx", what), cmp_f(name, fdx, c.dx, nx, tol);
-    snprintf(name, sizeof name, "%s dW", what), cmp_f(name, fdW, c.dW, nW, tol);
-    snprintf(name, sizeof name, "%s db", what), cmp_f(name, fdb, c.db, OC, tol);
+    snprintf(name, sizeof name, "%s out", what), GRAD_CMP_F(name, fy, c.y, ny, tol);
+    snprintf(name, sizeof name, "%s dx", what), GRAD_CMP_F(name, fdx, c.dx, nx, tol);
+    snprintf(name, sizeof name, "%s dW", what), GRAD_CMP_F(name, fdW, c.dW, nW, tol);
+    snprintf(name, sizeof name, "%s db", what), GRAD_CMP_F(name, fdb, c.db, OC, tol);
     if (!transposed) {
         /* The expanded path gives the same numbers. */
-        float *wt = falloc((size_t)OC * T * IC * T), *dwt = falloc((size_t)OC * T * IC * T);
+        float *wt = grad_falloc((size_t)OC * T * IC * T),
+              *dwt = grad_falloc((size_t)OC * T * IC * T);
         memset(fdx, 0, sizeof(float) * nx), memset(fdW, 0, sizeof(float) * nW);
         memset(fdb, 0, sizeof(float) * OC);
         pg_conv1d_expand(wt, fW, IC, OC, T, K);
         pg_conv1d_forward_expanded(fy, fx, wt, fb, B, IC, OC, T);
         pg_conv1d_backward_expanded(fdx, fdW, fdb, dwt, fw, fx, wt, B, IC, OC, T, K);
-        snprintf(name, sizeof name, "%s expanded out", what), cmp_f(name, fy, c.y, ny, tol);
-        snprintf(name, sizeof name, "%s expanded dx", what), cmp_f(name, fdx, c.dx, nx, tol);
-        snprintf(name, sizeof name, "%s expanded dW", what), cmp_f(name, fdW, c.dW, nW, tol);
-        snprintf(name, sizeof name, "%s expanded db", what), cmp_f(name, fdb, c.db, OC, tol);
+        snprintf(name, sizeof name, "%s expanded out", what), GRAD_CMP_F(name, fy, c.y, ny, tol);
+        snprintf(name, sizeof name, "%s expanded dx", what), GRAD_CMP_F(name, fdx, c.dx, nx, tol);
+        snprintf(name, sizeof name, "%s expanded dW", what), GRAD_CMP_F(name, fdW, c.dW, nW, tol);
+        snprintf(name, sizeof name, "%s expanded db", what), GRAD_CMP_F(name, fdb, c.db, OC, tol);
         free(wt), free(dwt);
     }
     free(scratch), free(fx), free(fW), free(fb), free(fw), free(fy), free(fdx), free(fdW), free(fdb);
@@ -596,14 +459,14 @@ static void test_convt_is_flipped_conv(pg_rng *r)
 {
     int B = 3, IC = 5, OC = 4, T = 11, K = 3;
     size_t nx = (size_t)B * IC * T, ny = (size_t)B * OC * T, nW = (size_t)IC * OC * K;
-    float *x = falloc(nx), *W = falloc(nW), *Wc = falloc(nW), *b = falloc(OC);
-    float *y1 = falloc(ny), *y2 = falloc(ny);
+    float *x = grad_falloc(nx), *W = grad_falloc(nW), *Wc = grad_falloc(nW), *b = grad_falloc(OC);
+    float *y1 = grad_falloc(ny), *y2 = grad_falloc(ny);
     pg_rng_fill_uniform(r, x, nx, -1, 1), pg_rng_fill_uniform(r, W, nW, -1, 1);
     pg_rng_fill_uniform(r, b, OC, -1, 1);
     for (int i = 0; i < IC; i++)
         for (int o = 0; o < OC; o++)
             for (int k = 0; k < K; k++) Wc[(o * IC + i) * K + k] = W[(i * OC + o) * K + (K - 1 - k)];
-    float *scratch = falloc(pg_conv1d_scratch_floats(IC, OC, T, K));
+    float *scratch = grad_falloc(pg_conv1d_scratch_floats(IC, OC, T, K));
     pg_convt1d_forward(y1, x, W, b, B, IC, OC, T, K, scratch);
     pg_conv1d_forward(y2, x, Wc, b, B, IC, OC, T, K, scratch);
     double md = 0;
@@ -628,31 +491,32 @@ static double ln_run(void *p, int backward)
         memset(c->db, 0, sizeof(double) * c->T);
         ref_lnv2_bwd(c->dx, c->da, c->db, c->w, c->x, c->a, c->R, c->T);
     }
-    return dot(c->w, c->y, n);
+    return grad_dot(c->w, c->y, n);
 }
 
 static void test_lnv2(pg_rng *r)
 {
     ln_ctx c = {.R = 6, .T = 9};
     size_t n = (size_t)c.R * c.T;
-    c.x = dalloc(n), c.a = dalloc(c.T), c.b = dalloc(c.T), c.w = dalloc(n), c.y = dalloc(n);
-    c.dx = dalloc(n), c.da = dalloc(c.T), c.db = dalloc(c.T);
-    dfill(r, c.x, n, -2, 2), dfill(r, c.a, c.T, 0.5, 1.5), dfill(r, c.b, c.T, -1, 1);
-    dfill(r, c.w, n, -1, 1);
-    fd_tensor ts[] = {{"x", c.x, c.dx, n}, {"alpha", c.a, c.da, (size_t)c.T},
+    c.x = grad_dalloc(n), c.a = grad_dalloc(c.T), c.b = grad_dalloc(c.T), c.w = grad_dalloc(n),
+    c.y = grad_dalloc(n);
+    c.dx = grad_dalloc(n), c.da = grad_dalloc(c.T), c.db = grad_dalloc(c.T);
+    grad_dfill(r, c.x, n, -2, 2), grad_dfill(r, c.a, c.T, 0.5, 1.5), grad_dfill(r, c.b, c.T, -1, 1);
+    grad_dfill(r, c.w, n, -1, 1);
+    grad_tensor ts[] = {{"x", c.x, c.dx, n}, {"alpha", c.a, c.da, (size_t)c.T},
                       {"beta", c.b, c.db, (size_t)c.T}};
     fd_check("lnv2", ln_run, &c, ts, 3);
-    float *fx = to_float(c.x, n), *fa = to_float(c.a, c.T), *fb = to_float(c.b, c.T),
-          *fw = to_float(c.w, n);
+    float *fx = grad_to_float(c.x, n), *fa = grad_to_float(c.a, c.T), *fb = grad_to_float(c.b, c.T),
+          *fw = grad_to_float(c.w, n);
     ln_run(&c, 1);
-    float *fy = falloc(n), *mean = falloc(c.R), *rstd = falloc(c.R), *fdx = falloc(n),
-          *fda = falloc(c.T), *fdb = falloc(c.T);
+    float *fy = grad_falloc(n), *mean = grad_falloc(c.R), *rstd = grad_falloc(c.R),
+          *fdx = grad_falloc(n), *fda = grad_falloc(c.T), *fdb = grad_falloc(c.T);
     pg_lnv2_forward(fy, mean, rstd, fx, fa, fb, c.R, c.T, PG_LNV2_EPS);
     pg_lnv2_backward(fdx, fda, fdb, fw, fx, mean, rstd, fa, c.R, c.T);
-    cmp_f("lnv2 out", fy, c.y, n, 1e-6);
-    cmp_f("lnv2 dx", fdx, c.dx, n, 1e-5);
-    cmp_f("lnv2 dalpha", fda, c.da, c.T, 1e-6);
-    cmp_f("lnv2 dbeta", fdb, c.db, c.T, 1e-6);
+    GRAD_CMP_F("lnv2 out", fy, c.y, n, 1e-6);
+    GRAD_CMP_F("lnv2 dx", fdx, c.dx, n, 1e-5);
+    GRAD_CMP_F("lnv2 dalpha", fda, c.da, c.T, 1e-6);
+    GRAD_CMP_F("lnv2 dbeta", fdb, c.db, c.T, 1e-6);
     free(fx), free(fa), free(fb), free(fw), free(fy), free(mean), free(rstd), free(fdx), free(fda),
         free(fdb);
     free(c.x), free(c.a), free(c.b), free(c.w), free(c.y), free(c.dx), free(c.da), free(c.db);
@@ -705,7 +569,7 @@ static double act_run(void *p, int backward)
             }
         }
     }
-    return dot(c->w, c->y, n);
+    return grad_dot(c->w, c->y, n);
 }
 
 static void test_activations(pg_rng *r)
@@ -714,15 +578,16 @@ static void test_activations(pg_rng *r)
     for (int kind = 0; kind < 4; kind++) {
         act_ctx c = {kind, 4, 7, 0, 0, 0, 0, 0};
         size_t n = (size_t)c.R * c.N;
-        c.x = dalloc(n), c.t = dalloc(n), c.w = dalloc(n), c.y = dalloc(n), c.dx = dalloc(n);
-        dfill(r, c.x, n, -2, 2), dfill(r, c.t, n, -2, 2), dfill(r, c.w, n, -1, 1);
+        c.x = grad_dalloc(n), c.t = grad_dalloc(n), c.w = grad_dalloc(n), c.y = grad_dalloc(n),
+        c.dx = grad_dalloc(n);
+        grad_dfill(r, c.x, n, -2, 2), grad_dfill(r, c.t, n, -2, 2), grad_dfill(r, c.w, n, -1, 1);
         for (size_t i = 0; i < n; i++) /* keep away from ReLU's kink */
             if (fabs(c.x[i]) < 0.05) c.x[i] = 0.5;
-        fd_tensor ts[] = {{"x", c.x, c.dx, n}};
+        grad_tensor ts[] = {{"x", c.x, c.dx, n}};
         fd_check(names[kind], act_run, &c, ts, 1);
-        float *fx = to_float(c.x, n), *ft = to_float(c.t, n), *fw = to_float(c.w, n);
+        float *fx = grad_to_float(c.x, n), *ft = grad_to_float(c.t, n), *fw = grad_to_float(c.w, n);
         double loss = act_run(&c, 1);
-        float *fy = falloc(n), *fdx = falloc(n);
+        float *fy = grad_falloc(n), *fdx = grad_falloc(n);
         char nm[64];
         if (kind == 0) pg_elu_forward(fy, fx, n), pg_elu_backward(fdx, fw, fy, n);
         if (kind == 1) pg_relu_forward(fy, fx, n), pg_relu_backward(fdx, fw, fy, n);
@@ -732,12 +597,12 @@ static void test_activations(pg_rng *r)
             pg_mse_backward(fdx, fx, ft, n, 1.0f);
             CHECK_NEAR(l, loss, 1e-6 * loss);
         } else {
-            snprintf(nm, sizeof nm, "%s out", names[kind]), cmp_f(nm, fy, c.y, n, 1e-6);
+            snprintf(nm, sizeof nm, "%s out", names[kind]), GRAD_CMP_F(nm, fy, c.y, n, 1e-6);
         }
-        snprintf(nm, sizeof nm, "%s dx", names[kind]), cmp_f(nm, fdx, c.dx, n, 1e-6);
+        snprintf(nm, sizeof nm, "%s dx", names[kind]), GRAD_CMP_F(nm, fdx, c.dx, n, 1e-6);
         /* in place forward gives the same output */
         if (kind < 3) {
-            float *ip = falloc(n);
+            float *ip = grad_falloc(n);
             memcpy(ip, fx, sizeof(float) * n);
             if (kind == 0) pg_elu_forward(ip, ip, n);
             if (kind == 1) pg_relu_forward(ip, ip, n);
@@ -769,7 +634,7 @@ static double spec_run(void *p, int backward)
             memset(c->dz, 0, sizeof(double) * nz);
             ref_spectral_bwd(&c->s, c->z, N, c->wA, c->wF, c->wB, c->dz);
         }
-        return dot(c->wA, c->A, N) + dot(c->wF, c->F, N) + dot(c->wB, c->Bo, N);
+        return grad_dot(c->wA, c->A, N) + grad_dot(c->wF, c->F, N) + grad_dot(c->wB, c->Bo, N);
     }
     if (c->part == 1) {
         ref_phase_fwd(&c->s, c->z, c->W, c->b, N, c->C, c->mode, c->S);
@@ -779,7 +644,7 @@ static double spec_run(void *p, int backward)
             memset(c->db, 0, sizeof(double) * L * 2);
             ref_phase_bwd(&c->s, c->z, c->W, c->b, N, c->C, c->mode, c->wS, c->dz, c->dW, c->db);
         }
-        return dot(c->wS, c->S, N);
+        return grad_dot(c->wS, c->S, N);
     }
     ref_sinusoid_fwd(&c->s, c->pA, c->pF, c->pS, c->pB, N, c->y);
     if (backward) {
@@ -787,7 +652,7 @@ static double spec_run(void *p, int backward)
         memset(c->dpS, 0, sizeof(double) * N), memset(c->dpB, 0, sizeof(double) * N);
         ref_sinusoid_bwd(&c->s, c->pA, c->pF, c->pS, N, c->wy, c->dpA, c->dpF, c->dpS, c->dpB);
     }
-    return dot(c->wy, c->y, nz);
+    return grad_dot(c->wy, c->y, nz);
 }
 
 static void check_spectral(pg_rng *r, int T, int mode)
@@ -799,65 +664,74 @@ static void check_spectral(pg_rng *r, int T, int mode)
     size_t nW = L * 2 * T;
     double **bufs[] = {&c.A, &c.F, &c.Bo, &c.S, &c.wA, &c.wF, &c.wB, &c.wS, &c.pA, &c.pF, &c.pS,
                        &c.pB, &c.dpA, &c.dpF, &c.dpS, &c.dpB};
-    for (size_t i = 0; i < sizeof bufs / sizeof *bufs; i++) *bufs[i] = dalloc(N);
-    c.z = dalloc(nz), c.dz = dalloc(nz), c.y = dalloc(nz), c.wy = dalloc(nz);
-    c.W = dalloc(nW), c.dW = dalloc(nW), c.b = dalloc(L * 2), c.db = dalloc(L * 2);
-    dfill(r, c.z, nz, -1, 1), dfill(r, c.W, nW, -1, 1), dfill(r, c.b, L * 2, -1, 1);
-    dfill(r, c.wA, N, -1, 1), dfill(r, c.wF, N, -1, 1), dfill(r, c.wB, N, -1, 1);
-    dfill(r, c.wS, N, -1, 1), dfill(r, c.wy, nz, -1, 1);
-    dfill(r, c.pA, N, 0.2, 2), dfill(r, c.pF, N, 0.5, 5), dfill(r, c.pS, N, -0.5, 0.5);
-    dfill(r, c.pB, N, -1, 1);
+    for (size_t i = 0; i < sizeof bufs / sizeof *bufs; i++) *bufs[i] = grad_dalloc(N);
+    c.z = grad_dalloc(nz), c.dz = grad_dalloc(nz), c.y = grad_dalloc(nz), c.wy = grad_dalloc(nz);
+    c.W = grad_dalloc(nW), c.dW = grad_dalloc(nW), c.b = grad_dalloc(L * 2),
+    c.db = grad_dalloc(L * 2);
+    grad_dfill(r, c.z, nz, -1, 1), grad_dfill(r, c.W, nW, -1, 1), grad_dfill(r, c.b, L * 2, -1, 1);
+    grad_dfill(r, c.wA, N, -1, 1), grad_dfill(r, c.wF, N, -1, 1), grad_dfill(r, c.wB, N, -1, 1);
+    grad_dfill(r, c.wS, N, -1, 1), grad_dfill(r, c.wy, nz, -1, 1);
+    grad_dfill(r, c.pA, N, 0.2, 2), grad_dfill(r, c.pF, N, 0.5, 5),
+        grad_dfill(r, c.pS, N, -0.5, 0.5);
+    grad_dfill(r, c.pB, N, -1, 1);
     char what[64];
     snprintf(what, sizeof what, "spectral T%d", T);
     c.part = 0;
-    fd_tensor t0[] = {{"z", c.z, c.dz, nz}};
+    grad_tensor t0[] = {{"z", c.z, c.dz, nz}};
     fd_check(what, spec_run, &c, t0, 1);
     snprintf(what, sizeof what, "phase T%d %s", T, mode ? "per-ch" : "shared");
     c.part = 1;
-    fd_tensor t1[] = {{"z", c.z, c.dz, nz}, {"W", c.W, c.dW, nW}, {"b", c.b, c.db, L * 2}};
+    grad_tensor t1[] = {{"z", c.z, c.dz, nz}, {"W", c.W, c.dW, nW}, {"b", c.b, c.db, L * 2}};
     fd_check(what, spec_run, &c, t1, 3);
     snprintf(what, sizeof what, "sinusoid T%d", T);
     c.part = 2;
-    fd_tensor t2[] = {{"A", c.pA, c.dpA, (size_t)N}, {"F", c.pF, c.dpF, (size_t)N},
+    grad_tensor t2[] = {{"A", c.pA, c.dpA, (size_t)N}, {"F", c.pF, c.dpF, (size_t)N},
                       {"S", c.pS, c.dpS, (size_t)N}, {"B", c.pB, c.dpB, (size_t)N}};
     fd_check(what, spec_run, &c, t2, 4);
 
     /* The library against the reference. */
     pg_spectral s;
     CHECK(pg_spectral_init(&s, T, 2.0, &err) == 0);
-    float *fz = to_float(c.z, nz), *fW = to_float(c.W, nW), *fb = to_float(c.b, L * 2);
-    float *fwA = to_float(c.wA, N), *fwF = to_float(c.wF, N), *fwB = to_float(c.wB, N),
-          *fwS = to_float(c.wS, N), *fwy = to_float(c.wy, nz);
-    float *fpA = to_float(c.pA, N), *fpF = to_float(c.pF, N), *fpS = to_float(c.pS, N),
-          *fpB = to_float(c.pB, N);
-    float *A = falloc(N), *F = falloc(N), *Bo = falloc(N), *S = falloc(N), *v = falloc(2 * N);
-    float *dft = falloc((size_t)N * pg_spectral_dft_width(&s)),
-          *ddft = falloc((size_t)N * pg_spectral_dft_width(&s));
-    float *dz = falloc(nz), *dW = falloc(nW), *db = falloc(L * 2), *y = falloc(nz);
-    float *dA = falloc(N), *dF = falloc(N), *dS = falloc(N), *dB = falloc(N);
+    float *fz = grad_to_float(c.z, nz), *fW = grad_to_float(c.W, nW),
+          *fb = grad_to_float(c.b, L * 2);
+    float *fwA = grad_to_float(c.wA, N), *fwF = grad_to_float(c.wF, N),
+          *fwB = grad_to_float(c.wB, N), *fwS = grad_to_float(c.wS, N),
+          *fwy = grad_to_float(c.wy, nz);
+    float *fpA = grad_to_float(c.pA, N), *fpF = grad_to_float(c.pF, N),
+          *fpS = grad_to_float(c.pS, N), *fpB = grad_to_float(c.pB, N);
+    float *A = grad_falloc(N), *F = grad_falloc(N), *Bo = grad_falloc(N), *S = grad_falloc(N),
+          *v = grad_falloc(2 * N);
+    float *dft = grad_falloc((size_t)N * pg_spectral_dft_width(&s)),
+          *ddft = grad_falloc((size_t)N * pg_spectral_dft_width(&s));
+    float *dz = grad_falloc(nz), *dW = grad_falloc(nW), *db = grad_falloc(L * 2),
+          *y = grad_falloc(nz);
+    float *dA = grad_falloc(N), *dF = grad_falloc(N), *dS = grad_falloc(N), *dB = grad_falloc(N);
     c.part = 0, spec_run(&c, 1);
     pg_spectral_forward(A, F, Bo, dft, fz, &s, N);
     pg_spectral_backward(dz, ddft, fwA, fwF, fwB, dft, F, &s, N);
-    snprintf(what, sizeof what, "spectral T%d A", T), cmp_f(what, A, c.A, N, 1e-6);
-    snprintf(what, sizeof what, "spectral T%d F", T), cmp_f(what, F, c.F, N, 1e-6);
-    snprintf(what, sizeof what, "spectral T%d B", T), cmp_f(what, Bo, c.Bo, N, 1e-6);
-    snprintf(what, sizeof what, "spectral T%d dz", T), cmp_f(what, dz, c.dz, nz, 1e-5);
+    snprintf(what, sizeof what, "spectral T%d A", T), GRAD_CMP_F(what, A, c.A, N, 1e-6);
+    snprintf(what, sizeof what, "spectral T%d F", T), GRAD_CMP_F(what, F, c.F, N, 1e-6);
+    snprintf(what, sizeof what, "spectral T%d B", T), GRAD_CMP_F(what, Bo, c.Bo, N, 1e-6);
+    snprintf(what, sizeof what, "spectral T%d dz", T), GRAD_CMP_F(what, dz, c.dz, nz, 1e-5);
     c.part = 1, spec_run(&c, 1);
     memset(dz, 0, sizeof(float) * nz);
     pg_phase_forward(S, v, fz, fW, fb, N, c.C, &s, mode);
     pg_phase_backward(dz, dW, db, fwS, v, fz, fW, N, c.C, &s, mode);
-    snprintf(what, sizeof what, "phase T%d mode %d S", T, mode), cmp_f(what, S, c.S, N, 1e-6);
-    snprintf(what, sizeof what, "phase T%d mode %d dz", T, mode), cmp_f(what, dz, c.dz, nz, 1e-5);
-    snprintf(what, sizeof what, "phase T%d mode %d dW", T, mode), cmp_f(what, dW, c.dW, nW, 1e-5);
-    snprintf(what, sizeof what, "phase T%d mode %d db", T, mode), cmp_f(what, db, c.db, L * 2, 1e-5);
+    snprintf(what, sizeof what, "phase T%d mode %d S", T, mode), GRAD_CMP_F(what, S, c.S, N, 1e-6);
+    snprintf(what, sizeof what, "phase T%d mode %d dz", T, mode),
+        GRAD_CMP_F(what, dz, c.dz, nz, 1e-5);
+    snprintf(what, sizeof what, "phase T%d mode %d dW", T, mode),
+        GRAD_CMP_F(what, dW, c.dW, nW, 1e-5);
+    snprintf(what, sizeof what, "phase T%d mode %d db", T, mode),
+        GRAD_CMP_F(what, db, c.db, L * 2, 1e-5);
     c.part = 2, spec_run(&c, 1);
     pg_sinusoid_forward(y, fpA, fpF, fpS, fpB, &s, N);
     pg_sinusoid_backward(dA, dF, dS, dB, fwy, fpA, fpF, fpS, &s, N);
-    snprintf(what, sizeof what, "sinusoid T%d y", T), cmp_f(what, y, c.y, nz, 1e-5);
-    snprintf(what, sizeof what, "sinusoid T%d dA", T), cmp_f(what, dA, c.dpA, N, 1e-5);
-    snprintf(what, sizeof what, "sinusoid T%d dF", T), cmp_f(what, dF, c.dpF, N, 1e-5);
-    snprintf(what, sizeof what, "sinusoid T%d dS", T), cmp_f(what, dS, c.dpS, N, 1e-5);
-    snprintf(what, sizeof what, "sinusoid T%d dB", T), cmp_f(what, dB, c.dpB, N, 1e-5);
+    snprintf(what, sizeof what, "sinusoid T%d y", T), GRAD_CMP_F(what, y, c.y, nz, 1e-5);
+    snprintf(what, sizeof what, "sinusoid T%d dA", T), GRAD_CMP_F(what, dA, c.dpA, N, 1e-5);
+    snprintf(what, sizeof what, "sinusoid T%d dF", T), GRAD_CMP_F(what, dF, c.dpF, N, 1e-5);
+    snprintf(what, sizeof what, "sinusoid T%d dS", T), GRAD_CMP_F(what, dS, c.dpS, N, 1e-5);
+    snprintf(what, sizeof what, "sinusoid T%d dB", T), GRAD_CMP_F(what, dB, c.dpB, N, 1e-5);
 
     float *fl[] = {fz, fW, fb, fwA, fwF, fwB, fwS, fwy, fpA, fpF, fpS, fpB, A, F, Bo, S, v, dft,
                    ddft, dz, dW, db, y, dA, dF, dS, dB};
@@ -927,8 +801,10 @@ static double ref_pae_run(void *p, int backward)
         K = c->kernel;
     ref_spec s = {T, T / 2, c->window};
     size_t nH = (size_t)B * H * T, nP = (size_t)B * P * T, nC = (size_t)B * C * T, NP = (size_t)B * P;
-    double *h1 = dalloc(nH), *n1 = dalloc(nH), *e1 = dalloc(nH), *lat = dalloc(nP);
-    double *sig = dalloc(nP), *h2 = dalloc(nH), *n2 = dalloc(nH), *e2 = dalloc(nH), *out = dalloc(nC);
+    double *h1 = grad_dalloc(nH), *n1 = grad_dalloc(nH), *e1 = grad_dalloc(nH),
+           *lat = grad_dalloc(nP);
+    double *sig = grad_dalloc(nP), *h2 = grad_dalloc(nH), *n2 = grad_dalloc(nH),
+           *e2 = grad_dalloc(nH), *out = grad_dalloc(nC);
     double **w = m->prm;
     ref_conv_fwd(h1, m->x, w[C1W], w[C1B], B, C, H, T, K);
     ref_lnv2_fwd(n1, h1, w[N1A], w[N1B], B * H, T);
@@ -947,10 +823,13 @@ static double ref_pae_run(void *p, int backward)
     if (backward) {
         double **g = m->grd;
         for (int i = 0; i < PG_PAE_NPARAMS; i++) memset(g[i], 0, sizeof(double) * m->psz[i]);
-        double *dout = dalloc(nC), *de2 = dalloc(nH), *dn2 = dalloc(nH), *dh2 = dalloc(nH);
-        double *dsig = dalloc(nP), *dlat = dalloc(nP), *de1 = dalloc(nH), *dn1 = dalloc(nH);
-        double *dh1 = dalloc(nH), *dx = dalloc(nC);
-        double *dA = dalloc(NP), *dF = dalloc(NP), *dS = dalloc(NP), *dB = dalloc(NP);
+        double *dout = grad_dalloc(nC), *de2 = grad_dalloc(nH), *dn2 = grad_dalloc(nH),
+               *dh2 = grad_dalloc(nH);
+        double *dsig = grad_dalloc(nP), *dlat = grad_dalloc(nP), *de1 = grad_dalloc(nH),
+               *dn1 = grad_dalloc(nH);
+        double *dh1 = grad_dalloc(nH), *dx = grad_dalloc(nC);
+        double *dA = grad_dalloc(NP), *dF = grad_dalloc(NP), *dS = grad_dalloc(NP),
+               *dB = grad_dalloc(NP);
         for (size_t i = 0; i < nC; i++) dout[i] = 2.0 * (out[i] - m->x[i]) / nC;
         ref_conv_bwd(de2, g[D2W], g[D2B], dout, e2, w[D2W], B, H, C, T, K);
         for (size_t i = 0; i < nH; i++) dn2[i] = de2[i] * ref_delu(n2[i]);
@@ -985,20 +864,20 @@ static void check_pae(pg_rng *r, const pg_pae_config *cfg, int B, int fd, double
         m.params.denorm1_beta[t] = (float)pg_rng_range(r, -0.3, 0.3);
     }
     size_t nx = (size_t)B * cfg->in_channels * cfg->frames;
-    float *x = falloc(nx);
+    float *x = grad_falloc(nx);
     pg_rng_fill_uniform(r, x, nx, -1, 1);
 
     ref_pae rp;
     memset(&rp, 0, sizeof rp);
     rp.cfg = *cfg;
     rp.B = B;
-    double *dx = dalloc(nx);
+    double *dx = grad_dalloc(nx);
     for (size_t i = 0; i < nx; i++) dx[i] = x[i];
     rp.x = dx;
     for (int i = 0; i < PG_PAE_NPARAMS; i++) {
         rp.psz[i] = pg_pae_param_size(&m, i);
-        rp.prm[i] = dalloc(rp.psz[i]);
-        rp.grd[i] = dalloc(rp.psz[i]);
+        rp.prm[i] = grad_dalloc(rp.psz[i]);
+        rp.grd[i] = grad_dalloc(rp.psz[i]);
         const float *src = pg_pae_param(&m, i, 0);
         for (size_t j = 0; j < rp.psz[i]; j++) rp.prm[i][j] = src[j];
     }
@@ -1006,9 +885,9 @@ static void check_pae(pg_rng *r, const pg_pae_config *cfg, int B, int fd, double
     snprintf(what, sizeof what, "pae %d/%d/%d T%d K%d %s", cfg->in_channels, cfg->hidden_channels,
              cfg->phase_channels, cfg->frames, cfg->kernel, cfg->phase_mode ? "per-ch" : "shared");
     if (fd) {
-        fd_tensor ts[PG_PAE_NPARAMS];
+        grad_tensor ts[PG_PAE_NPARAMS];
         for (int i = 0; i < PG_PAE_NPARAMS; i++)
-            ts[i] = (fd_tensor){pg_pae_param_names[i], rp.prm[i], rp.grd[i], rp.psz[i]};
+            ts[i] = (grad_tensor){pg_pae_param_names[i], rp.prm[i], rp.grd[i], rp.psz[i]};
         fd_check(what, ref_pae_run, &rp, ts, PG_PAE_NPARAMS);
     }
     double loss = ref_pae_run(&rp, 1);
@@ -1022,30 +901,32 @@ static void check_pae(pg_rng *r, const pg_pae_config *cfg, int B, int fd, double
     if (verbose) printf("  float vs double  %-34s %.2e\n", nm, le);
     CHECK_MSG(le < tol, "%s: %.9g vs %.9g", nm, fl, loss);
     size_t NP = (size_t)B * cfg->phase_channels;
-    float *pa = falloc(NP), *pf = falloc(NP), *pb = falloc(NP), *ps = falloc(NP);
+    float *pa = grad_falloc(NP), *pf = grad_falloc(NP), *pb = grad_falloc(NP),
+          *ps = grad_falloc(NP);
     pg_pae_phase_params(&m, pa, pf, pb, ps);
-    snprintf(nm, sizeof nm, "%s A", what), cmp_f(nm, pa, rp.A, NP, tol);
-    snprintf(nm, sizeof nm, "%s F", what), cmp_f(nm, pf, rp.F, NP, tol);
-    snprintf(nm, sizeof nm, "%s B", what), cmp_f(nm, pb, rp.Bo, NP, tol);
-    snprintf(nm, sizeof nm, "%s S", what), cmp_f(nm, ps, rp.S, NP, tol);
+    snprintf(nm, sizeof nm, "%s A", what), GRAD_CMP_F(nm, pa, rp.A, NP, tol);
+    snprintf(nm, sizeof nm, "%s F", what), GRAD_CMP_F(nm, pf, rp.F, NP, tol);
+    snprintf(nm, sizeof nm, "%s B", what), GRAD_CMP_F(nm, pb, rp.Bo, NP, tol);
+    snprintf(nm, sizeof nm, "%s S", what), GRAD_CMP_F(nm, ps, rp.S, NP, tol);
     double global = 0.0;
-    for (int i = 0; i < PG_PAE_NPARAMS; i++) global = fmax(global, max_abs(rp.grd[i], rp.psz[i]));
+    for (int i = 0; i < PG_PAE_NPARAMS; i++)
+        global = fmax(global, grad_max_abs(rp.grd[i], rp.psz[i]));
     for (int i = 0; i < PG_PAE_NPARAMS; i++) {
         snprintf(nm, sizeof nm, "%s d%s", what, pg_pae_param_names[i]);
         /* a gradient that is zero in theory is judged against the largest one */
-        int zero = max_abs(rp.grd[i], rp.psz[i]) < 1e-9 * global;
-        cmp_f_floor(nm, pg_pae_param(&m, i, 1), rp.grd[i], rp.psz[i], tol,
+        int zero = grad_max_abs(rp.grd[i], rp.psz[i]) < 1e-9 * global;
+        GRAD_CMP_F_FLOOR(nm, pg_pae_param(&m, i, 1), rp.grd[i], rp.psz[i], tol,
                     (zero ? 1.0 : 1e-3) * global);
     }
     /* The biases of the convs that feed LN_v2 have no gradient: the
      * normalisation subtracts every row's mean, bias included. */
-    CHECK(max_abs(rp.grd[C1B], rp.psz[C1B]) < 1e-9 * global);
-    CHECK(max_abs(rp.grd[D1B], rp.psz[D1B]) < 1e-9 * global);
+    CHECK(grad_max_abs(rp.grd[C1B], rp.psz[C1B]) < 1e-9 * global);
+    CHECK(grad_max_abs(rp.grd[D1B], rp.psz[D1B]) < 1e-9 * global);
     /* Gradients accumulate until zeroed. */
     pg_pae_backward(&m);
     for (size_t j = 0; j < rp.psz[C1W]; j++) rp.grd[C1W][j] *= 2;
     snprintf(nm, sizeof nm, "%s accumulated dconv1", what);
-    cmp_f(nm, m.grads.conv1_w, rp.grd[C1W], rp.psz[C1W], tol);
+    GRAD_CMP_F(nm, m.grads.conv1_w, rp.grd[C1W], rp.psz[C1W], tol);
 
     for (int i = 0; i < PG_PAE_NPARAMS; i++) free(rp.prm[i]), free(rp.grd[i]);
     free(pa), free(pf), free(pb), free(ps), free(dx), free(x);
@@ -1218,7 +1099,8 @@ static void test_rng_dropout(void)
 
     /* Dropout: same seed → same mask; keep rate 1 - p; scale 1/(1-p). */
     size_t n = 100000;
-    float *x = falloc(n), *y1 = falloc(n), *y2 = falloc(n), *m1 = falloc(n), *m2 = falloc(n);
+    float *x = grad_falloc(n), *y1 = grad_falloc(n), *y2 = grad_falloc(n), *m1 = grad_falloc(n),
+          *m2 = grad_falloc(n);
     for (size_t i = 0; i < n; i++) x[i] = 1.0f + (float)(i % 7);
     pg_rng_seed(&a, 7), pg_rng_seed(&b, 7);
     pg_dropout_forward(y1, m1, x, n, 0.3f, 1, &a);
@@ -1234,7 +1116,7 @@ static void test_rng_dropout(void)
     CHECK_NEAR((double)kept / n, 0.7, 0.01);
     pg_dropout_forward(y2, m2, x, n, 0.3f, 1, &b); /* the stream moved on: another mask */
     CHECK(memcmp(m1, m2, sizeof(float) * n) != 0);
-    float *d = falloc(n), *g = falloc(n);
+    float *d = grad_falloc(n), *g = grad_falloc(n);
     for (size_t i = 0; i < n; i++) g[i] = 0.5f;
     pg_dropout_backward(d, g, m1, n, 1);
     int okb = 1;
@@ -1267,7 +1149,7 @@ static void train_losses(int threads, float *losses, int steps)
     CHECK(pg_cosine_wr_init(&sch, 1e-4, 1e-7, 1e-4, B, B * steps, 10, 2, &err) == 0);
     pg_pae_init_params(&m, &r);
     size_t nx = (size_t)B * c.in_channels * c.frames;
-    float *x = falloc(nx);
+    float *x = grad_falloc(nx);
     for (int s = 0; s < steps; s++) {
         pg_rng_fill_uniform(&r, x, nx, -1, 1);
         losses[s] = pg_pae_forward(&m, x, B);
@@ -1303,8 +1185,7 @@ static void test_reproducible(void)
 
 int main(void)
 {
-    const char *v = getenv("NN_GRAD_VERBOSE");
-    verbose = v && *v && *v != '0';
+    verbose = grad_verbose();
     openblas_set_num_threads(1);
     pg_rng r;
     pg_rng_seed(&r, 20230801);

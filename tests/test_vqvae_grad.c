@@ -22,6 +22,7 @@
  *    reproducible training.
  * Set NN_GRAD_VERBOSE=1 to print every measured error. */
 #include "check.h"
+#include "grad.h"
 #include "nn_optim.h"
 #include "nn_rng.h"
 #include "nn_vqvae.h"
@@ -39,33 +40,9 @@
 static int verbose;
 static double worst_fd, worst_f32;
 
-static double *dalloc(size_t n) { return calloc(n ? n : 1, sizeof(double)); }
-static float *falloc(size_t n) { return calloc(n ? n : 1, sizeof(float)); }
-
-static double max_abs(const double *x, size_t n)
-{
-    double m = 0.0;
-    for (size_t i = 0; i < n; i++) m = fmax(m, fabs(x[i]));
-    return m;
-}
-
-/* max|a - b| / max(max|b|, floor). */
-static double rel_err(const double *a, const double *b, size_t n, double floor)
-{
-    double num = 0.0, den = fmax(max_abs(b, n), floor);
-    for (size_t i = 0; i < n; i++) {
-        double d = fabs(a[i] - b[i]);
-        if (d > num || isnan(d)) num = d;
-    }
-    return den > 0.0 ? num / den : num;
-}
-
 static void cmp_f(const char *what, const float *got, const double *want, size_t n, double floor)
 {
-    double *g = dalloc(n);
-    for (size_t i = 0; i < n; i++) g[i] = got[i];
-    double e = rel_err(g, want, n, floor);
-    free(g);
+    double e = grad_rel_err_f(got, want, n, floor);
     if (e > worst_f32 || isnan(e)) worst_f32 = e;
     if (verbose) printf("  float vs double  %-28s %.2e\n", what, e);
     CHECK_MSG(e < F32_TOL, "%s: float32 vs double reference: relative error %.3e >= %.0e", what, e,
@@ -73,31 +50,6 @@ static void cmp_f(const char *what, const float *got, const double *want, size_t
 }
 
 /* ------------------------------------------------ naive double reference */
-
-static void ref_linear(double *y, const double *x, const double *W, const double *b, int B,
-                       int IC, int OC)
-{
-    for (int n = 0; n < B; n++)
-        for (int o = 0; o < OC; o++) {
-            double s = b[o];
-            for (int i = 0; i < IC; i++) s += W[(size_t)o * IC + i] * x[(size_t)n * IC + i];
-            y[(size_t)n * OC + o] = s;
-        }
-}
-
-static void ref_linear_bwd(double *dx, double *dW, double *db, const double *dy, const double *x,
-                           const double *W, int B, int IC, int OC)
-{
-    for (int n = 0; n < B; n++)
-        for (int o = 0; o < OC; o++) {
-            double g = dy[(size_t)n * OC + o];
-            db[o] += g;
-            for (int i = 0; i < IC; i++) {
-                dW[(size_t)o * IC + i] += g * x[(size_t)n * IC + i];
-                dx[(size_t)n * IC + i] += g * W[(size_t)o * IC + i];
-            }
-        }
-}
 
 /* Conv1d (transposed = 0, W [OC][IC][K]: y[o][t] += W·x[i][t+k-P]) or
  * ConvTranspose1d (transposed = 1, W [IC][OC][K]: x[i][t] adds W·x to
@@ -184,15 +136,15 @@ static double ref_vq_run(void *p, int backward)
         N = c->codes;
     size_t nH = (size_t)B * H * T, nC = (size_t)B * C * T, nD = (size_t)B * D;
     double **w = m->prm;
-    double *h[4], *g[3], *dfc = dalloc(nH), *zst = dalloc(nD);
-    for (int l = 0; l < 4; l++) h[l] = dalloc(nH);
-    for (int l = 0; l < 3; l++) g[l] = dalloc(nH);
+    double *h[4], *g[3], *dfc = grad_dalloc(nH), *zst = grad_dalloc(nD);
+    for (int l = 0; l < 4; l++) h[l] = grad_dalloc(nH);
+    for (int l = 0; l < 3; l++) g[l] = grad_dalloc(nH);
     m->kink = INFINITY;
     for (int l = 0; l < 4; l++) {
         ref_conv(h[l], l ? h[l - 1] : m->x, w[2 * l], w[2 * l + 1], B, l ? H : C, H, T, K, 0);
         m->kink = fmin(m->kink, ref_relu(h[l], nH));
     }
-    ref_linear(m->z, h[3], w[8], w[9], B, H * T, D);
+    grad_ref_linear_fwd(m->z, h[3], w[8], w[9], B, H * T, D);
     const double *E = w[20];
     if (!m->freeze) {
         for (int b = 0; b < B; b++) {
@@ -224,7 +176,7 @@ static double ref_vq_run(void *p, int backward)
             qb += (zq - m->z0[i]) * (zq - m->z0[i]);
         }
     qc /= (double)nD, qb /= (double)nD;
-    ref_linear(dfc, zst, w[10], w[11], B, D, H * T);
+    grad_ref_linear_fwd(dfc, zst, w[10], w[11], B, D, H * T);
     for (int l = 0; l < 4; l++) {
         double *out = l < 3 ? g[l] : m->out;
         ref_conv(out, l ? g[l - 1] : dfc, w[12 + 2 * l], w[13 + 2 * l], B, H, l < 3 ? H : C, T,
@@ -240,10 +192,10 @@ static double ref_vq_run(void *p, int backward)
     if (backward) {
         double **gr = m->grd;
         for (int i = 0; i < PG_VQVAE_NPARAMS; i++) memset(gr[i], 0, sizeof(double) * m->psz[i]);
-        double *dout = dalloc(nC), *dg[3], *ddfc = dalloc(nH), *dzst = dalloc(nD),
-               *dz = dalloc(nD), *dh[4];
-        for (int l = 0; l < 3; l++) dg[l] = dalloc(nH);
-        for (int l = 0; l < 4; l++) dh[l] = dalloc(nH);
+        double *dout = grad_dalloc(nC), *dg[3], *ddfc = grad_dalloc(nH), *dzst = grad_dalloc(nD),
+               *dz = grad_dalloc(nD), *dh[4];
+        for (int l = 0; l < 3; l++) dg[l] = grad_dalloc(nH);
+        for (int l = 0; l < 4; l++) dh[l] = grad_dalloc(nH);
         for (size_t i = 0; i < nC; i++) dout[i] = 2.0 * (m->out[i] - m->x[i]) / (double)nC;
         for (int l = 3; l >= 0; l--) {
             double *dy = l == 3 ? dout : dg[l];
@@ -251,7 +203,7 @@ static double ref_vq_run(void *p, int backward)
             ref_conv_bwd(l ? dg[l - 1] : ddfc, gr[12 + 2 * l], gr[13 + 2 * l], dy,
                          l ? g[l - 1] : dfc, w[12 + 2 * l], B, H, l < 3 ? H : C, T, K, 1);
         }
-        ref_linear_bwd(dzst, gr[10], gr[11], ddfc, zst, w[10], B, D, H * T);
+        grad_ref_linear_bwd(dzst, gr[10], gr[11], ddfc, zst, w[10], B, D, H * T);
         for (int b = 0; b < B; b++)
             for (int j = 0; j < D; j++) {
                 size_t i = (size_t)b * D + j;
@@ -259,7 +211,7 @@ static double ref_vq_run(void *p, int backward)
                 dz[i] = dzst[i] - 2.0 * (m->zq0[i] - m->z[i]) / (double)nD;
                 gr[20][(size_t)m->idx[b] * D + j] += c->beta * 2.0 * (zq - m->z0[i]) / (double)nD;
             }
-        ref_linear_bwd(dh[3], gr[8], gr[9], dz, h[3], w[8], B, H * T, D);
+        grad_ref_linear_bwd(dh[3], gr[8], gr[9], dz, h[3], w[8], B, H * T, D);
         for (int l = 3; l >= 0; l--) {
             ref_relu_bwd(dh[l], h[l], nH);
             ref_conv_bwd(l ? dh[l - 1] : NULL, gr[2 * l], gr[2 * l + 1], dh[l],
@@ -278,30 +230,18 @@ static double ref_vq_run(void *p, int backward)
 /* Central differences of the surrogate for every parameter; errors per tensor. */
 static void fd_check(ref_vq *m)
 {
-    ref_vq_run(m, 1);
-    double *num[PG_VQVAE_NPARAMS], global = 0;
+    grad_tensor ts[PG_VQVAE_NPARAMS];
+    for (int k = 0; k < PG_VQVAE_NPARAMS; k++)
+        ts[k] = (grad_tensor){pg_vqvae_param_names[k], m->prm[k], m->grd[k], m->psz[k]};
+    double errs[PG_VQVAE_NPARAMS];
+    int zero[PG_VQVAE_NPARAMS];
+    double w = grad_fd_errors(ref_vq_run, m, ts, PG_VQVAE_NPARAMS, FD_H, errs, zero);
+    if (w > worst_fd || isnan(w)) worst_fd = w;
     for (int k = 0; k < PG_VQVAE_NPARAMS; k++) {
-        num[k] = dalloc(m->psz[k]);
-        for (size_t i = 0; i < m->psz[k]; i++) {
-            double save = m->prm[k][i], h = FD_H * fmax(1.0, fabs(save));
-            m->prm[k][i] = save + h;
-            double lp = ref_vq_run(m, 0);
-            m->prm[k][i] = save - h;
-            double lm = ref_vq_run(m, 0);
-            m->prm[k][i] = save;
-            num[k][i] = (lp - lm) / (2.0 * h);
-        }
-        global = fmax(global, max_abs(num[k], m->psz[k]));
+        if (verbose) printf("  finite diff      %-28s %.2e\n", ts[k].name, errs[k]);
+        CHECK_MSG(errs[k] < FD_TOL, "d/d%s: analytic vs finite differences: relative error %.3e",
+                  ts[k].name, errs[k]);
     }
-    for (int k = 0; k < PG_VQVAE_NPARAMS; k++) {
-        double e = rel_err(m->grd[k], num[k], m->psz[k], 1e-3 * global);
-        if (e > worst_fd || isnan(e)) worst_fd = e;
-        if (verbose) printf("  finite diff      %-28s %.2e\n", pg_vqvae_param_names[k], e);
-        CHECK_MSG(e < FD_TOL, "d/d%s: analytic vs finite differences: relative error %.3e",
-                  pg_vqvae_param_names[k], e);
-        free(num[k]);
-    }
-    ref_vq_run(m, 0);
 }
 
 /* ------------------------------------------------------------ gradients */
@@ -319,17 +259,17 @@ static void check_model(pg_rng *r, const pg_vqvae_config *cfg, int B, double cod
         pg_vqvae_ema_from_codebook(&m);
     }
     size_t nx = (size_t)B * cfg->in_channels * cfg->frames;
-    float *x = falloc(nx);
+    float *x = grad_falloc(nx);
     ref_vq rv;
     memset(&rv, 0, sizeof rv);
     rv.c = *cfg;
     rv.B = B;
-    double *dx = dalloc(nx);
+    double *dx = grad_dalloc(nx);
     rv.x = dx;
     for (int i = 0; i < PG_VQVAE_NPARAMS; i++) {
         rv.psz[i] = pg_vqvae_param_size(&m, i);
-        rv.prm[i] = dalloc(rv.psz[i]);
-        rv.grd[i] = dalloc(rv.psz[i]);
+        rv.prm[i] = grad_dalloc(rv.psz[i]);
+        rv.grd[i] = grad_dalloc(rv.psz[i]);
         const float *src = pg_vqvae_param(&m, i, 0);
         for (size_t j = 0; j < rv.psz[i]; j++) rv.prm[i][j] = src[j];
     }
@@ -369,7 +309,8 @@ static void check_model(pg_rng *r, const pg_vqvae_config *cfg, int B, double cod
     pg_vqvae_zero_grad(&m);
     pg_vqvae_backward(&m);
     double global = 0;
-    for (int i = 0; i < PG_VQVAE_NPARAMS; i++) global = fmax(global, max_abs(rv.grd[i], rv.psz[i]));
+    for (int i = 0; i < PG_VQVAE_NPARAMS; i++)
+        global = fmax(global, grad_max_abs(rv.grd[i], rv.psz[i]));
     for (int i = 0; i < PG_VQVAE_NPARAMS; i++) {
         char nm[64];
         snprintf(nm, sizeof nm, "d%s", pg_vqvae_param_names[i]);
@@ -736,8 +677,7 @@ static void test_training(void)
 
 int main(void)
 {
-    const char *v = getenv("NN_GRAD_VERBOSE");
-    verbose = v && *v && *v != '0';
+    verbose = grad_verbose();
     openblas_set_num_threads(1);
     pg_rng r;
     pg_rng_seed(&r, 20230802);
