@@ -93,6 +93,51 @@ int pg_trainer_resume_diff(pg_trainer_key_fn fn, const void *stored, const void 
     return -1;
 }
 
+int pg_trainer_find_run(pg_store *s, const char *name, const char *kind, int resume,
+                        pg_model_info *info, int *have, pg_err *err)
+{
+    int found = pg_model_find(s, name, info, err);
+    if (found < 0)
+        return -1;
+    *have = found == 0;
+    if (*have && strcmp(info->kind, kind) != 0)
+        return pg_fail(err, "model '%s' is a %s model, not a %s", name, info->kind, kind);
+    if (resume && !*have)
+        return pg_fail(err, "%s: no model named '%s' to resume (train it without --resume first)",
+                       s->path, name);
+    return 0;
+}
+
+int pg_trainer_resume_opts(const pg_trainer_opts_ops *ops, const char *prog,
+                           const pg_model_info *info, int argc, char **argv, void *stored,
+                           void *merged, size_t size, pg_err *err)
+{
+    ops->defaults(stored);
+    if (ops->from_json(stored, info->config_json, err) != 0)
+        return pg_err_prefix(err, "model '%s'", info->name);
+    memcpy(merged, stored, size);
+    const char *ignored = NULL;
+    ops->parse(argc, argv, merged, &ignored);
+    char va[PG_TRAINER_VALUE_MAX], vb[PG_TRAINER_VALUE_MAX];
+    int k = pg_trainer_resume_diff(ops->key, stored, merged, ops->names, ops->n, ops->pretty, va,
+                                   vb);
+    if (k < 0)
+        return 0;
+    fprintf(stderr, "%s: --resume keeps the run's configuration: its %s is '%s', the command "
+                    "line asks for '%s' (start a new run with --replace or another --name)\n",
+            prog, ops->names[k], va, vb);
+    return 2;
+}
+
+int pg_trainer_nothing_to_do(const char *prog, const pg_model_info *info, int resume, int epochs)
+{
+    if (!resume || info->epoch < epochs)
+        return 0;
+    fprintf(stderr, "%s: model %s has completed %d epochs; nothing to do (pass --epochs N > %d "
+                    "to train further)\n", prog, info->name, info->epoch, info->epoch);
+    return 1;
+}
+
 int pg_trainer_existing(pg_store *s, const char *prog, const pg_model_info *info, int update,
                         int replace, int same, int epochs, int stopped_early, int *resume,
                         pg_err *err)

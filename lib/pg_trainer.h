@@ -49,6 +49,31 @@ int pg_trainer_resume_diff(pg_trainer_key_fn fn, const void *stored, const void 
                            const char *const *names, size_t n, int pretty,
                            char va[PG_TRAINER_VALUE_MAX], char vb[PG_TRAINER_VALUE_MAX]);
 
+/* The model named like the run: *have 1 when it exists (a model of
+ * another kind is an error), 0 when not, which --resume refuses. */
+int pg_trainer_find_run(pg_store *s, const char *name, const char *kind, int resume,
+                        pg_model_info *info, int *have, pg_err *err);
+
+/* A trainer's options, handled without knowing their struct (--resume). */
+typedef struct pg_trainer_opts_ops {
+    void (*defaults)(void *o);
+    int (*from_json)(void *o, const char *json, pg_err *err);
+    /* the command line over o (0, -1 or 2 as pg_train_parse) */
+    int (*parse)(int argc, char **argv, void *o, const char **store);
+    pg_trainer_key_fn key;
+    const char *const *names; /* the key options */
+    size_t n;
+    int pretty;               /* numbers shown %g in the message */
+} pg_trainer_opts_ops;
+
+/* --resume keeps the run's options: its stored ones (into stored, size
+ * bytes) with the command line applied over them (into merged, for the
+ * caller to use). Returns 0; 2 when a key option differs (the message on
+ * stderr); -1 when the stored configuration cannot be read. */
+int pg_trainer_resume_opts(const pg_trainer_opts_ops *ops, const char *prog,
+                           const pg_model_info *info, int argc, char **argv, void *stored,
+                           void *merged, size_t size, pg_err *err);
+
 /* What to do with an existing model named like the run (not --resume):
  * with --update and the same key (same), skip it when complete (its epoch
  * is the epochs asked, or it stopped early before them) or resume it;
@@ -57,6 +82,10 @@ int pg_trainer_resume_diff(pg_trainer_key_fn fn, const void *stored, const void 
 int pg_trainer_existing(pg_store *s, const char *prog, const pg_model_info *info, int update,
                         int replace, int same, int epochs, int stopped_early, int *resume,
                         pg_err *err);
+
+/* A resumed run that has its epochs already: 1 with the "nothing to do"
+ * line written, else 0. */
+int pg_trainer_nothing_to_do(const char *prog, const pg_model_info *info, int resume, int epochs);
 
 /* A parent for --init-from: of this kind, with a checkpoint. */
 int pg_trainer_find_parent(pg_store *s, const char *name, const char *kind, pg_model_info *info,

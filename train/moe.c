@@ -21,6 +21,7 @@
 #include "pg_moe_ckpt.h"
 #include "pg_moe_data.h"
 #include "pg_store.h"
+#include "pg_train_opts.h"
 #include "pg_trainer.h"
 
 #include <cblas.h>
@@ -80,41 +81,42 @@ static void usage(FILE *f)
 /* ---------------------------------------------------------------- options */
 
 typedef struct train_opts {
-    char name[256], split[16], val_split[16], init_from[256];
+    pg_train_opts c; /* --name, --split, --epochs, ... (pg_train_opts.h) */
     char state[512], control[512], phase[PG_MOE_NAME_MAX];
-    int epochs, batch, max_batches, threads, include_last;
+    int include_last;
     int hidden, experts, gating_hidden, enc_width;
-    double lr, dropout, enc_dropout, log_every;
-    long long seed;
-    int resume, update, replace, print_key;
+    double dropout, enc_dropout;
 } train_opts;
 
-static void train_defaults(train_opts *o)
+static void train_defaults(void *opts)
 {
+    train_opts *o = opts;
     memset(o, 0, sizeof *o);
-    snprintf(o->split, sizeof o->split, "trn");
-    snprintf(o->val_split, sizeof o->val_split, "val");
+    snprintf(o->c.split, sizeof o->c.split, "trn");
+    snprintf(o->c.val_split, sizeof o->c.val_split, "val");
     snprintf(o->state, sizeof o->state, "rot6d,velocities");
     snprintf(o->control, sizeof o->control, "mfcc,glove,codes");
     snprintf(o->phase, sizeof o->phase, "phase");
-    o->epochs = 50;
-    o->batch = 2048;
-    o->lr = 1e-4;
-    o->seed = 1;
+    o->c.epochs = 50;
+    o->c.batch = 2048;
+    o->c.lr = 1e-4;
+    o->c.seed = 1;
     o->hidden = 1024;
     o->experts = 8;
     o->gating_hidden = 64;
     o->dropout = 0.3;
     o->enc_dropout = 0.1;
-    o->log_every = 10.0;
+    o->c.log_every = 10.0;
     long n = sysconf(_SC_NPROCESSORS_ONLN);
-    o->threads = n < 1 ? 1 : n > 64 ? 64 : (int)n;
+    o->c.threads = n < 1 ? 1 : n > 64 ? 64 : (int)n;
 }
 
 enum {
-    O_SPLIT = 256, O_VAL, O_STATE, O_CONTROL, O_PHASE, O_EPOCHS, O_BATCH, O_LR, O_SEED,
-    O_THREADS, O_HIDDEN, O_EXPERTS, O_GHIDDEN, O_ENCW, O_DROPOUT, O_ENCDROP, O_LAST, O_MAXB,
-    O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT, O_PRINTKEY
+    /* the shared options first, in pg_train_opts.h's order */
+    O_SPLIT = PG_TRAIN_O_SPLIT, O_VAL, O_ROLE, O_FEATURE, O_EPOCHS, O_BATCH, O_LR, O_SEED,
+    O_THREADS, O_EARLY, O_MAXB, O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT, O_PRINTKEY,
+    O_STATE, O_CONTROL, O_PHASE, O_HIDDEN, O_EXPERTS, O_GHIDDEN, O_ENCW, O_DROPOUT, O_ENCDROP,
+    O_LAST
 };
 
 static const struct option train_lopts[] = {
@@ -136,75 +138,36 @@ static const struct option train_lopts[] = {
     {"print-key", no_argument, NULL, O_PRINTKEY},
     {"help", no_argument, NULL, 'h'},              {NULL, 0, NULL, 0}};
 
-/* Applies argv's options on top of o (a resumed run re-applies them over
- * its stored configuration). Returns 0, -1 after --help, or the exit code. */
-static int parse_train(int argc, char **argv, train_opts *o, const char **store)
+/* The options of this trainer only (pg_train_own_fn). */
+static int train_own(void *opts, int c, const char *arg, const char **bad, pg_err *e)
 {
-    int c;
-    optind = 0;
-    while ((c = getopt_long(argc, argv, "s:n:h", train_lopts, NULL)) != -1) {
-        const char *bad = NULL;
-        pg_err oe = {{0}};
-        int toolong = 0;
-        switch (c) {
-        case 's': *store = optarg; break;
-        case 'n':
-            if (!*optarg) bad = "name: expected a model name";
-            else toolong = pg_opt_copy(o->name, sizeof o->name, optarg, "name", &oe);
-            break;
-        case O_SPLIT:
-            if (!pg_opt_is_split(optarg)) bad = "split: expected trn, val or tst";
-            else snprintf(o->split, sizeof o->split, "%s", optarg);
-            break;
-        case O_VAL:
-            if (!pg_opt_is_split(optarg) && strcmp(optarg, "none")) bad = "val-split: expected trn, val, tst or none";
-            else snprintf(o->val_split, sizeof o->val_split, "%s", optarg);
-            break;
-        case O_STATE: toolong = pg_opt_copy(o->state, sizeof o->state, optarg, "state", &oe); break;
-        case O_CONTROL: toolong = pg_opt_copy(o->control, sizeof o->control, optarg, "control", &oe); break;
-        case O_PHASE:
-            if (!*optarg) bad = "phase: expected a feature name";
-            else toolong = pg_opt_copy(o->phase, sizeof o->phase - 4, optarg, "phase", &oe);
-            break;
-        case O_EPOCHS: if (pg_opt_int(optarg, 1, 1000000, &o->epochs)) bad = "epochs: expected 1..1000000"; break;
-        case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &o->batch)) bad = "batch: expected 1..65536"; break;
-        case O_LR: if (pg_opt_num(optarg, 0, 10, &o->lr)) bad = "lr: expected a number in 0..10"; break;
-        case O_SEED: if (pg_opt_seed(optarg, &o->seed)) bad = "seed: expected a non-negative integer"; break;
-        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &o->threads)) bad = "threads: expected 1..256"; break;
-        case O_HIDDEN: if (pg_opt_int(optarg, 1, 65536, &o->hidden)) bad = "hidden: expected 1..65536"; break;
-        case O_EXPERTS: if (pg_opt_int(optarg, 1, 256, &o->experts)) bad = "experts: expected 1..256"; break;
-        case O_GHIDDEN: if (pg_opt_int(optarg, 1, 65536, &o->gating_hidden)) bad = "gating-hidden: expected 1..65536"; break;
-        case O_ENCW: if (pg_opt_int(optarg, 1, 65536, &o->enc_width)) bad = "enc-width: expected 1..65536"; break;
-        case O_DROPOUT: if (pg_opt_num(optarg, 0, 0.99, &o->dropout)) bad = "dropout: expected a probability in 0..0.99"; break;
-        case O_ENCDROP: if (pg_opt_num(optarg, 0, 0.99, &o->enc_dropout)) bad = "enc-dropout: expected a probability in 0..0.99"; break;
-        case O_LAST: o->include_last = 1; break;
-        case O_MAXB: if (pg_opt_int(optarg, 0, 100000000, &o->max_batches)) bad = "max-batches: expected a count (0: all)"; break;
-        case O_LOGEVERY: if (pg_opt_num(optarg, 0, 1e6, &o->log_every)) bad = "log-every: expected seconds >= 0"; break;
-        case O_RESUME: o->resume = 1; break;
-        case O_UPDATE: o->update = 1; break;
-        case O_REPLACE: o->replace = 1; break;
-        case O_PRINTKEY: o->print_key = 1; break;
-        case O_INIT:
-            if (!*optarg) bad = "init-from: expected a model name";
-            else toolong = pg_opt_copy(o->init_from, sizeof o->init_from, optarg, "init-from", &oe);
-            break;
-        case 'h': usage(stdout); return -1;
-        default: usage(stderr); return 2;
-        }
-        if (toolong) {
-            fprintf(stderr, "%s: %s\n", prog, oe.msg);
-            return 2;
-        }
-        if (bad) {
-            fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
-            return 2;
-        }
-    }
-    if (optind < argc) {
-        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
-        return 2;
+    train_opts *o = opts;
+    switch (c) {
+    case O_STATE: return pg_opt_copy(o->state, sizeof o->state, arg, "state", e);
+    case O_CONTROL: return pg_opt_copy(o->control, sizeof o->control, arg, "control", e);
+    case O_PHASE:
+        if (!*arg) *bad = "phase: expected a feature name";
+        else return pg_opt_copy(o->phase, sizeof o->phase - 4, arg, "phase", e);
+        break;
+    case O_HIDDEN: if (pg_opt_int(arg, 1, 65536, &o->hidden)) *bad = "hidden: expected 1..65536"; break;
+    case O_EXPERTS: if (pg_opt_int(arg, 1, 256, &o->experts)) *bad = "experts: expected 1..256"; break;
+    case O_GHIDDEN: if (pg_opt_int(arg, 1, 65536, &o->gating_hidden)) *bad = "gating-hidden: expected 1..65536"; break;
+    case O_ENCW: if (pg_opt_int(arg, 1, 65536, &o->enc_width)) *bad = "enc-width: expected 1..65536"; break;
+    case O_DROPOUT: if (pg_opt_num(arg, 0, 0.99, &o->dropout)) *bad = "dropout: expected a probability in 0..0.99"; break;
+    case O_ENCDROP: if (pg_opt_num(arg, 0, 0.99, &o->enc_dropout)) *bad = "enc-dropout: expected a probability in 0..0.99"; break;
+    case O_LAST: o->include_last = 1; break;
+    default: return 1;
     }
     return 0;
+}
+
+/* Applies argv's options on top of o (so a resumed run can re-apply them
+ * over its stored configuration). Returns 0, -1 after --help, or the exit
+ * code 2. */
+static int parse_train(int argc, char **argv, void *opts, const char **store)
+{
+    train_opts *o = opts;
+    return pg_train_parse(argc, argv, prog, train_lopts, &o->c, store, train_own, o, usage);
 }
 
 /* The options that shape the weights (the training key hashes them with
@@ -213,14 +176,14 @@ static int parse_train(int argc, char **argv, train_opts *o, const char **store)
 static void key_json(const void *opts, pg_json *j)
 {
     const train_opts *o = opts;
-    pg_json_kv_str(j, "split", o->split);
-    pg_json_kv_str(j, "val_split", o->val_split);
+    pg_json_kv_str(j, "split", o->c.split);
+    pg_json_kv_str(j, "val_split", o->c.val_split);
     pg_json_kv_str(j, "state_features", o->state);
     pg_json_kv_str(j, "control_features", o->control);
     pg_json_kv_str(j, "phase_feature", o->phase);
-    pg_json_kv_int(j, "batch", o->batch);
-    pg_json_kv_num(j, "lr", o->lr);
-    pg_json_kv_int(j, "seed", o->seed);
+    pg_json_kv_int(j, "batch", o->c.batch);
+    pg_json_kv_num(j, "lr", o->c.lr);
+    pg_json_kv_int(j, "seed", o->c.seed);
     pg_json_kv_int(j, "hidden_opt", o->hidden);
     pg_json_kv_int(j, "experts_opt", o->experts);
     pg_json_kv_int(j, "gating_hidden_opt", o->gating_hidden);
@@ -228,14 +191,21 @@ static void key_json(const void *opts, pg_json *j)
     pg_json_kv_num(j, "dropout_opt", o->dropout);
     pg_json_kv_num(j, "enc_dropout_opt", o->enc_dropout);
     pg_json_kv_int(j, "include_last", o->include_last);
-    pg_json_kv_int(j, "max_batches", o->max_batches);
-    pg_json_kv_str(j, "init_from", o->init_from);
+    pg_json_kv_int(j, "max_batches", o->c.max_batches);
+    pg_json_kv_str(j, "init_from", o->c.init_from);
 }
 
 static const char *const key_names[] = {
     "split", "val_split", "state_features", "control_features", "phase_feature", "batch", "lr",
     "seed", "hidden_opt", "experts_opt", "gating_hidden_opt", "enc_width_opt", "dropout_opt",
     "enc_dropout_opt", "include_last", "max_batches", "init_from"};
+
+static int opts_from_json(void *opts, const char *json, pg_err *e);
+static int parse_train(int argc, char **argv, void *opts, const char **store);
+
+static const pg_trainer_opts_ops opts_ops = {train_defaults, opts_from_json, parse_train, key_json,
+                                             key_names, sizeof key_names / sizeof key_names[0],
+                                             0};
 
 /* What generation needs to know about the data, besides the architecture. */
 typedef struct data_info {
@@ -253,8 +223,8 @@ static int config_json(const train_opts *o, const pg_moe_config *mc, const data_
     pg_json_begin_object(&j);
     pg_moe_config_json(mc, &j);
     key_json(o, &j);
-    pg_json_kv_int(&j, "epochs", o->epochs);
-    pg_json_kv_int(&j, "threads", o->threads);
+    pg_json_kv_int(&j, "epochs", o->c.epochs);
+    pg_json_kv_int(&j, "threads", o->c.threads);
     pg_json_kv_int(&j, "phase_channels", (mc->output - mc->state) / (2 * PG_MOE_FUTURES));
     pg_json_kv_str(&j, "rot6d_feature", di->rot6d);
     pg_json_kv_str(&j, "rot6d_convention", di->convention);
@@ -272,37 +242,29 @@ static int config_json(const train_opts *o, const pg_moe_config *mc, const data_
 }
 
 /* A stored configuration back into options. */
-static int opts_from_json(train_opts *o, const char *json, pg_err *e)
+static int opts_from_json(void *opts, const char *json, pg_err *e)
 {
-    struct { const char *key; char *dst; size_t cap; } strs[] = {
-        {"split", o->split, sizeof o->split}, {"val_split", o->val_split, sizeof o->val_split},
+    train_opts *o = opts;
+    const pg_config_str strs[] = {
+        {"split", o->c.split, sizeof o->c.split}, {"val_split", o->c.val_split, sizeof o->c.val_split},
         {"state_features", o->state, sizeof o->state},
         {"control_features", o->control, sizeof o->control},
         {"phase_feature", o->phase, sizeof o->phase},
-        {"init_from", o->init_from, sizeof o->init_from}};
-    for (size_t i = 0; i < sizeof strs / sizeof strs[0]; i++)
-        if (pg_json_get(json, strs[i].key, strs[i].dst, strs[i].cap) != 0)
-            return pg_fail(e, "model configuration: no '%s'", strs[i].key);
-    struct { const char *key; int *dst; } ints[] = {
-        {"batch", &o->batch}, {"hidden_opt", &o->hidden}, {"experts_opt", &o->experts},
+        {"init_from", o->c.init_from, sizeof o->c.init_from}};
+    if (pg_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
+        return -1;
+    const pg_config_int ints[] = {
+        {"batch", &o->c.batch}, {"hidden_opt", &o->hidden}, {"experts_opt", &o->experts},
         {"gating_hidden_opt", &o->gating_hidden}, {"enc_width_opt", &o->enc_width},
-        {"include_last", &o->include_last}, {"max_batches", &o->max_batches},
-        {"epochs", &o->epochs}, {"threads", &o->threads}};
-    char buf[64];
-    for (size_t i = 0; i < sizeof ints / sizeof ints[0]; i++)
-        if (pg_json_get(json, ints[i].key, buf, sizeof buf) != 0 ||
-            pg_opt_int(buf, 0, 100000000, ints[i].dst) != 0)
-            return pg_fail(e, "model configuration: no valid '%s'", ints[i].key);
-    struct { const char *key; double *dst; } nums[] = {
-        {"lr", &o->lr}, {"dropout_opt", &o->dropout}, {"enc_dropout_opt", &o->enc_dropout}};
-    for (size_t i = 0; i < sizeof nums / sizeof nums[0]; i++)
-        if (pg_json_get(json, nums[i].key, buf, sizeof buf) != 0 ||
-            pg_opt_num(buf, 0, 1e9, nums[i].dst) != 0)
-            return pg_fail(e, "model configuration: no valid '%s'", nums[i].key);
-    char *end;
-    if (pg_json_get(json, "seed", buf, sizeof buf) != 0 || (o->seed = strtoll(buf, &end, 10), *end))
-        return pg_fail(e, "model configuration: no valid 'seed'");
-    return 0;
+        {"include_last", &o->include_last}, {"max_batches", &o->c.max_batches},
+        {"epochs", &o->c.epochs}, {"threads", &o->c.threads}};
+    if (pg_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
+        return -1;
+    const pg_config_num nums[] = {
+        {"lr", &o->c.lr}, {"dropout_opt", &o->dropout}, {"enc_dropout_opt", &o->enc_dropout}};
+    if (pg_config_get_nums(json, nums, sizeof nums / sizeof nums[0], 1e9, e) != 0)
+        return -1;
+    return pg_config_get_seed(json, &o->c.seed, e);
 }
 
 /* -------------------------------------------------------------- data */
@@ -534,7 +496,7 @@ static int load_parent(pg_store *s, int64_t id, trainer *t, pg_err *e)
 static int cb_fresh(void *p, pg_err *e)
 {
     trainer *t = p;
-    pg_rng_seed(&t->st.rng, (uint64_t)t->o->seed);
+    pg_rng_seed(&t->st.rng, (uint64_t)t->o->c.seed);
     pg_moe_init_params(&t->m, &t->st.rng);
     if (t->parent_id > 0) {
         if (load_parent(t->s, t->parent_id, t, e) != 0)
@@ -570,14 +532,14 @@ static float cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
         return loss;
     pg_moe_zero_grad(&t->m);
     pg_moe_backward(&t->m);
-    pg_adam_step(&t->opt, t->m.params_mem, t->m.grads_mem, (float)t->o->lr);
+    pg_adam_step(&t->opt, t->m.params_mem, t->m.grads_mem, (float)t->o->c.lr);
     return loss;
 }
 
 static double cb_validate(void *p)
 {
     trainer *t = p;
-    return validate(t, &t->val->set, t->o->batch);
+    return validate(t, &t->val->set, t->o->c.batch);
 }
 
 static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
@@ -590,7 +552,7 @@ static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
     snprintf(extra, sizeof extra,
              "{\"seconds\":%.3f,\"samples_per_s\":%.1f,\"batches\":%d,\"samples\":%zu}",
              ep->seconds, (double)ep->samples / ep->seconds, ep->batches, ep->samples);
-    pg_train_log lg = {ep->epoch, ep->train_loss, ep->val_loss, t->o->lr, extra};
+    pg_train_log lg = {ep->epoch, ep->train_loss, ep->val_loss, t->o->c.lr, extra};
     return pg_ckpt_save(t->s, id, ep->epoch, ep->last ? "done" : "training", t->tt.t, t->tt.n,
                         blob, sizeof blob, &lg, e);
 }
@@ -599,7 +561,7 @@ static const pg_trainer_ops moe_ops = {cb_fresh, cb_restore, cb_step, cb_validat
                                        NULL};
 
 /* Runs (or continues) a training from the model's checkpoint (or epoch 0)
- * to o->epochs, a checkpoint after each epoch. trn and val are raw; they
+ * to o->c.epochs, a checkpoint after each epoch. trn and val are raw; they
  * are normalised here with the run's statistics. */
 static int train_run(pg_store *s, const train_opts *o, const pg_moe_config *mc,
                      const data_info *di, const pg_model_info *info, int resume, int64_t parent_id,
@@ -609,18 +571,18 @@ static int train_run(pg_store *s, const train_opts *o, const pg_moe_config *mc,
     trainer t;
     size_t n = pg_moe_set_count(&trn->set);
     size_t per_epoch = n;
-    if (o->max_batches > 0 && (size_t)o->max_batches * (size_t)o->batch < n)
-        per_epoch = (size_t)o->max_batches * (size_t)o->batch;
-    int batches = (int)((per_epoch + (size_t)o->batch - 1) / (size_t)o->batch);
-    if (trainer_init(&t, mc, o->batch, n, e) != 0) {
+    if (o->c.max_batches > 0 && (size_t)o->c.max_batches * (size_t)o->c.batch < n)
+        per_epoch = (size_t)o->c.max_batches * (size_t)o->c.batch;
+    int batches = (int)((per_epoch + (size_t)o->c.batch - 1) / (size_t)o->c.batch);
+    if (trainer_init(&t, mc, o->c.batch, n, e) != 0) {
         trainer_free(&t);
         return -1;
     }
     t.s = s, t.o = o, t.trn = trn, t.val = val;
     t.parent_id = parent_id, t.parent_hash = parent_hash;
-    openblas_set_num_threads(o->threads);
-    pg_trainer run = {prog, o->name, "PG_MOE_TEST_KILL_AFTER_EPOCH", o->epochs, o->batch, batches,
-                      0, o->log_every, n, per_epoch, t.perm, val != NULL, &t.st.rng,
+    openblas_set_num_threads(o->c.threads);
+    pg_trainer run = {prog, o->c.name, "PG_MOE_TEST_KILL_AFTER_EPOCH", o->c.epochs, o->c.batch, batches,
+                      0, o->c.log_every, n, per_epoch, t.perm, val != NULL, &t.st.rng,
                       &t.st.best_val, &t.st.best_epoch, NULL};
     char phex[17] = "", *cfg = NULL;
     if (parent_id > 0)
@@ -638,9 +600,9 @@ static int train_run(pg_store *s, const train_opts *o, const pg_moe_config *mc,
     fprintf(stderr, "%s: model %s: %zu training samples from %zu clips (%zu per epoch, %d batches "
                     "of %d), %zu validation samples; state %d, control %d x %d, phases %d; "
                     "%zu parameters, %d threads\n",
-            prog, o->name, n, trn->set.nclips, per_epoch, batches, o->batch,
+            prog, o->c.name, n, trn->set.nclips, per_epoch, batches, o->c.batch,
             val ? pg_moe_set_count(&val->set) : 0, mc->state, mc->window, mc->control,
-            mc->gating_in / PG_MOE_PHASE_SAMPLES, t.m.n_params, o->threads);
+            mc->gating_in / PG_MOE_PHASE_SAMPLES, t.m.n_params, o->c.threads);
     rc = pg_trainer_epochs(&run, &moe_ops, &t, id, epoch0, e);
 done:
     free(cfg);
@@ -656,12 +618,12 @@ static int cmd_train(int argc, char **argv)
     int prc = parse_train(argc, argv, &o, &store);
     if (prc)
         return prc < 0 ? 0 : prc;
-    if (!store || !o.name[0]) {
+    if (!store || !o.c.name[0]) {
         fprintf(stderr, "%s: train needs --store STORE and --name NAME (see --help)\n", prog);
         return 2;
     }
     pg_err e = {{0}};
-    if (pg_trainer_check_modes(o.resume, o.update, o.replace, o.print_key, o.init_from, o.name,
+    if (pg_trainer_check_modes(o.c.resume, o.c.update, o.c.replace, o.c.print_key, o.c.init_from, o.c.name,
                                &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 2;
@@ -678,7 +640,7 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
-    int rc = 1, resume = o.resume;
+    int rc = 1, resume = o.c.resume;
     pg_model_info info, parent;
     memset(&info, 0, sizeof info);
     memset(&parent, 0, sizeof parent);
@@ -691,40 +653,23 @@ static int cmd_train(int argc, char **argv)
     int64_t parent_id = 0;
     char keyhex[17];
 
-    int have = pg_model_find(&s, o.name, &info, &e) == 0;
-    if (!have && strstr(e.msg, "no model named") == NULL)
+    int have = 0;
+    if (pg_trainer_find_run(&s, o.c.name, "moe", resume, &info, &have, &e) != 0)
         goto fail;
-    if (have && strcmp(info.kind, "moe") != 0) {
-        pg_fail(&e, "model '%s' is a %s model, not a moe", o.name, info.kind);
-        goto fail;
-    }
     if (resume) {
-        if (!have) {
-            pg_fail(&e, "%s: no model named '%s' to resume (train it without --resume first)",
-                    store, o.name);
+        /* the stored configuration, with the command line applied over it:
+         * only options outside the key (epochs, threads, ...) may change */
+        train_opts stored, merged;
+        int r = pg_trainer_resume_opts(&opts_ops, prog, &info, argc, argv, &stored, &merged,
+                                       sizeof merged, &e);
+        if (r < 0)
             goto fail;
-        }
-        train_opts stored;
-        train_defaults(&stored);
-        if (opts_from_json(&stored, info.config_json, &e) != 0) {
-            pg_err_prefix(&e, "model '%s'", o.name);
-            goto fail;
-        }
-        train_opts merged = stored;
-        const char *ignored = NULL;
-        parse_train(argc, argv, &merged, &ignored);
-        char va[PG_TRAINER_VALUE_MAX], vb[PG_TRAINER_VALUE_MAX];
-        int k = pg_trainer_resume_diff(key_json, &stored, &merged, key_names,
-                                       sizeof key_names / sizeof key_names[0], 0, va, vb);
-        if (k >= 0) {
-            fprintf(stderr, "%s: --resume keeps the run's configuration: its %s is '%s', the "
-                            "command line asks for '%s' (start a new run with --replace or "
-                            "another --name)\n", prog, key_names[k], va, vb);
+        if (r == 2) {
             rc = 2;
             goto out;
         }
         o = merged;
-        o.resume = 1;
+        o.c.resume = 1;
         memset(&feats, 0, sizeof feats);
         if (pg_moe_parse_list(feats.state, &feats.nstate, o.state, "--state", &e) != 0 ||
             pg_moe_parse_list(feats.control, &feats.ncontrol, o.control, "--control", &e) != 0)
@@ -737,29 +682,29 @@ static int cmd_train(int argc, char **argv)
     snprintf(feats.phase, sizeof feats.phase, "%s", o.phase);
 
     /* the data */
-    int validate_on = strcmp(o.val_split, "none") != 0;
-    if (load_split(&s, &o, &feats, o.split, &trn, &e) != 0)
+    int validate_on = strcmp(o.c.val_split, "none") != 0;
+    if (load_split(&s, &o, &feats, o.c.split, &trn, &e) != 0)
         goto fail;
     if (pg_moe_set_count(&trn.set) == 0) {
         pg_fail(&e, "%s: no main-agent clip of split %s has feature '%s' (run the motion stage "
-                    "first)", store, o.split, feats.state[0]);
+                    "first)", store, o.c.split, feats.state[0]);
         goto fail;
     }
     if (trn.skipped)
         fprintf(stderr, "%s: %zu main-agent clip%s of split %s without '%s' left out\n", prog,
-                trn.skipped, trn.skipped > 1 ? "s" : "", o.split, feats.state[0]);
+                trn.skipped, trn.skipped > 1 ? "s" : "", o.c.split, feats.state[0]);
     if (validate_on) {
-        if (load_split(&s, &o, &feats, o.val_split, &val, &e) != 0)
+        if (load_split(&s, &o, &feats, o.c.val_split, &val, &e) != 0)
             goto fail;
         if (pg_moe_set_count(&val.set) == 0) {
             pg_fail(&e, "%s: no main-agent clip of validation split %s has feature '%s' (run the "
-                        "motion stage first, or pass --val-split none)", store, o.val_split,
+                        "motion stage first, or pass --val-split none)", store, o.c.val_split,
                     feats.state[0]);
             goto fail;
         }
         if (val.set.S != trn.set.S || val.set.Cc != trn.set.Cc || val.set.P != trn.set.P) {
             pg_fail(&e, "split %s has %d state, %d control and %d phase columns; split %s has "
-                        "%d, %d and %d", o.val_split, val.set.S, val.set.Cc, val.set.P, o.split,
+                        "%d, %d and %d", o.c.val_split, val.set.S, val.set.Cc, val.set.P, o.c.split,
                     trn.set.S, trn.set.Cc, trn.set.P);
             goto fail;
         }
@@ -771,25 +716,25 @@ static int cmd_train(int argc, char **argv)
     if (resume) {
         pg_moe_config sc;
         if (pg_moe_config_parse(&sc, info.config_json, &e) != 0) {
-            pg_err_prefix(&e, "model '%s'", o.name);
+            pg_err_prefix(&e, "model '%s'", o.c.name);
             goto fail;
         }
         if (sc.state != mc.state || sc.control != mc.control || sc.output != mc.output) {
             pg_fail(&e, "model '%s': the data now has %d state, %d control and %d output "
-                        "columns, the run started with %d, %d and %d", o.name, mc.state,
+                        "columns, the run started with %d, %d and %d", o.c.name, mc.state,
                     mc.control, mc.output, sc.state, sc.control, sc.output);
             goto fail;
         }
     }
 
     /* the parent of a new run */
-    if (!resume && o.init_from[0]) {
-        if (pg_trainer_find_parent(&s, o.init_from, "moe", &parent, &e) != 0)
+    if (!resume && o.c.init_from[0]) {
+        if (pg_trainer_find_parent(&s, o.c.init_from, "moe", &parent, &e) != 0)
             goto fail;
         trainer tmp;
         if (trainer_init(&tmp, &mc, 1, 1, &e) != 0 || load_parent(&s, parent.id, &tmp, &e) != 0) {
             trainer_free(&tmp);
-            pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.init_from);
+            pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.c.init_from);
             goto fail;
         }
         parent_hash = pg_moe_params_hash(&tmp.m);
@@ -799,7 +744,7 @@ static int cmd_train(int argc, char **argv)
     if (pg_trainer_key(key_json, &o, 0x6d6f656b6579ull, trn.key, validate_on ? val.key : 0,
                        parent_hash, keyhex, &e) != 0)
         goto fail;
-    if (o.print_key) {
+    if (o.c.print_key) {
         printf("%s\n", keyhex);
         rc = 0;
         goto out;
@@ -812,12 +757,12 @@ static int cmd_train(int argc, char **argv)
         if (strcmp(stored_key, keyhex) != 0) {
             pg_fail(&e, "model '%s': its training data changed since the run started (the "
                         "main-agent clips of %s/%s or their features); start again with "
-                        "--replace or --update", o.name, o.split, validate_on ? o.val_split : "-");
+                        "--replace or --update", o.c.name, o.c.split, validate_on ? o.c.val_split : "-");
             goto fail;
         }
     } else if (have) {
-        int r = pg_trainer_existing(&s, prog, &info, o.update, o.replace,
-                                    strcmp(stored_key, keyhex) == 0, o.epochs, 0, &resume, &e);
+        int r = pg_trainer_existing(&s, prog, &info, o.c.update, o.c.replace,
+                                    strcmp(stored_key, keyhex) == 0, o.c.epochs, 0, &resume, &e);
         if (r < 0)
             goto fail;
         if (r == 1) {
@@ -825,9 +770,7 @@ static int cmd_train(int argc, char **argv)
             goto out;
         }
     }
-    if (resume && info.epoch >= o.epochs) {
-        fprintf(stderr, "%s: model %s has completed %d epochs; nothing to do (pass --epochs N > %d "
-                        "to train further)\n", prog, o.name, info.epoch, info.epoch);
+    if (pg_trainer_nothing_to_do(prog, &info, resume, o.c.epochs)) {
         rc = 0;
         goto out;
     }

@@ -23,6 +23,7 @@
 #include "pg_stage.h"
 #include "pg_store.h"
 #include "pg_svg.h"
+#include "pg_train_opts.h"
 #include "pg_trainer.h"
 
 #include <cblas.h>
@@ -108,42 +109,42 @@ static void usage(FILE *f)
 /* ---------------------------------------------------------------- options */
 
 typedef struct train_opts {
-    char name[256], feature[64], split[16], val_split[16], role[32], init_from[256];
-    int epochs, batch, restart_period, early_stopping, max_batches, threads;
+    pg_train_opts c; /* --name, --split, --epochs, ... (pg_train_opts.h) */
+    int restart_period;
     int hidden, phases, kernel, phase_mode, in_channels, frames;
-    double lr, lr_min, wd, restart_mult, window, fps, log_every;
-    long long seed;
-    int resume, update, replace;
+    double lr_min, wd, restart_mult, window, fps;
 } train_opts;
 
-static void train_defaults(train_opts *o)
+static void train_defaults(void *opts)
 {
+    train_opts *o = opts;
     memset(o, 0, sizeof *o);
-    snprintf(o->feature, sizeof o->feature, "velocities");
-    snprintf(o->split, sizeof o->split, "trn");
-    snprintf(o->val_split, sizeof o->val_split, "val");
-    o->epochs = 150;
-    o->batch = 512;
+    snprintf(o->c.feature, sizeof o->c.feature, "velocities");
+    snprintf(o->c.split, sizeof o->c.split, "trn");
+    snprintf(o->c.val_split, sizeof o->c.val_split, "val");
+    o->c.epochs = 150;
+    o->c.batch = 512;
     o->restart_period = 10;
     o->restart_mult = 2.0;
-    o->lr = 1e-4;
+    o->c.lr = 1e-4;
     o->lr_min = 1e-7;
     o->wd = 1e-4;
     o->window = 2.0;
     o->fps = 30.0;
     o->phases = 8;
-    o->seed = 1;
-    o->log_every = 10.0;
+    o->c.seed = 1;
+    o->c.log_every = 10.0;
     o->phase_mode = PG_PHASE_SHARED;
     long n = sysconf(_SC_NPROCESSORS_ONLN);
-    o->threads = n < 1 ? 1 : n > 64 ? 64 : (int)n;
+    o->c.threads = n < 1 ? 1 : n > 64 ? 64 : (int)n;
 }
 
 enum {
-    O_SPLIT = 256, O_VAL, O_ROLE, O_FEATURE, O_EPOCHS, O_BATCH, O_LR, O_LRMIN, O_WD, O_PERIOD,
-    O_MULT, O_SEED, O_THREADS, O_EARLY, O_PMODE, O_PHASES, O_HIDDEN, O_WINDOW, O_FPS, O_KERNEL,
-    O_MAXB, O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT, O_WEIGHTS, O_CUTOFF, O_FORCE,
-    O_RECORD, O_LOSS, O_START, O_SECONDS
+    /* the shared options first, in pg_train_opts.h's order */
+    O_SPLIT = PG_TRAIN_O_SPLIT, O_VAL, O_ROLE, O_FEATURE, O_EPOCHS, O_BATCH, O_LR, O_SEED,
+    O_THREADS, O_EARLY, O_MAXB, O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT, O_PRINTKEY,
+    O_LRMIN, O_WD, O_PERIOD, O_MULT, O_PMODE, O_PHASES, O_HIDDEN, O_WINDOW, O_FPS, O_KERNEL,
+    O_WEIGHTS, O_CUTOFF, O_FORCE, O_RECORD, O_LOSS, O_START, O_SECONDS
 };
 
 static const struct option train_lopts[] = {
@@ -165,86 +166,40 @@ static const struct option train_lopts[] = {
     {"replace", no_argument, NULL, O_REPLACE},   {"init-from", required_argument, NULL, O_INIT},
     {"help", no_argument, NULL, 'h'},            {NULL, 0, NULL, 0}};
 
-/* Applies argv's options on top of o (so a resumed run can re-apply them
- * over its stored configuration). Returns 0, or the exit code. */
-static int parse_train(int argc, char **argv, train_opts *o, const char **store)
+/* The options of this trainer only (pg_train_own_fn). */
+static int train_own(void *opts, int c, const char *arg, const char **bad, pg_err *e)
 {
-    int c;
-    optind = 0; /* GNU: full re-initialisation, so argv can be parsed twice */
-    while ((c = getopt_long(argc, argv, "s:n:h", train_lopts, NULL)) != -1) {
-        const char *bad = NULL;
-        pg_err oe = {{0}};
-        int toolong = 0;
-        switch (c) {
-        case 's': *store = optarg; break;
-        case 'n':
-            if (!*optarg) bad = "name: expected a model name";
-            else toolong = pg_opt_copy(o->name, sizeof o->name, optarg, "name", &oe);
-            break;
-        case O_SPLIT:
-            if (!pg_opt_is_split(optarg)) bad = "split: expected trn, val or tst";
-            else snprintf(o->split, sizeof o->split, "%s", optarg);
-            break;
-        case O_VAL:
-            if (!pg_opt_is_split(optarg) && strcmp(optarg, "none")) bad = "val-split: expected trn, val, tst or none";
-            else snprintf(o->val_split, sizeof o->val_split, "%s", optarg);
-            break;
-        case O_ROLE:
-            if (!pg_opt_is_role(optarg)) bad = "role: expected main-agent or interloctr";
-            else snprintf(o->role, sizeof o->role, "%s", optarg);
-            break;
-        case O_FEATURE:
-            if (!*optarg) bad = "feature: expected a feature name";
-            else toolong = pg_opt_copy(o->feature, sizeof o->feature, optarg, "feature", &oe);
-            break;
-        case O_EPOCHS: if (pg_opt_int(optarg, 1, 1000000, &o->epochs)) bad = "epochs: expected 1..1000000"; break;
-        case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &o->batch)) bad = "batch: expected 1..65536"; break;
-        case O_LR: if (pg_opt_num(optarg, 0, 10, &o->lr)) bad = "lr: expected a number in 0..10"; break;
-        case O_LRMIN: if (pg_opt_num(optarg, 0, 10, &o->lr_min)) bad = "lr-min: expected a number in 0..10"; break;
-        case O_WD: if (pg_opt_num(optarg, 0, 1, &o->wd)) bad = "wd: expected a number in 0..1"; break;
-        case O_PERIOD: if (pg_opt_int(optarg, 1, 1000000, &o->restart_period)) bad = "restart-period: expected 1..1000000 epochs"; break;
-        case O_MULT: if (pg_opt_num(optarg, 1, 100, &o->restart_mult)) bad = "restart-mult: expected a factor in 1..100"; break;
-        case O_SEED: if (pg_opt_seed(optarg, &o->seed)) bad = "seed: expected a non-negative integer"; break;
-        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &o->threads)) bad = "threads: expected 1..256"; break;
-        case O_EARLY: if (pg_opt_int(optarg, 0, 1000000, &o->early_stopping)) bad = "early-stopping: expected a patience in epochs (0: off)"; break;
-        case O_PMODE:
-            if (!strcmp(optarg, "reference")) o->phase_mode = PG_PHASE_SHARED;
-            else if (!strcmp(optarg, "deepphase")) o->phase_mode = PG_PHASE_PER_CHANNEL;
-            else bad = "phase-mode: expected reference or deepphase";
-            break;
-        case O_PHASES: if (pg_opt_int(optarg, 1, 256, &o->phases)) bad = "phases: expected 1..256"; break;
-        case O_HIDDEN: if (pg_opt_int(optarg, 1, 4096, &o->hidden)) bad = "hidden: expected 1..4096"; break;
-        case O_WINDOW: if (pg_opt_num(optarg, 1e-3, 60, &o->window)) bad = "window: expected seconds in 0.001..60"; break;
-        case O_FPS: if (pg_opt_num(optarg, 1, 1000, &o->fps)) bad = "fps: expected 1..1000"; break;
-        case O_KERNEL:
-            if (pg_opt_int(optarg, 1, 4095, &o->kernel) || o->kernel % 2 == 0) bad = "kernel: expected an odd number 1..4095";
-            break;
-        case O_MAXB: if (pg_opt_int(optarg, 0, 100000000, &o->max_batches)) bad = "max-batches: expected a count (0: all)"; break;
-        case O_LOGEVERY: if (pg_opt_num(optarg, 0, 1e6, &o->log_every)) bad = "log-every: expected seconds >= 0"; break;
-        case O_RESUME: o->resume = 1; break;
-        case O_UPDATE: o->update = 1; break;
-        case O_REPLACE: o->replace = 1; break;
-        case O_INIT:
-            if (!*optarg) bad = "init-from: expected a model name";
-            else toolong = pg_opt_copy(o->init_from, sizeof o->init_from, optarg, "init-from", &oe);
-            break;
-        case 'h': usage(stdout); return -1;
-        default: usage(stderr); return 2;
-        }
-        if (toolong) {
-            fprintf(stderr, "%s: %s\n", prog, oe.msg);
-            return 2;
-        }
-        if (bad) {
-            fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
-            return 2;
-        }
-    }
-    if (optind < argc) {
-        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
-        return 2;
+    train_opts *o = opts;
+    (void)e; /* no option of its own is copied */
+    switch (c) {
+    case O_LRMIN: if (pg_opt_num(arg, 0, 10, &o->lr_min)) *bad = "lr-min: expected a number in 0..10"; break;
+    case O_WD: if (pg_opt_num(arg, 0, 1, &o->wd)) *bad = "wd: expected a number in 0..1"; break;
+    case O_PERIOD: if (pg_opt_int(arg, 1, 1000000, &o->restart_period)) *bad = "restart-period: expected 1..1000000 epochs"; break;
+    case O_MULT: if (pg_opt_num(arg, 1, 100, &o->restart_mult)) *bad = "restart-mult: expected a factor in 1..100"; break;
+    case O_PMODE:
+        if (!strcmp(arg, "reference")) o->phase_mode = PG_PHASE_SHARED;
+        else if (!strcmp(arg, "deepphase")) o->phase_mode = PG_PHASE_PER_CHANNEL;
+        else *bad = "phase-mode: expected reference or deepphase";
+        break;
+    case O_PHASES: if (pg_opt_int(arg, 1, 256, &o->phases)) *bad = "phases: expected 1..256"; break;
+    case O_HIDDEN: if (pg_opt_int(arg, 1, 4096, &o->hidden)) *bad = "hidden: expected 1..4096"; break;
+    case O_WINDOW: if (pg_opt_num(arg, 1e-3, 60, &o->window)) *bad = "window: expected seconds in 0.001..60"; break;
+    case O_FPS: if (pg_opt_num(arg, 1, 1000, &o->fps)) *bad = "fps: expected 1..1000"; break;
+    case O_KERNEL:
+        if (pg_opt_int(arg, 1, 4095, &o->kernel) || o->kernel % 2 == 0) *bad = "kernel: expected an odd number 1..4095";
+        break;
+    default: return 1;
     }
     return 0;
+}
+
+/* Applies argv's options on top of o (so a resumed run can re-apply them
+ * over its stored configuration). Returns 0, -1 after --help, or the exit
+ * code 2. */
+static int parse_train(int argc, char **argv, void *opts, const char **store)
+{
+    train_opts *o = opts;
+    return pg_train_parse(argc, argv, prog, train_lopts, &o->c, store, train_own, o, usage);
 }
 
 /* The options that shape the weights, as canonical JSON (the training key
@@ -257,26 +212,33 @@ static void key_json(const void *opts, pg_json *j)
     pg_pae_config c = {o->in_channels, o->hidden, o->phases, o->frames, o->kernel, o->window, o->phase_mode};
     pg_pae_config_json(&c, j);
     pg_json_kv_num(j, "fps", o->fps);
-    pg_json_kv_str(j, "feature", o->feature);
-    pg_json_kv_str(j, "split", o->split);
-    pg_json_kv_str(j, "val_split", o->val_split);
-    pg_json_kv_str(j, "role", o->role);
-    pg_json_kv_int(j, "batch", o->batch);
-    pg_json_kv_num(j, "lr", o->lr);
+    pg_json_kv_str(j, "feature", o->c.feature);
+    pg_json_kv_str(j, "split", o->c.split);
+    pg_json_kv_str(j, "val_split", o->c.val_split);
+    pg_json_kv_str(j, "role", o->c.role);
+    pg_json_kv_int(j, "batch", o->c.batch);
+    pg_json_kv_num(j, "lr", o->c.lr);
     pg_json_kv_num(j, "lr_min", o->lr_min);
     pg_json_kv_num(j, "wd", o->wd);
     pg_json_kv_int(j, "restart_period", o->restart_period);
     pg_json_kv_num(j, "restart_mult", o->restart_mult);
-    pg_json_kv_int(j, "seed", o->seed);
-    pg_json_kv_int(j, "early_stopping", o->early_stopping);
-    pg_json_kv_int(j, "max_batches", o->max_batches);
-    pg_json_kv_str(j, "init_from", o->init_from);
+    pg_json_kv_int(j, "seed", o->c.seed);
+    pg_json_kv_int(j, "early_stopping", o->c.early_stopping);
+    pg_json_kv_int(j, "max_batches", o->c.max_batches);
+    pg_json_kv_str(j, "init_from", o->c.init_from);
 }
 
 static const char *const key_names[] = {
     "in_channels", "hidden_channels", "phase_channels", "frames", "kernel", "window",
     "phase_mode", "fps", "feature", "split", "val_split", "role", "batch", "lr", "lr_min", "wd",
     "restart_period", "restart_mult", "seed", "early_stopping", "max_batches", "init_from"};
+
+static int opts_from_json(void *opts, const char *json, pg_err *e);
+static int parse_train(int argc, char **argv, void *opts, const char **store);
+
+static const pg_trainer_opts_ops opts_ops = {train_defaults, opts_from_json, parse_train, key_json,
+                                             key_names, sizeof key_names / sizeof key_names[0],
+                                             1};
 
 static int config_json(const train_opts *o, const char *train_key, const char *parent_hash,
                        char **out, pg_err *e)
@@ -285,8 +247,8 @@ static int config_json(const train_opts *o, const char *train_key, const char *p
     pg_json_init(&j);
     pg_json_begin_object(&j);
     key_json(o, &j);
-    pg_json_kv_int(&j, "epochs", o->epochs);
-    pg_json_kv_int(&j, "threads", o->threads);
+    pg_json_kv_int(&j, "epochs", o->c.epochs);
+    pg_json_kv_int(&j, "threads", o->c.threads);
     pg_json_kv_str(&j, "train_key", train_key);
     pg_json_kv_str(&j, "parent_hash", parent_hash);
     pg_json_end_object(&j);
@@ -299,8 +261,9 @@ static int config_json(const train_opts *o, const char *train_key, const char *p
 }
 
 /* A stored configuration back into options. */
-static int opts_from_json(train_opts *o, const char *json, pg_err *e)
+static int opts_from_json(void *opts, const char *json, pg_err *e)
 {
+    train_opts *o = opts;
     pg_pae_config c;
     if (pg_pae_config_parse(&c, json, e) != 0)
         return -1;
@@ -311,33 +274,24 @@ static int opts_from_json(train_opts *o, const char *json, pg_err *e)
     o->kernel = c.kernel;
     o->window = c.window;
     o->phase_mode = c.phase_mode;
-    struct { const char *key; char *dst; size_t cap; } strs[] = {
-        {"feature", o->feature, sizeof o->feature}, {"split", o->split, sizeof o->split},
-        {"val_split", o->val_split, sizeof o->val_split}, {"role", o->role, sizeof o->role},
-        {"init_from", o->init_from, sizeof o->init_from}};
-    for (size_t i = 0; i < sizeof strs / sizeof strs[0]; i++)
-        if (pg_json_get(json, strs[i].key, strs[i].dst, strs[i].cap) != 0)
-            return pg_fail(e, "model configuration: no '%s'", strs[i].key);
-    struct { const char *key; int *dst; } ints[] = {
-        {"batch", &o->batch}, {"restart_period", &o->restart_period},
-        {"early_stopping", &o->early_stopping}, {"max_batches", &o->max_batches},
-        {"epochs", &o->epochs}, {"threads", &o->threads}};
-    char buf[64];
-    for (size_t i = 0; i < sizeof ints / sizeof ints[0]; i++)
-        if (pg_json_get(json, ints[i].key, buf, sizeof buf) != 0 ||
-            pg_opt_int(buf, 0, 100000000, ints[i].dst) != 0)
-            return pg_fail(e, "model configuration: no valid '%s'", ints[i].key);
-    struct { const char *key; double *dst; } nums[] = {
-        {"fps", &o->fps}, {"lr", &o->lr}, {"lr_min", &o->lr_min}, {"wd", &o->wd},
+    const pg_config_str strs[] = {
+        {"feature", o->c.feature, sizeof o->c.feature}, {"split", o->c.split, sizeof o->c.split},
+        {"val_split", o->c.val_split, sizeof o->c.val_split}, {"role", o->c.role, sizeof o->c.role},
+        {"init_from", o->c.init_from, sizeof o->c.init_from}};
+    if (pg_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
+        return -1;
+    const pg_config_int ints[] = {
+        {"batch", &o->c.batch}, {"restart_period", &o->restart_period},
+        {"early_stopping", &o->c.early_stopping}, {"max_batches", &o->c.max_batches},
+        {"epochs", &o->c.epochs}, {"threads", &o->c.threads}};
+    if (pg_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
+        return -1;
+    const pg_config_num nums[] = {
+        {"fps", &o->fps}, {"lr", &o->c.lr}, {"lr_min", &o->lr_min}, {"wd", &o->wd},
         {"restart_mult", &o->restart_mult}};
-    for (size_t i = 0; i < sizeof nums / sizeof nums[0]; i++)
-        if (pg_json_get(json, nums[i].key, buf, sizeof buf) != 0 ||
-            pg_opt_num(buf, 0, 1e9, nums[i].dst) != 0)
-            return pg_fail(e, "model configuration: no valid '%s'", nums[i].key);
-    char *end;
-    if (pg_json_get(json, "seed", buf, sizeof buf) != 0 || (o->seed = strtoll(buf, &end, 10), *end))
-        return pg_fail(e, "model configuration: no valid 'seed'");
-    return 0;
+    if (pg_config_get_nums(json, nums, sizeof nums / sizeof nums[0], 1e9, e) != 0)
+        return -1;
+    return pg_config_get_seed(json, &o->c.seed, e);
 }
 
 /* -------------------------------------------------------------- data */
@@ -353,7 +307,7 @@ static int load_split(pg_store *s, const train_opts *o, const char *split, split
     memset(d, 0, sizeof *d);
     if (pg_pae_windows_init(&d->w, o->frames, e) != 0)
         return -1;
-    const char *role = o->role[0] ? o->role : NULL;
+    const char *role = o->c.role[0] ? o->c.role : NULL;
     sqlite3_stmt *st;
     if (pg_store_prepare(s, &st,
                          "SELECT c.id, c.name, c.fps, f.data_hash FROM clip c JOIN feature f "
@@ -362,7 +316,7 @@ static int load_split(pg_store *s, const train_opts *o, const char *split, split
         return -1;
     sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
     if (role) sqlite3_bind_text(st, 2, role, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 3, o->feature, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 3, o->c.feature, -1, SQLITE_TRANSIENT);
     int r, rc = 0;
     uint64_t key = 0x73706c6974ull;
     while (rc == 0 && (r = sqlite3_step(st)) == SQLITE_ROW) {
@@ -379,7 +333,7 @@ static int load_split(pg_store *s, const train_opts *o, const char *split, split
             break;
         }
         pg_mat m;
-        if (pg_store_get_matrix(s, id, o->feature, &m, NULL, e) != 0) {
+        if (pg_store_get_matrix(s, id, o->c.feature, &m, NULL, e) != 0) {
             rc = -1;
             break;
         }
@@ -401,7 +355,7 @@ static int load_split(pg_store *s, const train_opts *o, const char *split, split
         return -1;
     sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
     if (role) sqlite3_bind_text(st, 2, role, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 3, o->feature, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 3, o->c.feature, -1, SQLITE_TRANSIENT);
     if (sqlite3_step(st) == SQLITE_ROW)
         d->skipped = (size_t)sqlite3_column_int64(st, 0);
     sqlite3_finalize(st);
@@ -445,10 +399,10 @@ static int trainer_init(trainer *t, const train_opts *o, size_t nsamples, int va
     memset(t, 0, sizeof *t);
     pg_pae_config c = {o->in_channels, o->hidden, o->phases, o->frames, o->kernel, o->window,
                        o->phase_mode};
-    if (pg_pae_init(&t->m, &c, o->batch, e) != 0 || pg_adam_init(&t->opt, t->m.n_params, e) != 0)
+    if (pg_pae_init(&t->m, &c, o->c.batch, e) != 0 || pg_adam_init(&t->opt, t->m.n_params, e) != 0)
         return -1;
     t->best = calloc(t->m.n_params, sizeof *t->best);
-    t->x = malloc((size_t)o->batch * (size_t)c.in_channels * (size_t)c.frames * sizeof *t->x);
+    t->x = malloc((size_t)o->c.batch * (size_t)c.in_channels * (size_t)c.frames * sizeof *t->x);
     t->perm = malloc((nsamples ? nsamples : 1) * sizeof *t->perm);
     if (!t->best || !t->x || !t->perm)
         return pg_fail(e, "out of memory for training buffers");
@@ -494,7 +448,7 @@ static int load_params(pg_store *s, int64_t id, pg_pae *m, const char *prefix, p
 static int cb_fresh(void *p, pg_err *e)
 {
     trainer *t = p;
-    pg_rng_seed(&t->st.rng, (uint64_t)t->o->seed);
+    pg_rng_seed(&t->st.rng, (uint64_t)t->o->c.seed);
     pg_pae_init_params(&t->m, &t->st.rng);
     if (t->parent_id > 0) {
         if (load_params(t->s, t->parent_id, &t->m, "param/", e) != 0)
@@ -538,7 +492,7 @@ static float cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
 static double cb_validate(void *p)
 {
     trainer *t = p;
-    return validate(t, &t->val->w, t->o->batch);
+    return validate(t, &t->val->w, t->o->c.batch);
 }
 
 static void cb_improved(void *p)
@@ -574,7 +528,7 @@ static const pg_trainer_ops pae_ops = {cb_fresh, cb_restore, cb_step, cb_validat
                                        cb_save, cb_note};
 
 /* Runs (or continues) a training: epochs from the model's checkpoint (or
- * 0) to o->epochs, a checkpoint after each. */
+ * 0) to o->c.epochs, a checkpoint after each. */
 static int train_run(pg_store *s, const train_opts *o, const pg_model_info *info, int resume,
                      int64_t parent_id, uint64_t parent_hash, const char *keyhex,
                      const split_data *trn, const split_data *val, pg_err *e)
@@ -582,13 +536,13 @@ static int train_run(pg_store *s, const train_opts *o, const pg_model_info *info
     trainer t;
     size_t n = pg_pae_windows_count(&trn->w);
     size_t per_epoch = n;
-    if (o->max_batches > 0 && (size_t)o->max_batches * (size_t)o->batch < n)
-        per_epoch = (size_t)o->max_batches * (size_t)o->batch;
+    if (o->c.max_batches > 0 && (size_t)o->c.max_batches * (size_t)o->c.batch < n)
+        per_epoch = (size_t)o->c.max_batches * (size_t)o->c.batch;
     if (per_epoch > (size_t)0x7fffffff)
         return pg_fail(e, "%zu training samples per epoch (at most %d; use --max-batches)",
                        per_epoch, 0x7fffffff);
     pg_cosine_wr sched;
-    if (pg_cosine_wr_init(&sched, o->lr, o->lr_min, o->wd, o->batch, (int)per_epoch,
+    if (pg_cosine_wr_init(&sched, o->c.lr, o->lr_min, o->wd, o->c.batch, (int)per_epoch,
                           o->restart_period, o->restart_mult, e) != 0)
         return -1;
     if (trainer_init(&t, o, n, val != NULL, e) != 0) {
@@ -597,9 +551,9 @@ static int train_run(pg_store *s, const train_opts *o, const pg_model_info *info
     }
     t.s = s, t.o = o, t.trn = trn, t.val = val, t.sched = sched;
     t.parent_id = parent_id, t.parent_hash = parent_hash;
-    openblas_set_num_threads(o->threads);
-    pg_trainer run = {prog, o->name, "PG_PAE_TEST_KILL_AFTER_EPOCH", o->epochs, o->batch,
-                      sched.batches, o->early_stopping, o->log_every, n, per_epoch, t.perm,
+    openblas_set_num_threads(o->c.threads);
+    pg_trainer run = {prog, o->c.name, "PG_PAE_TEST_KILL_AFTER_EPOCH", o->c.epochs, o->c.batch,
+                      sched.batches, o->c.early_stopping, o->c.log_every, n, per_epoch, t.perm,
                       val != NULL, &t.st.rng, &t.st.best_val, &t.st.best_epoch,
                       &t.st.bad_epochs};
     char phex[17] = "", *cfg = NULL;
@@ -613,8 +567,8 @@ static int train_run(pg_store *s, const train_opts *o, const pg_model_info *info
         goto done;
     fprintf(stderr, "%s: model %s: %zu training windows from %zu clips (%zu per epoch, %d batches "
                     "of %d), %zu validation windows, %d threads\n",
-            prog, o->name, n, trn->w.nclips, per_epoch, sched.batches, o->batch,
-            val ? pg_pae_windows_count(&val->w) : 0, o->threads);
+            prog, o->c.name, n, trn->w.nclips, per_epoch, sched.batches, o->c.batch,
+            val ? pg_pae_windows_count(&val->w) : 0, o->c.threads);
     rc = pg_trainer_epochs(&run, &pae_ops, &t, id, epoch0, e);
 done:
     free(cfg);
@@ -630,16 +584,16 @@ static int cmd_train(int argc, char **argv)
     int prc = parse_train(argc, argv, &o, &store);
     if (prc)
         return prc < 0 ? 0 : prc;
-    if (!store || !o.name[0]) {
+    if (!store || !o.c.name[0]) {
         fprintf(stderr, "%s: train needs --store STORE and --name NAME (see --help)\n", prog);
         return 2;
     }
     pg_err e = {{0}};
-    if (pg_trainer_check_modes(o.resume, o.update, o.replace, 0, o.init_from, o.name, &e) != 0) {
+    if (pg_trainer_check_modes(o.c.resume, o.c.update, o.c.replace, 0, o.c.init_from, o.c.name, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 2;
     }
-    if (o.early_stopping && !strcmp(o.val_split, "none")) {
+    if (o.c.early_stopping && !strcmp(o.c.val_split, "none")) {
         fprintf(stderr, "%s: --early-stopping needs a validation split (--val-split)\n", prog);
         return 2;
     }
@@ -648,7 +602,7 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
-    int rc = 1, resume = o.resume;
+    int rc = 1, resume = o.c.resume;
     pg_model_info info, parent;
     memset(&info, 0, sizeof info);
     memset(&parent, 0, sizeof parent);
@@ -659,44 +613,23 @@ static int cmd_train(int argc, char **argv)
     int64_t parent_id = 0;
     char keyhex[17];
 
-    int found = pg_model_find(&s, o.name, &info, &e);
-    if (found < 0)
+    int have = 0;
+    if (pg_trainer_find_run(&s, o.c.name, "pae", resume, &info, &have, &e) != 0)
         goto fail;
-    int have = found == 0;
-    if (have && strcmp(info.kind, "pae") != 0) {
-        pg_fail(&e, "model '%s' is a %s model, not a pae", o.name, info.kind);
-        goto fail;
-    }
     if (resume) {
-        if (!have) {
-            pg_fail(&e, "%s: no model named '%s' to resume (train it without --resume first)",
-                    store, o.name);
-            goto fail;
-        }
         /* the stored configuration, with the command line applied over it:
          * only options outside the key (epochs, threads, ...) may change */
-        train_opts stored;
-        train_defaults(&stored);
-        if (opts_from_json(&stored, info.config_json, &e) != 0) {
-            pg_err_prefix(&e, "model '%s'", o.name);
+        train_opts stored, merged;
+        int r = pg_trainer_resume_opts(&opts_ops, prog, &info, argc, argv, &stored, &merged,
+                                       sizeof merged, &e);
+        if (r < 0)
             goto fail;
-        }
-        train_opts merged = stored;
-        const char *ignored = NULL;
-        parse_train(argc, argv, &merged, &ignored);
-        char va[PG_TRAINER_VALUE_MAX], vb[PG_TRAINER_VALUE_MAX];
-        int k = pg_trainer_resume_diff(key_json, &stored, &merged, key_names,
-                                       sizeof key_names / sizeof key_names[0], 1, va, vb);
-        if (k >= 0) {
-            fprintf(stderr, "%s: --resume keeps the run's configuration: its %s is '%s', the "
-                            "command line asks for '%s' (start a new run with --replace or "
-                            "another --name)\n", prog, key_names[k], va, vb);
+        if (r == 2) {
             rc = 2;
             goto out;
         }
-        /* threads: the run's own unless given again */
         o = merged;
-        o.resume = 1;
+        o.c.resume = 1;
         char ph[32] = "";
         pg_json_get(info.config_json, "parent_hash", ph, sizeof ph);
         parent_hash = ph[0] ? strtoull(ph, NULL, 16) : 0;
@@ -713,28 +646,28 @@ static int cmd_train(int argc, char **argv)
     }
 
     /* the data */
-    int validate_on = strcmp(o.val_split, "none") != 0;
-    if (load_split(&s, &o, o.split, &trn, &e) != 0)
+    int validate_on = strcmp(o.c.val_split, "none") != 0;
+    if (load_split(&s, &o, o.c.split, &trn, &e) != 0)
         goto fail;
     if (pg_pae_windows_count(&trn.w) == 0) {
         pg_fail(&e, "%s: no clip of split %s%s%s has feature '%s' (run the motion stage first)",
-                store, o.split, o.role[0] ? " and role " : "", o.role, o.feature);
+                store, o.c.split, o.c.role[0] ? " and role " : "", o.c.role, o.c.feature);
         goto fail;
     }
     if (trn.skipped)
         fprintf(stderr, "%s: %zu clip%s of split %s without '%s' left out\n", prog, trn.skipped,
-                trn.skipped > 1 ? "s" : "", o.split, o.feature);
+                trn.skipped > 1 ? "s" : "", o.c.split, o.c.feature);
     if (validate_on) {
-        if (load_split(&s, &o, o.val_split, &val, &e) != 0)
+        if (load_split(&s, &o, o.c.val_split, &val, &e) != 0)
             goto fail;
         if (pg_pae_windows_count(&val.w) == 0) {
             pg_fail(&e, "%s: no clip of validation split %s has feature '%s' (run the motion "
-                        "stage first, or pass --val-split none)", store, o.val_split, o.feature);
+                        "stage first, or pass --val-split none)", store, o.c.val_split, o.c.feature);
             goto fail;
         }
         if ((int)val.w.cols != (int)trn.w.cols) {
-            pg_fail(&e, "'%s' has %zu columns in split %s but %zu in %s", o.feature, val.w.cols,
-                    o.val_split, trn.w.cols, o.split);
+            pg_fail(&e, "'%s' has %zu columns in split %s but %zu in %s", o.c.feature, val.w.cols,
+                    o.c.val_split, trn.w.cols, o.c.split);
             goto fail;
         }
     }
@@ -751,14 +684,14 @@ static int cmd_train(int argc, char **argv)
             goto out;
         }
     } else if ((int)trn.w.cols != o.in_channels) {
-        pg_fail(&e, "model '%s': '%s' now has %zu columns, the run started with %d", o.name,
-                o.feature, trn.w.cols, o.in_channels);
+        pg_fail(&e, "model '%s': '%s' now has %zu columns, the run started with %d", o.c.name,
+                o.c.feature, trn.w.cols, o.in_channels);
         goto fail;
     }
 
     /* the parent of a new run (incremental retraining) */
-    if (!resume && o.init_from[0]) {
-        if (pg_trainer_find_parent(&s, o.init_from, "pae", &parent, &e) != 0)
+    if (!resume && o.c.init_from[0]) {
+        if (pg_trainer_find_parent(&s, o.c.init_from, "pae", &parent, &e) != 0)
             goto fail;
         pg_pae_config pc = {o.in_channels, o.hidden, o.phases, o.frames, o.kernel, o.window,
                             o.phase_mode};
@@ -767,7 +700,7 @@ static int cmd_train(int argc, char **argv)
             goto fail;
         if (load_params(&s, parent.id, &tmp, "param/", &e) != 0) {
             pg_pae_free(&tmp);
-            pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.init_from);
+            pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.c.init_from);
             goto fail;
         }
         parent_hash = pg_pae_params_hash(&tmp);
@@ -786,20 +719,20 @@ static int cmd_train(int argc, char **argv)
         if (strcmp(stored_key, keyhex) != 0) {
             pg_fail(&e, "model '%s': its training data changed since the run started (the clips "
                         "of %s/%s or their '%s'); start again with --replace or --update",
-                    o.name, o.split, validate_on ? o.val_split : "-", o.feature);
+                    o.c.name, o.c.split, validate_on ? o.c.val_split : "-", o.c.feature);
             goto fail;
         }
     } else if (have) {
         int same = strcmp(stored_key, keyhex) == 0, stopped = 0;
-        if (o.update && same) {
+        if (o.c.update && same) {
             train_opts so;
             train_defaults(&so);
             if (opts_from_json(&so, info.config_json, &e) != 0)
                 goto fail;
             /* done before its epochs: early stopping ended it */
-            stopped = !strcmp(info.status, "done") && info.epoch < so.epochs;
+            stopped = !strcmp(info.status, "done") && info.epoch < so.c.epochs;
         }
-        int r = pg_trainer_existing(&s, prog, &info, o.update, o.replace, same, o.epochs, stopped,
+        int r = pg_trainer_existing(&s, prog, &info, o.c.update, o.c.replace, same, o.c.epochs, stopped,
                                     &resume, &e);
         if (r < 0)
             goto fail;
@@ -808,9 +741,7 @@ static int cmd_train(int argc, char **argv)
             goto out;
         }
     }
-    if (resume && info.epoch >= o.epochs) {
-        fprintf(stderr, "%s: model %s has completed %d epochs; nothing to do (pass --epochs N > %d "
-                        "to train further)\n", prog, o.name, info.epoch, info.epoch);
+    if (pg_trainer_nothing_to_do(prog, &info, resume, o.c.epochs)) {
         rc = 0;
         goto out;
     }

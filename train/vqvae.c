@@ -24,6 +24,7 @@
 #include "pg_progress.h"
 #include "pg_stage.h"
 #include "pg_store.h"
+#include "pg_train_opts.h"
 #include "pg_trainer.h"
 #include "pg_vqdata.h"
 #include "pg_vqvae_ckpt.h"
@@ -106,36 +107,33 @@ static void usage(FILE *f)
 /* ---------------------------------------------------------------- options */
 
 typedef struct train_opts {
-    char name[256], feature[64], split[16], val_split[16], role[32], init_from[256];
-    int epochs, batch, early_stopping, max_batches, threads;
+    pg_train_opts c; /* --name, --split, --epochs, ... (pg_train_opts.h) */
     pg_vqvae_config arch; /* in_channels comes from the data */
-    double lr, log_every;
-    long long seed;
-    int resume, update, replace, print_key;
 } train_opts;
 
 static void train_defaults(train_opts *o)
 {
     memset(o, 0, sizeof *o);
-    snprintf(o->feature, sizeof o->feature, "vq_rotvec");
-    snprintf(o->split, sizeof o->split, "trn");
-    snprintf(o->val_split, sizeof o->val_split, "val");
-    o->epochs = 1000;
-    o->early_stopping = 20;
-    o->batch = 1024;
-    o->lr = 1e-3;
-    o->seed = 1;
-    o->log_every = 10.0;
+    snprintf(o->c.feature, sizeof o->c.feature, "vq_rotvec");
+    snprintf(o->c.split, sizeof o->c.split, "trn");
+    snprintf(o->c.val_split, sizeof o->c.val_split, "val");
+    o->c.epochs = 1000;
+    o->c.early_stopping = 20;
+    o->c.batch = 1024;
+    o->c.lr = 1e-3;
+    o->c.seed = 1;
+    o->c.log_every = 10.0;
     pg_vqvae_config_default(&o->arch);
     long n = sysconf(_SC_NPROCESSORS_ONLN);
-    o->threads = n < 1 ? 1 : n > 64 ? 64 : (int)n;
+    o->c.threads = n < 1 ? 1 : n > 64 ? 64 : (int)n;
 }
 
 enum {
-    O_SPLIT = 256, O_VAL, O_ROLE, O_FEATURE, O_EPOCHS, O_EARLY, O_BATCH, O_LR, O_SEED, O_THREADS,
+    /* the shared options first, in pg_train_opts.h's order */
+    O_SPLIT = PG_TRAIN_O_SPLIT, O_VAL, O_ROLE, O_FEATURE, O_EPOCHS, O_BATCH, O_LR, O_SEED,
+    O_THREADS, O_EARLY, O_MAXB, O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT, O_PRINTKEY,
     O_FRAMES, O_HIDDEN, O_KERNEL, O_CODES, O_DIM, O_BETA, O_DECAY, O_EPSILON, O_RESET,
-    O_RESETCOUNT, O_NOCBADAM, O_MAXB, O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT, O_ALL,
-    O_FORCE, O_RECORD, O_PRINTKEY
+    O_RESETCOUNT, O_NOCBADAM, O_ALL, O_FORCE, O_RECORD
 };
 
 static const struct option train_lopts[] = {
@@ -158,94 +156,45 @@ static const struct option train_lopts[] = {
     {"print-key", no_argument, NULL, O_PRINTKEY},
     {"help", no_argument, NULL, 'h'},              {NULL, 0, NULL, 0}};
 
-/* Applies argv's options on top of o (so a resumed run re-applies them over
- * its stored configuration). Returns 0, -1 after --help, or the exit code 2. */
-static int parse_train(int argc, char **argv, train_opts *o, const char **store)
+/* The options of this trainer only (pg_train_own_fn). */
+static int train_own(void *opts, int c, const char *arg, const char **bad, pg_err *e)
 {
-    int c;
-    optind = 0; /* GNU: full re-initialisation, so argv can be parsed twice */
-    while ((c = getopt_long(argc, argv, "s:n:h", train_lopts, NULL)) != -1) {
-        const char *bad = NULL;
-        pg_err oe = {{0}};
-        int toolong = 0;
-        pg_vqvae_config *a = &o->arch;
-        switch (c) {
-        case 's': *store = optarg; break;
-        case 'n':
-            if (!*optarg) bad = "name: expected a model name";
-            else toolong = pg_opt_copy(o->name, sizeof o->name, optarg, "name", &oe);
-            break;
-        case O_SPLIT:
-            if (!pg_opt_is_split(optarg)) bad = "split: expected trn, val or tst";
-            else snprintf(o->split, sizeof o->split, "%s", optarg);
-            break;
-        case O_VAL:
-            if (!pg_opt_is_split(optarg) && strcmp(optarg, "none"))
-                bad = "val-split: expected trn, val, tst or none";
-            else snprintf(o->val_split, sizeof o->val_split, "%s", optarg);
-            break;
-        case O_ROLE:
-            if (!pg_opt_is_role(optarg)) bad = "role: expected main-agent or interloctr";
-            else snprintf(o->role, sizeof o->role, "%s", optarg);
-            break;
-        case O_FEATURE:
-            if (!*optarg) bad = "feature: expected a feature name";
-            else toolong = pg_opt_copy(o->feature, sizeof o->feature, optarg, "feature", &oe);
-            break;
-        case O_EPOCHS: if (pg_opt_int(optarg, 1, 1000000, &o->epochs)) bad = "epochs: expected 1..1000000"; break;
-        case O_EARLY: if (pg_opt_int(optarg, 0, 1000000, &o->early_stopping)) bad = "early-stopping: expected a patience in epochs (0: off)"; break;
-        case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &o->batch)) bad = "batch: expected 1..65536"; break;
-        case O_LR: if (pg_opt_num(optarg, 0, 10, &o->lr)) bad = "lr: expected a number in 0..10"; break;
-        case O_SEED: if (pg_opt_seed(optarg, &o->seed)) bad = "seed: expected a non-negative integer"; break;
-        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &o->threads)) bad = "threads: expected 1..256"; break;
-        case O_FRAMES: if (pg_opt_int(optarg, 1, 4096, &a->frames)) bad = "frames: expected 1..4096"; break;
-        case O_HIDDEN: if (pg_opt_int(optarg, 1, 8192, &a->hidden)) bad = "hidden: expected 1..8192"; break;
-        case O_KERNEL:
-            if (pg_opt_int(optarg, 1, 4095, &a->kernel) || a->kernel % 2 == 0) bad = "kernel: expected an odd number 1..4095";
-            break;
-        case O_CODES: if (pg_opt_int(optarg, 1, 65536, &a->codes)) bad = "codes: expected 1..65536"; break;
-        case O_DIM: if (pg_opt_int(optarg, 1, 8192, &a->dim)) bad = "dim: expected 1..8192"; break;
-        case O_BETA: if (pg_opt_num(optarg, 0, 1e6, &a->beta)) bad = "beta: expected a number in 0..1e6"; break;
-        case O_DECAY:
-            if (pg_opt_num(optarg, 0, 1, &a->decay) || a->decay >= 1) bad = "decay: expected 0 <= decay < 1";
-            break;
-        case O_EPSILON:
-            if (pg_opt_num(optarg, 0, 1, &a->epsilon) || a->epsilon <= 0) bad = "epsilon: expected 0 < epsilon <= 1";
-            break;
-        case O_RESET:
-            if (!strcmp(optarg, "stats")) a->reset_stats = 1;
-            else if (!strcmp(optarg, "reference")) a->reset_stats = 0;
-            else bad = "reset: expected stats or reference";
-            break;
-        case O_RESETCOUNT: if (pg_opt_num(optarg, 0, 1e9, &a->reset_count)) bad = "reset-count: expected a number in 0..1e9"; break;
-        case O_NOCBADAM: a->codebook_adam = 0; break;
-        case O_MAXB: if (pg_opt_int(optarg, 0, 100000000, &o->max_batches)) bad = "max-batches: expected a count (0: all)"; break;
-        case O_LOGEVERY: if (pg_opt_num(optarg, 0, 1e6, &o->log_every)) bad = "log-every: expected seconds >= 0"; break;
-        case O_RESUME: o->resume = 1; break;
-        case O_UPDATE: o->update = 1; break;
-        case O_REPLACE: o->replace = 1; break;
-        case O_PRINTKEY: o->print_key = 1; break;
-        case O_INIT:
-            if (!*optarg) bad = "init-from: expected a model name";
-            else toolong = pg_opt_copy(o->init_from, sizeof o->init_from, optarg, "init-from", &oe);
-            break;
-        case 'h': usage(stdout); return -1;
-        default: usage(stderr); return 2;
-        }
-        if (toolong) {
-            fprintf(stderr, "%s: %s\n", prog, oe.msg);
-            return 2;
-        }
-        if (bad) {
-            fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
-            return 2;
-        }
-    }
-    if (optind < argc) {
-        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
-        return 2;
+    train_opts *o = opts;
+    (void)e; /* no option of its own is copied */
+    pg_vqvae_config *a = &o->arch;
+    switch (c) {
+    case O_FRAMES: if (pg_opt_int(arg, 1, 4096, &a->frames)) *bad = "frames: expected 1..4096"; break;
+    case O_HIDDEN: if (pg_opt_int(arg, 1, 8192, &a->hidden)) *bad = "hidden: expected 1..8192"; break;
+    case O_KERNEL:
+        if (pg_opt_int(arg, 1, 4095, &a->kernel) || a->kernel % 2 == 0) *bad = "kernel: expected an odd number 1..4095";
+        break;
+    case O_CODES: if (pg_opt_int(arg, 1, 65536, &a->codes)) *bad = "codes: expected 1..65536"; break;
+    case O_DIM: if (pg_opt_int(arg, 1, 8192, &a->dim)) *bad = "dim: expected 1..8192"; break;
+    case O_BETA: if (pg_opt_num(arg, 0, 1e6, &a->beta)) *bad = "beta: expected a number in 0..1e6"; break;
+    case O_DECAY:
+        if (pg_opt_num(arg, 0, 1, &a->decay) || a->decay >= 1) *bad = "decay: expected 0 <= decay < 1";
+        break;
+    case O_EPSILON:
+        if (pg_opt_num(arg, 0, 1, &a->epsilon) || a->epsilon <= 0) *bad = "epsilon: expected 0 < epsilon <= 1";
+        break;
+    case O_RESET:
+        if (!strcmp(arg, "stats")) a->reset_stats = 1;
+        else if (!strcmp(arg, "reference")) a->reset_stats = 0;
+        else *bad = "reset: expected stats or reference";
+        break;
+    case O_RESETCOUNT: if (pg_opt_num(arg, 0, 1e9, &a->reset_count)) *bad = "reset-count: expected a number in 0..1e9"; break;
+    case O_NOCBADAM: a->codebook_adam = 0; break;
+    default: return 1;
     }
     return 0;
+}
+
+/* Applies argv's options on top of o (so a resumed run can re-apply them
+ * over its stored configuration). Returns 0, -1 after --help, or the exit
+ * code 2. */
+static int parse_train(int argc, char **argv, train_opts *o, const char **store)
+{
+    return pg_train_parse(argc, argv, prog, train_lopts, &o->c, store, train_own, o, usage);
 }
 
 /* The options that shape the weights, as canonical JSON (the training key is
@@ -256,16 +205,16 @@ static void key_json(const void *opts, pg_json *j)
 {
     const train_opts *o = opts;
     pg_vqvae_config_json(&o->arch, j);
-    pg_json_kv_str(j, "feature", o->feature);
-    pg_json_kv_str(j, "split", o->split);
-    pg_json_kv_str(j, "val_split", o->val_split);
-    pg_json_kv_str(j, "role", o->role);
-    pg_json_kv_int(j, "batch", o->batch);
-    pg_json_kv_num(j, "lr", o->lr);
-    pg_json_kv_int(j, "seed", o->seed);
-    pg_json_kv_int(j, "early_stopping", o->early_stopping);
-    pg_json_kv_int(j, "max_batches", o->max_batches);
-    pg_json_kv_str(j, "init_from", o->init_from);
+    pg_json_kv_str(j, "feature", o->c.feature);
+    pg_json_kv_str(j, "split", o->c.split);
+    pg_json_kv_str(j, "val_split", o->c.val_split);
+    pg_json_kv_str(j, "role", o->c.role);
+    pg_json_kv_int(j, "batch", o->c.batch);
+    pg_json_kv_num(j, "lr", o->c.lr);
+    pg_json_kv_int(j, "seed", o->c.seed);
+    pg_json_kv_int(j, "early_stopping", o->c.early_stopping);
+    pg_json_kv_int(j, "max_batches", o->c.max_batches);
+    pg_json_kv_str(j, "init_from", o->c.init_from);
 }
 
 static int config_json(const train_opts *o, const char *train_key, const char *data_key,
@@ -275,8 +224,8 @@ static int config_json(const train_opts *o, const char *train_key, const char *d
     pg_json_init(&j);
     pg_json_begin_object(&j);
     key_json(o, &j);
-    pg_json_kv_int(&j, "epochs", o->epochs);
-    pg_json_kv_int(&j, "threads", o->threads);
+    pg_json_kv_int(&j, "epochs", o->c.epochs);
+    pg_json_kv_int(&j, "threads", o->c.threads);
     pg_json_kv_str(&j, "train_key", train_key);
     pg_json_kv_str(&j, "data_key", data_key);
     pg_json_kv_str(&j, "parent_hash", parent_hash);
@@ -293,27 +242,21 @@ static int config_json(const train_opts *o, const char *train_key, const char *d
 static int opts_from_json(train_opts *o, const char *json, pg_err *e)
 {
     if (pg_vqvae_config_parse(&o->arch, json, e) != 0) return -1;
-    struct { const char *key; char *dst; size_t cap; } strs[] = {
-        {"feature", o->feature, sizeof o->feature}, {"split", o->split, sizeof o->split},
-        {"val_split", o->val_split, sizeof o->val_split}, {"role", o->role, sizeof o->role},
-        {"init_from", o->init_from, sizeof o->init_from}};
-    for (size_t i = 0; i < sizeof strs / sizeof strs[0]; i++)
-        if (pg_json_get(json, strs[i].key, strs[i].dst, strs[i].cap) != 0)
-            return pg_fail(e, "model configuration: no '%s'", strs[i].key);
-    struct { const char *key; int *dst; } ints[] = {
-        {"batch", &o->batch}, {"early_stopping", &o->early_stopping},
-        {"max_batches", &o->max_batches}, {"epochs", &o->epochs}, {"threads", &o->threads}};
-    char buf[64];
-    for (size_t i = 0; i < sizeof ints / sizeof ints[0]; i++)
-        if (pg_json_get(json, ints[i].key, buf, sizeof buf) != 0 ||
-            pg_opt_int(buf, 0, 100000000, ints[i].dst) != 0)
-            return pg_fail(e, "model configuration: no valid '%s'", ints[i].key);
-    if (pg_json_get(json, "lr", buf, sizeof buf) != 0 || pg_opt_num(buf, 0, 10, &o->lr) != 0)
-        return pg_fail(e, "model configuration: no valid 'lr'");
-    char *end;
-    if (pg_json_get(json, "seed", buf, sizeof buf) != 0 || (o->seed = strtoll(buf, &end, 10), *end))
-        return pg_fail(e, "model configuration: no valid 'seed'");
-    return 0;
+    const pg_config_str strs[] = {
+        {"feature", o->c.feature, sizeof o->c.feature}, {"split", o->c.split, sizeof o->c.split},
+        {"val_split", o->c.val_split, sizeof o->c.val_split}, {"role", o->c.role, sizeof o->c.role},
+        {"init_from", o->c.init_from, sizeof o->c.init_from}};
+    if (pg_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
+        return -1;
+    const pg_config_int ints[] = {
+        {"batch", &o->c.batch}, {"early_stopping", &o->c.early_stopping},
+        {"max_batches", &o->c.max_batches}, {"epochs", &o->c.epochs}, {"threads", &o->c.threads}};
+    if (pg_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
+        return -1;
+    const pg_config_num nums[] = {{"lr", &o->c.lr}};
+    if (pg_config_get_nums(json, nums, 1, 10, e) != 0)
+        return -1;
+    return pg_config_get_seed(json, &o->c.seed, e);
 }
 
 /* -------------------------------------------------------------- training */
@@ -343,12 +286,12 @@ static void trainer_free(trainer *t)
 static int trainer_init(trainer *t, const train_opts *o, size_t nsamples, pg_err *e)
 {
     memset(t, 0, sizeof *t);
-    if (pg_vqvae_init(&t->m, &o->arch, o->batch, e) != 0 ||
+    if (pg_vqvae_init(&t->m, &o->arch, o->c.batch, e) != 0 ||
         pg_adam_init(&t->opt, t->m.n_params, e) != 0)
         return -1;
     size_t N = (size_t)o->arch.codes, D = (size_t)o->arch.dim;
     t->usage = calloc(N, sizeof *t->usage);
-    t->x = malloc((size_t)o->batch * (size_t)o->arch.in_channels * (size_t)o->arch.frames *
+    t->x = malloc((size_t)o->c.batch * (size_t)o->arch.in_channels * (size_t)o->arch.frames *
                   sizeof *t->x);
     t->fresh = malloc(N * D * sizeof *t->fresh);
     t->perm = malloc((nsamples ? nsamples : 1) * sizeof *t->perm);
@@ -459,15 +402,15 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: train: expected --store STORE (see --help)\n", prog);
         return 2;
     }
-    if (!o.name[0]) {
+    if (!o.c.name[0]) {
         fprintf(stderr, "%s: train: expected --name NAME (see --help)\n", prog);
         return 2;
     }
-    if (o.resume + o.update + o.replace > 1) {
+    if (o.c.resume + o.c.update + o.c.replace > 1) {
         fprintf(stderr, "%s: train: --resume, --update and --replace exclude each other\n", prog);
         return 2;
     }
-    if (o.resume && o.init_from[0]) {
+    if (o.c.resume && o.c.init_from[0]) {
         fprintf(stderr, "%s: train: --resume continues a model; --init-from starts a new one\n",
                 prog);
         return 2;
@@ -488,12 +431,12 @@ static int cmd_train(int argc, char **argv)
     char *cfg = NULL;
     int have_parent = 0;
 
-    int found = find_vqvae(&s, o.name, &info, &e);
+    int found = find_vqvae(&s, o.c.name, &info, &e);
     if (found < 0) goto fail;
     char not_found[sizeof e.msg];
     snprintf(not_found, sizeof not_found, "%s", found ? e.msg : "");
     e.msg[0] = '\0';
-    if (o.resume) {
+    if (o.c.resume) {
         if (found == 1) {
             pg_fail(&e, "--resume: %s", not_found);
             goto fail;
@@ -503,37 +446,37 @@ static int cmd_train(int argc, char **argv)
         /* the command line's options over the stored ones */
         const char *st2 = NULL;
         if (parse_train(argc, argv, &stored, &st2) != 0) goto fail;
-        stored.resume = 1;
+        stored.c.resume = 1;
         o = stored;
-    } else if (found == 0 && !o.update && !o.replace && !o.print_key) {
+    } else if (found == 0 && !o.c.update && !o.c.replace && !o.c.print_key) {
         pg_fail(&e, "%s: a model named '%s' exists already (use --resume, --update or "
-                    "--replace, or another --name)", store, o.name);
+                    "--replace, or another --name)", store, o.c.name);
         goto fail;
     }
-    openblas_set_num_threads(o.threads);
+    openblas_set_num_threads(o.c.threads);
 
     /* the data */
-    int dflags = o.print_key ? PG_VQDATA_KEY_ONLY : 0;
-    int dr = pg_vqdata_load_train(&train, &s, o.split, o.role[0] ? o.role : NULL, o.feature,
+    int dflags = o.c.print_key ? PG_VQDATA_KEY_ONLY : 0;
+    int dr = pg_vqdata_load_train(&train, &s, o.c.split, o.c.role[0] ? o.c.role : NULL, o.c.feature,
                                   o.arch.frames, dflags, &e);
     if (dr != 0) goto fail;
-    if (o.resume && o.arch.in_channels != train.channels) {
-        pg_fail(&e, "model '%s' takes %d channels, feature '%s' has %d", o.name,
-                o.arch.in_channels, o.feature, train.channels);
+    if (o.c.resume && o.arch.in_channels != train.channels) {
+        pg_fail(&e, "model '%s' takes %d channels, feature '%s' has %d", o.c.name,
+                o.arch.in_channels, o.c.feature, train.channels);
         goto fail;
     }
     o.arch.in_channels = train.channels;
     int validate = 0;
-    if (strcmp(o.val_split, "none") != 0) {
-        dr = pg_vqdata_load_train(&val, &s, o.val_split, o.role[0] ? o.role : NULL, o.feature,
+    if (strcmp(o.c.val_split, "none") != 0) {
+        dr = pg_vqdata_load_train(&val, &s, o.c.val_split, o.c.role[0] ? o.c.role : NULL, o.c.feature,
                                   o.arch.frames, dflags, &e);
         if (dr < 0) goto fail;
-        if (dr == 1 && !o.print_key)
+        if (dr == 1 && !o.c.print_key)
             fprintf(stderr, "%s: no validation blocks (split %s): no validation%s\n", prog,
-                    o.val_split, o.early_stopping ? ", no early stopping" : "");
+                    o.c.val_split, o.c.early_stopping ? ", no early stopping" : "");
         else if (val.channels != train.channels) {
-            pg_fail(&e, "feature '%s' has %d columns in split %s and %d in split %s", o.feature,
-                    train.channels, o.split, val.channels, o.val_split);
+            pg_fail(&e, "feature '%s' has %d columns in split %s and %d in split %s", o.c.feature,
+                    train.channels, o.c.split, val.channels, o.c.val_split);
             goto fail;
         }
         validate = dr == 0;
@@ -541,8 +484,8 @@ static int cmd_train(int argc, char **argv)
 
     /* the parent, for --init-from */
     char parent_hash[64] = "";
-    if (o.init_from[0]) {
-        int pr = find_vqvae(&s, o.init_from, &parent, &e);
+    if (o.c.init_from[0]) {
+        int pr = find_vqvae(&s, o.c.init_from, &parent, &e);
         if (pr != 0) {
             pg_err_prefix(&e, "--init-from");
             goto fail;
@@ -559,7 +502,7 @@ static int cmd_train(int argc, char **argv)
                    strcmp(a.buf, b.buf) == 0;
         if (!same && !e.msg[0])
             pg_fail(&e, "--init-from %s: its architecture %s differs from this one's %s",
-                    o.init_from, a.buf, b.buf);
+                    o.c.init_from, a.buf, b.buf);
         pg_json_free(&a), pg_json_free(&b);
         if (!same) goto fail;
         if (pg_json_get(parent.config_json, "train_key", parent_hash, sizeof parent_hash) != 0)
@@ -571,7 +514,7 @@ static int cmd_train(int argc, char **argv)
     char key[17];
     if (train_key_of(&o, train.key, validate ? val.key : "", parent_hash, key, &e) != 0)
         goto fail;
-    if (o.print_key) {
+    if (o.c.print_key) {
         /* for pipelines: what --update compares, with the weights it would start from */
         printf("%s\n", key);
         exit_code = 0;
@@ -584,14 +527,14 @@ static int cmd_train(int argc, char **argv)
         char stored_key[64] = "";
         pg_json_get(info.config_json, "train_key", stored_key, sizeof stored_key);
         int same = strcmp(stored_key, key) == 0;
-        if (o.resume) {
+        if (o.c.resume) {
             if (!same) {
                 pg_fail(&e, "--resume: the training data or the options differ from model "
-                            "'%s' (use --update to train it again, or another --name)", o.name);
+                            "'%s' (use --update to train it again, or another --name)", o.c.name);
                 goto fail;
             }
             resume = 1;
-        } else if (o.update && same) {
+        } else if (o.c.update && same) {
             int stopped = 0;
             unsigned char blob[PG_VQVAE_STATE_BYTES];
             pg_vqvae_train_state ts;
@@ -607,18 +550,18 @@ static int cmd_train(int argc, char **argv)
                     stopped = pg_vqvae_state_decode(&ts, blob, &e) == 0 && ts.stopped;
                 }
                 sqlite3_finalize(q);
-                if (stopped || info.epoch >= o.epochs) {
+                if (stopped || info.epoch >= o.c.epochs) {
                     fprintf(stderr, "%s: model %s: up to date (epoch %d), skipped\n", prog,
-                            o.name, info.epoch);
+                            o.c.name, info.epoch);
                     exit_code = 0;
                     goto done;
                 }
             }
             resume = 1;
-        } else if (o.update || o.replace) {
+        } else if (o.c.update || o.c.replace) {
             if (pg_model_delete(&s, &info, &e) != 0) goto fail;
-            fprintf(stderr, "%s: model %s: %s, trained again\n", prog, o.name,
-                    o.replace ? "replaced" : "options or data changed");
+            fprintf(stderr, "%s: model %s: %s, trained again\n", prog, o.c.name,
+                    o.c.replace ? "replaced" : "options or data changed");
             pg_model_info_free(&info);
             found = 1;
         }
@@ -631,20 +574,20 @@ static int cmd_train(int argc, char **argv)
         unsigned char blob[PG_VQVAE_STATE_BYTES];
         if (pg_ckpt_load(&s, id, t.tt.t, t.tt.n, blob, sizeof blob, &e) != 0 ||
             pg_vqvae_state_decode(&t.st, blob, &e) != 0) {
-            pg_err_prefix(&e, "model %s", o.name);
+            pg_err_prefix(&e, "model %s", o.c.name);
             goto fail;
         }
         t.opt.t = t.st.adam_t;
-        fprintf(stderr, "%s: model %s: resuming after epoch %d\n", prog, o.name, info.epoch);
+        fprintf(stderr, "%s: model %s: resuming after epoch %d\n", prog, o.c.name, info.epoch);
         /* the configuration records the epochs now asked for (the key is unchanged) */
         if (config_json(&o, key, train.key, parent_hash, &cfg, &e) != 0 ||
             pg_model_set_config(&s, id, cfg, &e) != 0)
             goto fail;
     } else {
         if (config_json(&o, key, train.key, parent_hash, &cfg, &e) != 0 ||
-            pg_model_create(&s, o.name, "vqvae", cfg, have_parent ? parent.id : 0, &id, &e) != 0)
+            pg_model_create(&s, o.c.name, "vqvae", cfg, have_parent ? parent.id : 0, &id, &e) != 0)
             goto fail;
-        pg_rng_seed(&t.st.rng, (uint64_t)o.seed);
+        pg_rng_seed(&t.st.rng, (uint64_t)o.c.seed);
         pg_vqvae_init_params(&t.m, &t.st.rng);
         if (have_parent) {
             /* the parent's weights and EMA statistics, not its optimiser */
@@ -654,7 +597,7 @@ static int cmd_train(int argc, char **argv)
             pg_vqvae_tensors_add_state(&pt, &t.m, t.usage);
             if (pg_ckpt_load_prefix(&s, parent.id, pt.t, pt.n, "param/", &e) != 0 ||
                 pg_ckpt_load_prefix(&s, parent.id, pt.t, pt.n, "ema/", &e) != 0) {
-                pg_err_prefix(&e, "--init-from %s", o.init_from);
+                pg_err_prefix(&e, "--init-from %s", o.c.init_from);
                 goto fail;
             }
         }
@@ -662,15 +605,15 @@ static int cmd_train(int argc, char **argv)
     }
 
     size_t n = train.nblocks;
-    size_t nb = (n + (size_t)o.batch - 1) / (size_t)o.batch;
-    if (o.max_batches > 0 && (size_t)o.max_batches < nb) nb = (size_t)o.max_batches;
+    size_t nb = (n + (size_t)o.c.batch - 1) / (size_t)o.c.batch;
+    if (o.c.max_batches > 0 && (size_t)o.c.max_batches < nb) nb = (size_t)o.c.max_batches;
     fprintf(stderr, "%s: model %s: %zu training blocks (%zu clips)%s%zu%s, batch %d, %zu "
-            "batches per epoch, %d threads\n", prog, o.name, n, train.nclips,
+            "batches per epoch, %d threads\n", prog, o.c.name, n, train.nclips,
             validate ? ", " : "", validate ? val.nblocks : (size_t)0,
-            validate ? " validation blocks" : "", o.batch, nb, o.threads);
+            validate ? " validation blocks" : "", o.c.batch, nb, o.c.threads);
     int epoch = info.epoch;
     int N = o.arch.codes;
-    while (epoch < o.epochs && !t.st.stopped) {
+    while (epoch < o.c.epochs && !t.st.stopped) {
         double t0 = pg_now(), last_log = t0;
         for (size_t i = 0; i < n; i++) t.perm[i] = i;
         pg_rng_shuffle_size(&t.st.rng, t.perm, n);
@@ -679,15 +622,15 @@ static int cmd_train(int argc, char **argv)
         pg_progress pr;
         pg_progress_init(&pr, prog, nb);
         for (size_t j = 0; j < nb; j++) {
-            size_t b0 = j * (size_t)o.batch;
-            size_t B = n - b0 < (size_t)o.batch ? n - b0 : (size_t)o.batch;
+            size_t b0 = j * (size_t)o.c.batch;
+            size_t B = n - b0 < (size_t)o.c.batch ? n - b0 : (size_t)o.c.batch;
             pg_vqdata_gather(&train, t.perm + b0, B, t.x);
             double l = pg_vqvae_forward(&t.m, t.x, (int)B, 1);
             pg_vqvae_zero_grad(&t.m);
             pg_vqvae_backward(&t.m);
             pg_adam sub = t.opt;
             sub.n = pg_vqvae_optim_params(&t.m);
-            pg_adam_step(&sub, t.m.params_mem, t.m.grads_mem, (float)o.lr);
+            pg_adam_step(&sub, t.m.params_mem, t.m.grads_mem, (float)o.c.lr);
             t.opt.t = sub.t;
             sum.loss += l * (double)B;
             sum.recon += (double)t.m.recon * (double)B;
@@ -700,7 +643,7 @@ static int cmd_train(int argc, char **argv)
             }
             pg_progress_update(&pr, j + 1, "batches");
             double now = pg_now();
-            if (o.log_every > 0 && now - last_log >= o.log_every && j + 1 < nb) {
+            if (o.c.log_every > 0 && now - last_log >= o.c.log_every && j + 1 < nb) {
                 fprintf(stderr, "%s: epoch %d: batch %zu/%zu, loss %.6g\n", prog, epoch + 1,
                         j + 1, nb, sum.loss / (double)seen);
                 last_log = now;
@@ -711,7 +654,7 @@ static int cmd_train(int argc, char **argv)
         int used = pg_vqvae_used(&t.m);
         eval_sums v = {NAN, NAN, NAN};
         if (validate) {
-            v = evaluate(&t, &val, o.batch);
+            v = evaluate(&t, &val, o.c.batch);
             if (isnan(t.st.best_val) || v.loss < t.st.best_val) {
                 t.st.best_val = v.loss;
                 t.st.best_epoch = epoch + 1;
@@ -719,17 +662,17 @@ static int cmd_train(int argc, char **argv)
             } else {
                 t.st.bad_epochs++;
             }
-            if (o.early_stopping > 0 && t.st.bad_epochs >= o.early_stopping) t.st.stopped = 1;
+            if (o.c.early_stopping > 0 && t.st.bad_epochs >= o.c.early_stopping) t.st.stopped = 1;
         }
         /* codes no sample chose this epoch get new vectors */
         pg_vqvae_draw_fresh(&t.m, &t.st.rng, t.fresh);
         int reset = pg_vqvae_reset_unused(&t.m, t.fresh);
         pg_vqvae_zero_usage(&t.m);
         epoch++;
-        int last = epoch >= o.epochs || t.st.stopped;
+        int last = epoch >= o.c.epochs || t.st.stopped;
         int train_used = 0;
         if (last) {
-            train_used = count_usage(&t, &train, o.batch);
+            train_used = count_usage(&t, &train, o.c.batch);
             if (train_used < 0) {
                 pg_fail(&e, "out of memory counting the codes");
                 goto fail;
@@ -754,14 +697,14 @@ static int cmd_train(int argc, char **argv)
             pg_json_free(&x);
             goto fail;
         }
-        pg_train_log log = {epoch, sum.loss / (double)seen, v.loss, o.lr, x.buf};
+        pg_train_log log = {epoch, sum.loss / (double)seen, v.loss, o.c.lr, x.buf};
         unsigned char blob[PG_VQVAE_STATE_BYTES];
         pg_vqvae_state_encode(&t.st, blob);
         int saved = pg_ckpt_save(&s, id, epoch, last ? "done" : "training", t.tt.t, t.tt.n, blob,
                                  sizeof blob, &log, &e);
         pg_json_free(&x);
         if (saved != 0) goto fail;
-        print_epoch(epoch, o.epochs, &log, sum.recon / (double)seen, sum.qloss / (double)seen,
+        print_epoch(epoch, o.c.epochs, &log, sum.recon / (double)seen, sum.qloss / (double)seen,
                     v.loss, used, N, reset, (double)seen / (secs > 0 ? secs : 1e-9));
         if (last) {
             if (t.st.stopped)
@@ -770,11 +713,11 @@ static int cmd_train(int argc, char **argv)
                         t.st.best_epoch);
             fprintf(stderr, "%s: model %s: done after epoch %d; %d of %d codes used over the "
                     "training blocks (%.1f%%), the others are disabled at extraction\n", prog,
-                    o.name, epoch, train_used, N, 100.0 * train_used / N);
+                    o.c.name, epoch, train_used, N, 100.0 * train_used / N);
         }
     }
     if (resume && epoch == info.epoch) /* no epoch ran */
-        fprintf(stderr, "%s: model %s: %s at epoch %d, nothing to do\n", prog, o.name,
+        fprintf(stderr, "%s: model %s: %s at epoch %d, nothing to do\n", prog, o.c.name,
                 t.st.stopped ? "stopped early" : "already", epoch);
     exit_code = 0;
     goto done;
