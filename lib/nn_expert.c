@@ -24,25 +24,26 @@ void pg_expert_forward(float *out, float *xa, const float *inp, const float *alp
             for (int j = 0; j < IC; j++) row[j] = a * x[j];
         }
     }
-    /* out = α · bias, then += xa · weight. With a few samples (generation
-     * steps) a GEMM spends most of its time packing the weight (61 MB over
-     * the three layers at the reference size); a matrix-vector product per
-     * sample streams it instead, which is faster up to 3 samples
-     * (bench_generate; docs/benchmarks.md). */
-    if (B <= PG_EXPERT_GEMV_MAX) {
-        for (int b = 0; b < B; b++) {
-            const float *ab = alpha + (size_t)b * K;
-            float *o = out + (size_t)b * OC;
-            cblas_sgemv(CblasRowMajor, CblasTrans, K, OC, 1.0f, bias, OC, ab, 1, 0.0f, o, 1);
-            cblas_sgemv(CblasRowMajor, CblasTrans, (int)KI, OC, 1.0f, weight, OC,
-                        xa + (size_t)b * KI, 1, 1.0f, o, 1);
-        }
-        return;
-    }
+    /* out = α · bias, then += xa · weight. For a few samples (generation
+     * steps) one GEMM spends most of its time packing the weight (61 MB
+     * over the three layers at the reference size) for a product that is
+     * B multiply-adds per weight. Products of PG_EXPERT_CHUNK_ROWS rows of
+     * the weight at a time are small enough for OpenBLAS's small-matrix
+     * path, which reads the operands in place: 3× faster at 8 samples on
+     * OpenBLAS 0.3.21, and as fast as a matrix-vector product at 1
+     * (docs/benchmarks.md). Larger batches (training) pack as usual. */
     cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, OC, K, 1.0f, alpha, K, bias, OC,
                 0.0f, out, OC);
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, OC, (int)KI, 1.0f, xa, (int)KI,
-                weight, OC, 1.0f, out, OC);
+    if (B > PG_EXPERT_CHUNK_MAX) {
+        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, OC, (int)KI, 1.0f, xa, (int)KI,
+                    weight, OC, 1.0f, out, OC);
+        return;
+    }
+    for (size_t r = 0; r < KI; r += PG_EXPERT_CHUNK_ROWS) {
+        int n = KI - r < PG_EXPERT_CHUNK_ROWS ? (int)(KI - r) : PG_EXPERT_CHUNK_ROWS;
+        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, OC, n, 1.0f, xa + r, (int)KI,
+                    weight + r * (size_t)OC, OC, 1.0f, out, OC);
+    }
 }
 
 void pg_expert_backward(float *dinp, float *dalpha, float *dweight, float *dbias, float *dxa,

@@ -21,8 +21,11 @@
  * uniform in ±√(6/OC) (its ExpertLinear.weights of shape [K][1][OC]). */
 void pg_expert_init(float *weight, float *bias, int K, int IC, int OC, pg_rng *rng);
 
-/* Batches up to this size run as one matrix-vector product per sample. */
-#define PG_EXPERT_GEMV_MAX 3
+/* Batches up to PG_EXPERT_CHUNK_MAX samples (generation steps) multiply by
+ * the weight PG_EXPERT_CHUNK_ROWS rows at a time (see nn_expert.c; chosen
+ * by measurement, bench_generate). */
+#define PG_EXPERT_CHUNK_MAX 24
+#define PG_EXPERT_CHUNK_ROWS 16
 
 /* out[B][OC] from inp[B][IC] and alpha[B][K]; writes the cache xa[B][K·IC]. */
 void pg_expert_forward(float *out, float *xa, const float *inp, const float *alpha,
