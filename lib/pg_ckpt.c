@@ -72,6 +72,10 @@ int pg_ckpt_state_head_get(const unsigned char *in, const char *magic, int versi
     memcpy(&h->best_val, &bits, sizeof bits);
     h->best_epoch = (int32_t)(uint32_t)eb;
     h->bad_epochs = (int32_t)(uint32_t)(eb >> 32);
+    /* what no trainer writes: an all-zero generator state, negative counts */
+    if ((h->rng[0] | h->rng[1] | h->rng[2] | h->rng[3]) == 0 || h->adam_t < 0 ||
+        h->best_epoch < 0 || h->bad_epochs < 0)
+        return pg_fail(err, "checkpoint: the trainer state is damaged");
     return 0;
 }
 

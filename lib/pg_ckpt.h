@@ -105,8 +105,8 @@ uint64_t pg_ckpt_u64_get(const unsigned char *p);
 
 void pg_ckpt_state_head_put(unsigned char *out, const char *magic, int version,
                             const pg_ckpt_state_head *h);
-/* Refuses another kind's blob (naming kind, e.g. "PAE") or another version;
- * *h is written only when both match. */
+/* Refuses another kind's blob (naming kind, e.g. "PAE"), another version,
+ * and a damaged head (all-zero RNG state, negative step or epoch counts). */
 int pg_ckpt_state_head_get(const unsigned char *in, const char *magic, int version,
                            const char *kind, pg_ckpt_state_head *h, pg_err *err);
 

@@ -70,9 +70,6 @@ int pg_moe_state_decode(pg_moe_train_state *s, const unsigned char in[PG_MOE_STA
     s->adam_t = h.adam_t;
     s->best_val = h.best_val;
     s->best_epoch = h.best_epoch;
-    if ((s->rng.s[0] | s->rng.s[1] | s->rng.s[2] | s->rng.s[3]) == 0 || s->adam_t < 0 ||
-        s->best_epoch < 0)
-        return pg_fail(err, "checkpoint: the trainer state is damaged");
     return 0;
 }
 

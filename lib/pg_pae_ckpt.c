@@ -72,9 +72,6 @@ int pg_pae_state_decode(pg_pae_train_state *s, const unsigned char in[PG_PAE_STA
     s->best_epoch = h.best_epoch;
     s->bad_epochs = h.bad_epochs;
     s->stopped = (int32_t)(uint32_t)pg_ckpt_u64_get(in + 64);
-    if ((s->rng.s[0] | s->rng.s[1] | s->rng.s[2] | s->rng.s[3]) == 0 || s->adam_t < 0 ||
-        s->best_epoch < 0 || s->bad_epochs < 0)
-        return pg_fail(err, "checkpoint: the trainer state is damaged");
     return 0;
 }
 
