@@ -7,7 +7,7 @@
 #   make deps       install the Debian packages the build needs (as root)
 #   make demo       the main job end to end on the built-in dataset
 #
-# Every .c in extract/ dataset/ train/ generate/ is one executable,
+# Every .c in extract/ dataset/ train/ generate/ evaluate/ is one executable,
 # build/bin/pg-<name>; every tests/test_*.c is one test program.
 
 CC      ?= cc
@@ -31,10 +31,10 @@ DEPS_STAMP := $(BUILD)/.deps-ok
 ALL_CFLAGS = $(WARN) $(DEFS) $(CFLAGS) -Ilib -Itests/support -I$(BUILD)/gen $(PKG_CFLAGS) -MMD -MP
 LDLIBS     = $(PKG_LIBS) -lcsv -lm -lpthread
 
-LIB_SRC   := $(wildcard lib/*.c)
+LIB_SRC   := $(sort $(shell find lib -name "*.c"))
 LIB_OBJ   := $(patsubst lib/%.c,$(BUILD)/obj/lib/%.o,$(LIB_SRC)) $(BUILD)/obj/gen/pg_schemas.o
 LIB_A     := $(BUILD)/libphasegest.a
-PROG_SRC  := $(wildcard extract/*.c dataset/*.c train/*.c generate/*.c)
+PROG_SRC  := $(wildcard extract/*.c dataset/*.c train/*.c generate/*.c evaluate/*.c)
 PROGS     := $(foreach s,$(PROG_SRC),$(BUILD)/bin/pg-$(basename $(notdir $(s))))
 TEST_SRC  := $(wildcard tests/test_*.c)
 TESTS     := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))

@@ -4,11 +4,11 @@
  * harmonics shaped by three formants), noisy fricatives and digital-zero
  * pauses, so every code path (including the silence floor) runs. Target:
  * MFCC + onset + beats <= 50 ms. Prints figures, never asserts. */
-#include "pg_beat.h"
-#include "pg_mfcc.h"
-#include "pg_onset.h"
-#include "pg_progress.h"
-#include "pg_silence.h"
+#include "audio/pg_beat.h"
+#include "audio/pg_mfcc.h"
+#include "audio/pg_onset.h"
+#include "cli/pg_progress.h"
+#include "audio/pg_silence.h"
 
 #include <math.h>
 #include <stdint.h>

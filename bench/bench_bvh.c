@@ -2,10 +2,10 @@
  * real GENEA 2023 skeleton (83 joints x 6 channels, 1800 frames, %g text
  * like the real data). Prints MB/s (best of N runs); never asserts. */
 #include "check.h"
-#include "pg_bvh.h"
-#include "pg_bvh_synth.h"
-#include "pg_file.h"
-#include "pg_numparse.h"
+#include "motion/pg_bvh.h"
+#include "synth/pg_bvh_synth.h"
+#include "util/pg_file.h"
+#include "util/pg_numparse.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -11,11 +11,11 @@
  * figures; never asserts. BENCH_GEN_CLIPS / BENCH_GEN_FRAMES change the
  * workload, BENCH_GEN_BATCH the encoder's windows per batch (pg-generate's
  * default). */
-#include "nn_moe.h"
-#include "nn_rng.h"
-#include "pg_moe_data.h"
-#include "pg_moe_gen.h"
-#include "pg_progress.h"
+#include "models/moe/pg_moe.h"
+#include "nn/nn_rng.h"
+#include "store/pg_moe_data.h"
+#include "models/moe/pg_moe_gen.h"
+#include "cli/pg_progress.h"
 
 #include <cblas.h>
 #include <stdio.h>

@@ -12,12 +12,12 @@
  *    over every frame first, then the gating and motion networks frame by
  *    frame, the prediction fed back as the next state.
  * Prints figures; never asserts. Set BENCH_MOE_BATCH to change the batch. */
-#include "nn_expert.h"
-#include "nn_gru.h"
-#include "nn_moe.h"
-#include "nn_optim.h"
-#include "nn_rng.h"
-#include "pg_progress.h"
+#include "nn/nn_expert.h"
+#include "nn/nn_gru.h"
+#include "models/moe/pg_moe.h"
+#include "nn/nn_optim.h"
+#include "nn/nn_rng.h"
+#include "cli/pg_progress.h"
 
 #include <cblas.h>
 #include <stdio.h>

@@ -4,13 +4,13 @@
  * feature matrices in one transaction). Target: <= 60 ms wall for all of
  * it. Prints best-of-N figures; never asserts. */
 #include "check.h"
-#include "pg_bvh.h"
-#include "pg_bvh_synth.h"
-#include "pg_fk.h"
-#include "pg_motion.h"
-#include "pg_progress.h"
-#include "pg_skeleton.h"
-#include "pg_store.h"
+#include "motion/pg_bvh.h"
+#include "synth/pg_bvh_synth.h"
+#include "motion/pg_fk.h"
+#include "motion/pg_motion.h"
+#include "cli/pg_progress.h"
+#include "store/pg_skeleton.h"
+#include "store/pg_store.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -8,11 +8,11 @@
  * pass; the forward has 4 such passes, the backward 4 weight gradients and 3
  * input gradients), as a framework would report them; the rest of the model
  * is under 1% of it. Prints figures, never asserts. */
-#include "nn_conv1d.h"
-#include "nn_optim.h"
-#include "nn_pae.h"
-#include "nn_rng.h"
-#include "pg_pae_windows.h"
+#include "nn/nn_conv1d.h"
+#include "nn/nn_optim.h"
+#include "models/pae/pg_pae.h"
+#include "nn/nn_rng.h"
+#include "models/pae/pg_pae_windows.h"
 
 #include <cblas.h>
 #include <stdio.h>

@@ -6,10 +6,10 @@
  * (the machine may be shared: CPU time shows what the work itself costs;
  * wall time includes waiting for the disk and for other processes). */
 #include "check.h"
-#include "pg_numparse.h"
-#include "pg_store.h"
-#include "pg_vocab.h"
-#include "pg_vocab_store.h"
+#include "util/pg_numparse.h"
+#include "store/pg_store.h"
+#include "text/pg_vocab.h"
+#include "store/pg_vocab_store.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -9,10 +9,10 @@
  * per linear pass, 2·B·N·D for the distances; the backward computes every
  * weight gradient and every input gradient but the first layer's. Prints
  * figures, never asserts. */
-#include "nn_optim.h"
-#include "nn_rng.h"
-#include "nn_vqvae.h"
-#include "pg_vqdata.h"
+#include "nn/nn_optim.h"
+#include "nn/nn_rng.h"
+#include "models/vqvae/pg_vqvae.h"
+#include "store/pg_vqdata.h"
 
 #include <cblas.h>
 #include <stdio.h>

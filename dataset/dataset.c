@@ -4,11 +4,11 @@
  * features of each group concatenated column-wise after zero-padding the
  * shorter ones to the longest (as the reference's make_dataset does), plus
  * optionally one .npy per feature. */
-#include "pg_hash.h"
-#include "pg_json.h"
-#include "pg_npy.h"
-#include "pg_store.h"
-#include "pg_zip.h"
+#include "util/pg_hash.h"
+#include "util/pg_json.h"
+#include "util/pg_npy.h"
+#include "store/pg_store.h"
+#include "util/pg_zip.h"
 
 #include <errno.h>
 #include <getopt.h>

@@ -3,7 +3,7 @@
  * motion that follows the speech) in the GENEA 2023 layout. It is the
  * default input of the main pipeline and of the end-to-end tests; see
  * docs/pg-gendata.md and docs/builtin-dataset.md. */
-#include "pg_synth_dataset.h"
+#include "synth/pg_synth_dataset.h"
 
 #include <errno.h>
 #include <getopt.h>

@@ -2,9 +2,9 @@
  * each split's metadata.csv and one clip per (session, role) found in the
  * layout, with the paths of its bvh/wav/tsv files. Stages hash and read the
  * files themselves; registration only says what exists. */
-#include "pg_clipname.h"
-#include "pg_metadata.h"
-#include "pg_store.h"
+#include "dataset/pg_clipname.h"
+#include "dataset/pg_metadata.h"
+#include "store/pg_store.h"
 
 #include <dirent.h>
 #include <getopt.h>

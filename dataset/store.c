@@ -1,12 +1,12 @@
 /* pg-store: create and inspect a phasegest store; move features in and out
  * as .npy or CSV for Python users and spreadsheets. */
-#include "pg_clipname.h"
-#include "pg_file.h"
-#include "pg_hash.h"
-#include "pg_json.h"
-#include "pg_npy.h"
-#include "pg_store.h"
-#include "pg_zip.h"
+#include "dataset/pg_clipname.h"
+#include "util/pg_file.h"
+#include "util/pg_hash.h"
+#include "util/pg_json.h"
+#include "util/pg_npy.h"
+#include "store/pg_store.h"
+#include "util/pg_zip.h"
 
 #include <getopt.h>
 #include <stdio.h>

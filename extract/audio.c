@@ -4,19 +4,19 @@
  * mfcc and onset, rows in tempo, beat and silence, and the clip's sample
  * count and rate. A clip whose input hash, parameters and code version are
  * unchanged since its last successful run is skipped. */
-#include "pg_audio.h"
-#include "pg_beat.h"
-#include "pg_clipname.h"
-#include "pg_file.h"
-#include "pg_hash.h"
-#include "pg_json.h"
-#include "pg_mfcc.h"
-#include "pg_onset.h"
-#include "pg_silence.h"
-#include "pg_stage.h"
-#include "pg_stage_cli.h"
-#include "pg_stage_loop.h"
-#include "pg_store.h"
+#include "audio/pg_audio.h"
+#include "audio/pg_beat.h"
+#include "dataset/pg_clipname.h"
+#include "util/pg_file.h"
+#include "util/pg_hash.h"
+#include "util/pg_json.h"
+#include "audio/pg_mfcc.h"
+#include "audio/pg_onset.h"
+#include "audio/pg_silence.h"
+#include "store/pg_stage.h"
+#include "cli/pg_stage_cli.h"
+#include "cli/pg_stage_loop.h"
+#include "store/pg_store.h"
 
 #include <getopt.h>
 #include <stdio.h>

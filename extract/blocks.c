@@ -11,17 +11,17 @@
  * read again for the per-piece beats and the silences. One transaction per
  * clip; a clip whose inputs, parameters and code version are unchanged is
  * skipped. */
-#include "pg_audio.h"
-#include "pg_beat.h"
-#include "pg_json.h"
-#include "pg_onset.h"
-#include "pg_phrase.h"
-#include "pg_segment.h"
-#include "pg_silence.h"
-#include "pg_stage.h"
-#include "pg_stage_cli.h"
-#include "pg_stage_loop.h"
-#include "pg_store.h"
+#include "audio/pg_audio.h"
+#include "audio/pg_beat.h"
+#include "util/pg_json.h"
+#include "audio/pg_onset.h"
+#include "text/pg_phrase.h"
+#include "segment/pg_segment.h"
+#include "audio/pg_silence.h"
+#include "store/pg_stage.h"
+#include "cli/pg_stage_cli.h"
+#include "cli/pg_stage_loop.h"
+#include "store/pg_store.h"
 
 #include <getopt.h>
 #include <stdio.h>

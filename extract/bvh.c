@@ -1,7 +1,7 @@
 /* pg-bvh: inspect or validate BVH files: the joint tree with channel
  * layouts and rotation orders, the channel columns, or a JSON summary. */
-#include "pg_bvh.h"
-#include "pg_json.h"
+#include "motion/pg_bvh.h"
+#include "util/pg_json.h"
 
 #include <getopt.h>
 #include <stdio.h>

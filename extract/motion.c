@@ -3,17 +3,17 @@
  * vectors) and store them, with the clip's skeleton rows, in one transaction
  * per clip. A clip whose input hash, parameters and code version are
  * unchanged since its last successful run is skipped. */
-#include "pg_bvh.h"
-#include "pg_clipname.h"
-#include "pg_file.h"
-#include "pg_hash.h"
-#include "pg_json.h"
-#include "pg_motion.h"
-#include "pg_skeleton.h"
-#include "pg_stage.h"
-#include "pg_stage_cli.h"
-#include "pg_stage_loop.h"
-#include "pg_store.h"
+#include "motion/pg_bvh.h"
+#include "dataset/pg_clipname.h"
+#include "util/pg_file.h"
+#include "util/pg_hash.h"
+#include "util/pg_json.h"
+#include "motion/pg_motion.h"
+#include "store/pg_skeleton.h"
+#include "store/pg_stage.h"
+#include "cli/pg_stage_cli.h"
+#include "cli/pg_stage_loop.h"
+#include "store/pg_store.h"
 
 #include <getopt.h>
 #include <math.h>

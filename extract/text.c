@@ -5,19 +5,19 @@
  * stores the word rows, the phrase rows and the `glove` feature (T'' x D)
  * in one transaction per clip. A clip whose transcript, vocabulary,
  * parameters and code version are unchanged is skipped. */
-#include "pg_clipname.h"
-#include "pg_file.h"
-#include "pg_glove_align.h"
-#include "pg_hash.h"
-#include "pg_json.h"
-#include "pg_phrase.h"
-#include "pg_progress.h"
-#include "pg_stage.h"
-#include "pg_stage_cli.h"
-#include "pg_stage_loop.h"
-#include "pg_store.h"
-#include "pg_tsv.h"
-#include "pg_vocab_store.h"
+#include "dataset/pg_clipname.h"
+#include "util/pg_file.h"
+#include "text/pg_glove_align.h"
+#include "util/pg_hash.h"
+#include "util/pg_json.h"
+#include "text/pg_phrase.h"
+#include "cli/pg_progress.h"
+#include "store/pg_stage.h"
+#include "cli/pg_stage_cli.h"
+#include "cli/pg_stage_loop.h"
+#include "store/pg_store.h"
+#include "text/pg_tsv.h"
+#include "store/pg_vocab_store.h"
 
 #include <getopt.h>
 #include <math.h>

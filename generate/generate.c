@@ -15,20 +15,20 @@
  * feature, and written into a copy of a template skeleton whose first
  * frame gives every other channel (the root translation, joints outside
  * the state). The loop itself is pg_moe_gen's. */
-#include "nn_moe.h"
-#include "pg_bvh.h"
-#include "pg_butter.h"
-#include "pg_ckpt.h"
-#include "pg_file.h"
-#include "pg_genea_skeleton.h"
-#include "pg_json.h"
-#include "pg_moe_ckpt.h"
-#include "pg_moe_data.h"
-#include "pg_moe_gen.h"
-#include "pg_motion.h"
-#include "pg_opt.h"
-#include "pg_progress.h"
-#include "pg_store.h"
+#include "models/moe/pg_moe.h"
+#include "motion/pg_bvh.h"
+#include "motion/pg_butter.h"
+#include "store/pg_ckpt.h"
+#include "util/pg_file.h"
+#include "motion/pg_genea_skeleton.h"
+#include "util/pg_json.h"
+#include "store/pg_moe_ckpt.h"
+#include "store/pg_moe_data.h"
+#include "models/moe/pg_moe_gen.h"
+#include "motion/pg_motion.h"
+#include "cli/pg_opt.h"
+#include "cli/pg_progress.h"
+#include "store/pg_store.h"
 
 #include <cblas.h>
 #include <errno.h>

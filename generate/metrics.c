@@ -6,14 +6,14 @@
  * natural set, against the paired natural clip, and pooled generated
  * against pooled natural as the GENEA scripts report it). Prints a table or
  * JSON; with --store, writes the run into the store in one transaction. */
-#include "pg_bvh.h"
-#include "pg_clipname.h"
-#include "pg_file.h"
-#include "pg_json.h"
-#include "pg_metrics.h"
-#include "pg_motion.h"
-#include "pg_progress.h"
-#include "pg_store.h"
+#include "motion/pg_bvh.h"
+#include "dataset/pg_clipname.h"
+#include "util/pg_file.h"
+#include "util/pg_json.h"
+#include "eval/pg_metrics.h"
+#include "motion/pg_motion.h"
+#include "cli/pg_progress.h"
+#include "store/pg_store.h"
 
 #include <dirent.h>
 #include <errno.h>

@@ -1,11 +1,11 @@
 #!/bin/sh
-# Regenerates lib/pg_genea_skeleton.c from the real GENEA 2023 skeleton
+# Regenerates lib/motion/pg_genea_skeleton.c from the real GENEA 2023 skeleton
 # (tests/data/samples/genea2023_skeleton.bvh): the file's bytes as one C
 # string, tabs written as \t. Run from the repository root after changing
 # the sample; the output is checked in (the build does not run this).
 set -eu
 src=${1:-tests/data/samples/genea2023_skeleton.bvh}
-out=${2:-lib/pg_genea_skeleton.c}
+out=${2:-lib/motion/pg_genea_skeleton.c}
 {
   echo "/* pg_genea_skeleton: the real GENEA 2023 / Talking With Hands skeleton"
   echo " * (root body_world, 83 joints, 27 End Sites, 6 channels per joint, ZXY,"

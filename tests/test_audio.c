@@ -2,12 +2,12 @@
  * loading, MFCC, onset envelope, tempo, beats (whole clip and pieces),
  * silences; and the edge cases and error messages of the loader. */
 #include "check.h"
-#include "pg_audio.h"
-#include "pg_beat.h"
-#include "pg_mfcc.h"
-#include "pg_npy.h"
-#include "pg_onset.h"
-#include "pg_silence.h"
+#include "audio/pg_audio.h"
+#include "audio/pg_beat.h"
+#include "audio/pg_mfcc.h"
+#include "util/pg_npy.h"
+#include "audio/pg_onset.h"
+#include "audio/pg_silence.h"
 
 #include <math.h>
 #include <stdint.h>

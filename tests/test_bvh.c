@@ -1,9 +1,9 @@
 /* Tests of the BVH parser, writer, synthetic clips and the number
  * parser/formatter underneath them. */
 #include "check.h"
-#include "pg_bvh.h"
-#include "pg_bvh_synth.h"
-#include "pg_numparse.h"
+#include "motion/pg_bvh.h"
+#include "synth/pg_bvh_synth.h"
+#include "util/pg_numparse.h"
 
 #include <float.h>
 #include <math.h>

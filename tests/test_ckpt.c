@@ -1,7 +1,7 @@
 /* Models and checkpoints in the store: create, save, load, shapes, log,
  * atomicity of a failed save. */
 #include "check.h"
-#include "pg_ckpt.h"
+#include "store/pg_ckpt.h"
 
 #include <math.h>
 #include <stdio.h>

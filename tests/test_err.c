@@ -2,7 +2,7 @@
  * pg_warn prints: "<program>: warning: <what>", the program being this
  * executable (test_err), silenced by PG_QUIET. */
 #include "check.h"
-#include "pg_err.h"
+#include "util/pg_err.h"
 
 #include <fcntl.h>
 #include <stdio.h>

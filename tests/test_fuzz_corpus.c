@@ -17,7 +17,7 @@
 #include "fuzz/fuzz_tsv.c"
 #include "fuzz/fuzz_vocab.c"
 
-#include "pg_file.h"
+#include "util/pg_file.h"
 
 #include <dirent.h>
 #include <string.h>

@@ -1,6 +1,6 @@
 /* metadata.csv parsing: known columns, unknown ones kept, errors by line. */
 #include "check.h"
-#include "pg_metadata.h"
+#include "dataset/pg_metadata.h"
 
 #include <string.h>
 

@@ -4,10 +4,10 @@
  * ties the metrics to the FK positions: the same numbers from our positions
  * and from the reference's positions.npy. */
 #include "check.h"
-#include "pg_bvh.h"
-#include "pg_metrics.h"
-#include "pg_motion.h"
-#include "pg_npy.h"
+#include "motion/pg_bvh.h"
+#include "eval/pg_metrics.h"
+#include "motion/pg_motion.h"
+#include "util/pg_npy.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -4,12 +4,12 @@
  * configuration) and pg_moe_gen (several clips together equal one at a time;
  * the loop against a direct transcription of SPEC §7's blending formula). */
 #include "check.h"
-#include "nn_moe.h"
-#include "nn_rng.h"
-#include "pg_moe_ckpt.h"
-#include "pg_moe_data.h"
-#include "pg_moe_gen.h"
-#include "pg_store.h"
+#include "models/moe/pg_moe.h"
+#include "nn/nn_rng.h"
+#include "store/pg_moe_ckpt.h"
+#include "store/pg_moe_data.h"
+#include "models/moe/pg_moe_gen.h"
+#include "store/pg_store.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -16,13 +16,13 @@
  * Set NN_GRAD_VERBOSE=1 to print every measured error. */
 #include "check.h"
 #include "grad.h"
-#include "nn_act.h"
-#include "nn_batchnorm.h"
-#include "nn_expert.h"
-#include "nn_gru.h"
-#include "nn_moe.h"
-#include "nn_optim.h"
-#include "nn_rng.h"
+#include "nn/nn_act.h"
+#include "nn/nn_batchnorm.h"
+#include "nn/nn_expert.h"
+#include "nn/nn_gru.h"
+#include "models/moe/pg_moe.h"
+#include "nn/nn_optim.h"
+#include "nn/nn_rng.h"
 
 #include <cblas.h>
 #include <math.h>

@@ -7,10 +7,10 @@
  * 1e-4 (float32 on both sides). Set NN_GRAD_VERBOSE=1 to print every error
  * and the first values. */
 #include "check.h"
-#include "nn_moe.h"
-#include "nn_optim.h"
-#include "nn_rng.h"
-#include "pg_npy.h"
+#include "models/moe/pg_moe.h"
+#include "nn/nn_optim.h"
+#include "nn/nn_rng.h"
+#include "util/pg_npy.h"
 
 #include <cblas.h>
 #include <math.h>

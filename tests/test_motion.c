@@ -3,14 +3,14 @@
  * (pg_motion), with parity against the reference fixtures of
  * tests/data/parity-ref (columns matched by label, see ref_label). */
 #include "check.h"
-#include "pg_butter.h"
-#include "pg_bvh.h"
-#include "pg_file.h"
-#include "pg_fk.h"
-#include "pg_json.h"
-#include "pg_motion.h"
-#include "pg_npy.h"
-#include "pg_rot.h"
+#include "motion/pg_butter.h"
+#include "motion/pg_bvh.h"
+#include "util/pg_file.h"
+#include "motion/pg_fk.h"
+#include "util/pg_json.h"
+#include "motion/pg_motion.h"
+#include "util/pg_npy.h"
+#include "motion/pg_rot.h"
 
 #include <math.h>
 #include <stdio.h>

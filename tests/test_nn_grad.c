@@ -14,16 +14,16 @@
  * Set NN_GRAD_VERBOSE=1 to print every measured error. */
 #include "check.h"
 #include "grad.h"
-#include "nn_act.h"
-#include "nn_conv1d.h"
-#include "nn_dropout.h"
-#include "nn_linear.h"
-#include "nn_lnv2.h"
-#include "nn_loss.h"
-#include "nn_optim.h"
-#include "nn_pae.h"
-#include "nn_rng.h"
-#include "nn_spectral.h"
+#include "nn/nn_act.h"
+#include "nn/nn_conv1d.h"
+#include "nn/nn_dropout.h"
+#include "nn/nn_linear.h"
+#include "nn/nn_lnv2.h"
+#include "nn/nn_loss.h"
+#include "nn/nn_optim.h"
+#include "models/pae/pg_pae.h"
+#include "nn/nn_rng.h"
+#include "nn/nn_spectral.h"
 
 #include <cblas.h>
 #include <math.h>

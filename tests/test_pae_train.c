@@ -4,10 +4,10 @@
  * phase extraction of one clip (shapes, labels, the phase manifold, the
  * smoothed phase velocity, errors). */
 #include "check.h"
-#include "nn_pae.h"
-#include "pg_pae_ckpt.h"
-#include "pg_pae_phase.h"
-#include "pg_pae_windows.h"
+#include "models/pae/pg_pae.h"
+#include "store/pg_pae_ckpt.h"
+#include "models/pae/pg_pae_phase.h"
+#include "models/pae/pg_pae_windows.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -10,9 +10,9 @@
  * the losses of 10 AdamW steps under the warm-restart schedule, whose lr and
  * wd sequence must match to 1e-9. */
 #include "check.h"
-#include "nn_optim.h"
-#include "nn_pae.h"
-#include "pg_npy.h"
+#include "nn/nn_optim.h"
+#include "models/pae/pg_pae.h"
+#include "util/pg_npy.h"
 
 #include <cblas.h>
 #include <math.h>

@@ -1,14 +1,14 @@
 /* test_reliability: regression tests for what fuzzing and the bad-input
  * matrix found (docs/reliability.md, "Findings"), one block per finding. */
 #include "check.h"
-#include "pg_bvh.h"
-#include "pg_file.h"
-#include "pg_glove_align.h"
-#include "pg_metadata.h"
-#include "pg_motion.h"
-#include "pg_store.h"
-#include "pg_tsv.h"
-#include "pg_vocab.h"
+#include "motion/pg_bvh.h"
+#include "util/pg_file.h"
+#include "text/pg_glove_align.h"
+#include "dataset/pg_metadata.h"
+#include "motion/pg_motion.h"
+#include "store/pg_store.h"
+#include "text/pg_tsv.h"
+#include "text/pg_vocab.h"
 
 #include <stdio.h>
 #include <stdlib.h>

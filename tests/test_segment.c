@@ -5,14 +5,14 @@
  * corrected option; a piece with a long beat gap skipped and reported; and
  * a main-agent inference timeline covering every frame once. */
 #include "check.h"
-#include "pg_audio.h"
-#include "pg_beat.h"
-#include "pg_file.h"
-#include "pg_npy.h"
-#include "pg_phrase.h"
-#include "pg_segment.h"
-#include "pg_silence.h"
-#include "pg_tsv.h"
+#include "audio/pg_audio.h"
+#include "audio/pg_beat.h"
+#include "util/pg_file.h"
+#include "util/pg_npy.h"
+#include "text/pg_phrase.h"
+#include "segment/pg_segment.h"
+#include "audio/pg_silence.h"
+#include "text/pg_tsv.h"
 
 #include <stdio.h>
 #include <stdlib.h>

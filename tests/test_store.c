@@ -1,10 +1,10 @@
 /* Tests of the feature store: migration, clips, matrices, stage keys,
  * skip-if-unchanged, recompute-on-change, rollback. */
 #include "check.h"
-#include "pg_clipname.h"
-#include "pg_json.h"
-#include "pg_stage.h"
-#include "pg_store.h"
+#include "dataset/pg_clipname.h"
+#include "util/pg_json.h"
+#include "store/pg_stage.h"
+#include "store/pg_store.h"
 
 #include <stdio.h>
 #include <stdlib.h>

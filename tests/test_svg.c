@@ -2,8 +2,8 @@
  * text, polylines split at missing values, panel mapping (linear and log),
  * nice tick steps, nothing written after the end, atomic write. */
 #include "check.h"
-#include "pg_file.h"
-#include "pg_svg.h"
+#include "util/pg_file.h"
+#include "util/pg_svg.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -2,15 +2,15 @@
  * alignment and phrases, against the reference fixtures (parity-ref) and
  * one test per error message. */
 #include "check.h"
-#include "pg_file.h"
-#include "pg_glove_align.h"
-#include "pg_json.h"
-#include "pg_npy.h"
-#include "pg_phrase.h"
-#include "pg_token.h"
-#include "pg_tsv.h"
-#include "pg_vocab.h"
-#include "pg_vocab_store.h"
+#include "util/pg_file.h"
+#include "text/pg_glove_align.h"
+#include "util/pg_json.h"
+#include "util/pg_npy.h"
+#include "text/pg_phrase.h"
+#include "text/pg_token.h"
+#include "text/pg_tsv.h"
+#include "text/pg_vocab.h"
+#include "store/pg_vocab_store.h"
 
 #include <sys/stat.h>
 #include <time.h>

@@ -1,9 +1,9 @@
 /* Tests of the small utilities: hashing, npy round trip, file reads. */
 #include "check.h"
-#include "pg_file.h"
-#include "pg_hash.h"
-#include "pg_mat.h"
-#include "pg_npy.h"
+#include "util/pg_file.h"
+#include "util/pg_hash.h"
+#include "util/pg_mat.h"
+#include "util/pg_npy.h"
 
 #include <stdio.h>
 #include <stdlib.h>

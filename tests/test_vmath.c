@@ -3,7 +3,7 @@
  * both ends, NaN passing through, and that a value's result does not
  * depend on its lane or on whether it came through a partial vector. */
 #include "check.h"
-#include "nn_vmath.h"
+#include "nn/nn_vmath.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -8,9 +8,9 @@
  * page-sized rows; a stored vocabulary must give back exactly what was
  * parsed, by lookup and by loading it whole. */
 #include "check.h"
-#include "pg_store.h"
-#include "pg_vocab.h"
-#include "pg_vocab_store.h"
+#include "store/pg_store.h"
+#include "text/pg_vocab.h"
+#include "store/pg_vocab_store.h"
 
 #include <math.h>
 #include <stdint.h>

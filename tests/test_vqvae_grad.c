@@ -23,9 +23,9 @@
  * Set NN_GRAD_VERBOSE=1 to print every measured error. */
 #include "check.h"
 #include "grad.h"
-#include "nn_optim.h"
-#include "nn_rng.h"
-#include "nn_vqvae.h"
+#include "nn/nn_optim.h"
+#include "nn/nn_rng.h"
+#include "models/vqvae/pg_vqvae.h"
 
 #include <cblas.h>
 #include <math.h>

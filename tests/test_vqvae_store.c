@@ -7,12 +7,12 @@
  * trainer-state blob and the configuration JSON (and their errors), the
  * extraction hash. */
 #include "check.h"
-#include "nn_vqvae.h"
-#include "pg_ckpt.h"
-#include "pg_stage.h"
-#include "pg_store.h"
-#include "pg_vqdata.h"
-#include "pg_vqvae_ckpt.h"
+#include "models/vqvae/pg_vqvae.h"
+#include "store/pg_ckpt.h"
+#include "store/pg_stage.h"
+#include "store/pg_store.h"
+#include "store/pg_vqdata.h"
+#include "store/pg_vqvae_ckpt.h"
 
 #include <math.h>
 #include <stdio.h>

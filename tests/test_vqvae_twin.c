@@ -13,9 +13,9 @@
  * used and reset per epoch (exactly), and the final parameters and EMA
  * statistics. */
 #include "check.h"
-#include "nn_optim.h"
-#include "nn_vqvae.h"
-#include "pg_npy.h"
+#include "nn/nn_optim.h"
+#include "models/vqvae/pg_vqvae.h"
+#include "util/pg_npy.h"
 
 #include <cblas.h>
 #include <math.h>

@@ -1,8 +1,8 @@
 /* ZIP (.npz) writer and reader: round trip, CRC, damaged archives. */
 #include "check.h"
-#include "pg_file.h"
-#include "pg_npy.h"
-#include "pg_zip.h"
+#include "util/pg_file.h"
+#include "util/pg_npy.h"
+#include "util/pg_zip.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -11,18 +11,18 @@
  * into the store after every epoch, so --resume continues bit for bit;
  * --init-from starts from an earlier model (incremental retraining);
  * --update trains only when needed (pipelines). */
-#include "nn_moe.h"
-#include "nn_optim.h"
-#include "nn_rng.h"
-#include "pg_ckpt.h"
-#include "pg_hash.h"
-#include "pg_json.h"
-#include "pg_opt.h"
-#include "pg_moe_ckpt.h"
-#include "pg_moe_data.h"
-#include "pg_store.h"
-#include "pg_train_opts.h"
-#include "pg_trainer.h"
+#include "models/moe/pg_moe.h"
+#include "nn/nn_optim.h"
+#include "nn/nn_rng.h"
+#include "store/pg_ckpt.h"
+#include "util/pg_hash.h"
+#include "util/pg_json.h"
+#include "cli/pg_opt.h"
+#include "store/pg_moe_ckpt.h"
+#include "store/pg_moe_data.h"
+#include "store/pg_store.h"
+#include "cli/pg_train_opts.h"
+#include "cli/pg_trainer.h"
 
 #include <cblas.h>
 #include <getopt.h>

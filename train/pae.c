@@ -10,21 +10,21 @@
  *
  * Windows are gathered per batch from the clips' matrices (pg_pae_windows);
  * inputs are raw velocities, as in the reference (no normalisation). */
-#include "nn_optim.h"
-#include "nn_pae.h"
-#include "nn_rng.h"
-#include "pg_ckpt.h"
-#include "pg_hash.h"
-#include "pg_json.h"
-#include "pg_opt.h"
-#include "pg_pae_ckpt.h"
-#include "pg_pae_phase.h"
-#include "pg_pae_windows.h"
-#include "pg_stage.h"
-#include "pg_store.h"
-#include "pg_svg.h"
-#include "pg_train_opts.h"
-#include "pg_trainer.h"
+#include "nn/nn_optim.h"
+#include "models/pae/pg_pae.h"
+#include "nn/nn_rng.h"
+#include "store/pg_ckpt.h"
+#include "util/pg_hash.h"
+#include "util/pg_json.h"
+#include "cli/pg_opt.h"
+#include "store/pg_pae_ckpt.h"
+#include "models/pae/pg_pae_phase.h"
+#include "models/pae/pg_pae_windows.h"
+#include "store/pg_stage.h"
+#include "store/pg_store.h"
+#include "util/pg_svg.h"
+#include "cli/pg_train_opts.h"
+#include "cli/pg_trainer.h"
 
 #include <cblas.h>
 #include <getopt.h>

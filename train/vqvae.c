@@ -14,20 +14,20 @@
  *           the block's frames (T x 256), and the code indices (T x 1).
  *
  * Batches are gathered on the fly from the clips' matrices (pg_vqdata). */
-#include "nn_optim.h"
-#include "nn_rng.h"
-#include "nn_vqvae.h"
-#include "pg_ckpt.h"
-#include "pg_hash.h"
-#include "pg_json.h"
-#include "pg_opt.h"
-#include "pg_progress.h"
-#include "pg_stage.h"
-#include "pg_store.h"
-#include "pg_train_opts.h"
-#include "pg_trainer.h"
-#include "pg_vqdata.h"
-#include "pg_vqvae_ckpt.h"
+#include "nn/nn_optim.h"
+#include "nn/nn_rng.h"
+#include "models/vqvae/pg_vqvae.h"
+#include "store/pg_ckpt.h"
+#include "util/pg_hash.h"
+#include "util/pg_json.h"
+#include "cli/pg_opt.h"
+#include "cli/pg_progress.h"
+#include "store/pg_stage.h"
+#include "store/pg_store.h"
+#include "cli/pg_train_opts.h"
+#include "cli/pg_trainer.h"
+#include "store/pg_vqdata.h"
+#include "store/pg_vqvae_ckpt.h"
 
 #include <cblas.h>
 #include <getopt.h>

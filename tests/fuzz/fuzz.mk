@@ -28,7 +28,7 @@ CFLAGS_F = -std=c11 -g -O1 -Wall -Wextra -Wno-unused-parameter -D_DEFAULT_SOURCE
            $(shell pkg-config --cflags $(PKGS) 2>/dev/null) $(SAN)
 LIBS_F   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcsv -lm -lpthread
 
-LIB_SRC  := $(wildcard lib/*.c)
+LIB_SRC  := $(sort $(shell find lib -name "*.c"))
 LIB_OBJ  := $(patsubst lib/%.c,$(FUZZ_BUILD)/obj/%.o,$(LIB_SRC)) $(FUZZ_BUILD)/obj/pg_schemas.o
 FUZZERS  := $(foreach t,$(FUZZ_TARGETS),$(FUZZ_BUILD)/fuzz_$(t))
 SCHEMAS  := $(sort $(wildcard schemas/[0-9]*.sql))

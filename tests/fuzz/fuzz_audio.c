@@ -2,7 +2,7 @@
  * arbitrary bytes, any sample rate accepted so that decoding goes on past
  * the header; loaded audio has samples and they are finite. */
 #include "fuzz_target.h"
-#include "pg_audio.h"
+#include "audio/pg_audio.h"
 
 #include <math.h>
 

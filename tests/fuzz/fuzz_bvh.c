@@ -4,8 +4,8 @@
  * through the writer: formatted with 17 digits and parsed again it gives the
  * same hierarchy and the same values. */
 #include "fuzz_target.h"
-#include "pg_bvh.h"
-#include "pg_motion.h"
+#include "motion/pg_bvh.h"
+#include "motion/pg_motion.h"
 
 #include <math.h>
 #include <string.h>

@@ -1,7 +1,7 @@
 /* fuzz_joints: joints files (pg_jointsets_parse, `pg-motion -j`) on
  * arbitrary bytes. */
 #include "fuzz_target.h"
-#include "pg_motion.h"
+#include "motion/pg_motion.h"
 
 #include <string.h>
 

@@ -1,7 +1,7 @@
 /* fuzz_metadata: a split's metadata.csv (pg_metadata_parse) on arbitrary
  * bytes; rows that parse have a non-empty session name and JSON extras. */
 #include "fuzz_target.h"
-#include "pg_metadata.h"
+#include "dataset/pg_metadata.h"
 
 FUZZ_TARGET(metadata)
 {

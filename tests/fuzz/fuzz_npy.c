@@ -1,8 +1,8 @@
 /* fuzz_npy: .npy images (pg_npy_parse) and .npz archives (pg_zip_find, then
  * the member's .npy) on arbitrary bytes: what `pg-store import` reads. */
 #include "fuzz_target.h"
-#include "pg_npy.h"
-#include "pg_zip.h"
+#include "util/pg_npy.h"
+#include "util/pg_zip.h"
 
 FUZZ_TARGET(npy)
 {

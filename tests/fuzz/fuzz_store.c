@@ -5,9 +5,9 @@
  * every stored vocabulary. Nothing may crash, leak or allocate without
  * bound, whatever the bytes; errors are fine. */
 #include "fuzz_target.h"
-#include "pg_mat.h"
-#include "pg_store.h"
-#include "pg_vocab_store.h"
+#include "util/pg_mat.h"
+#include "store/pg_store.h"
+#include "store/pg_vocab_store.h"
 
 #include <stdio.h>
 #include <string.h>

@@ -3,10 +3,10 @@
  * and go on through tokenising, frame alignment (GloVe rows) and phrase
  * splitting as the text stage does. */
 #include "fuzz_target.h"
-#include "pg_glove_align.h"
-#include "pg_phrase.h"
-#include "pg_tsv.h"
-#include "pg_vocab.h"
+#include "text/pg_glove_align.h"
+#include "text/pg_phrase.h"
+#include "text/pg_tsv.h"
+#include "text/pg_vocab.h"
 
 #include <math.h>
 

@@ -2,7 +2,7 @@
  * bytes, the dimension inferred; every word that loaded must be found again
  * at its own position and carry finite values. */
 #include "fuzz_target.h"
-#include "pg_vocab.h"
+#include "text/pg_vocab.h"
 
 #include <math.h>
 #include <string.h>

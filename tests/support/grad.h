@@ -7,7 +7,7 @@
 #ifndef GRAD_H
 #define GRAD_H
 
-#include "nn_rng.h"
+#include "nn/nn_rng.h"
 
 #include <stddef.h>
 

@@ -4,7 +4,7 @@
 Written from the specification, independently of the C code, it builds the
 generator in float32 with torch's own layers (Linear, BatchNorm1d, GRU,
 softmax, autograd) at a small size and exports golden files that
-tests/test_moe_twin.c compares with the C model (lib/nn_moe.h):
+tests/test_moe_twin.c compares with the C model (lib/models/moe/pg_moe.h):
 
   weights   w_<name>.npy     the parameters, 2-D (first dim, rest); w_encoder.rnn.npy
                              is the GRU's tensors concatenated in torch's flat order

@@ -1,0 +1,32 @@
+/* nn_linear: see nn_linear.h. */
+#include "nn/nn_linear.h"
+
+#include <cblas.h>
+#include <stddef.h>
+
+void pg_linear_forward(float *out, const float *inp, const float *weight, const float *bias,
+                       int B, int IC, int OC)
+{
+    float beta = 0.0f;
+    if (bias) {
+        for (int b = 0; b < B; b++)
+            for (int o = 0; o < OC; o++) out[(size_t)b * OC + o] = bias[o];
+        beta = 1.0f;
+    }
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, B, OC, IC, 1.0f, inp, IC, weight, IC,
+                beta, out, OC);
+}
+
+void pg_linear_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+                        const float *inp, const float *weight, int B, int IC, int OC)
+{
+    if (dinp)
+        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, IC, OC, 1.0f, dout, OC,
+                    weight, IC, 1.0f, dinp, IC);
+    if (dweight)
+        cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, OC, IC, B, 1.0f, dout, OC, inp, IC,
+                    1.0f, dweight, IC);
+    if (dbias)
+        for (int b = 0; b < B; b++)
+            for (int o = 0; o < OC; o++) dbias[o] += dout[(size_t)b * OC + o];
+}

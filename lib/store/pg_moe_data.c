@@ -1,0 +1,407 @@
+/* pg_moe_data: see pg_moe_data.h. */
+#include "store/pg_moe_data.h"
+#include "models/moe/pg_moe.h"
+#include "util/pg_hash.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+int pg_moe_phase_offset(int k)
+{
+    /* numpy.linspace(-pad, pad, n, dtype=int): start + k * step, truncated */
+    double step = 2.0 * PG_MOE_PHASE_PAD / (PG_MOE_PHASE_SAMPLES - 1);
+    return (int)(-PG_MOE_PHASE_PAD + k * step);
+}
+
+int pg_moe_parse_list(char names[][PG_MOE_NAME_MAX], int *n, const char *list, const char *what,
+                      pg_err *err)
+{
+    *n = 0;
+    const char *p = list;
+    for (;;) {
+        const char *q = strchr(p, ',');
+        size_t len = q ? (size_t)(q - p) : strlen(p);
+        if (len == 0)
+            return pg_fail(err, "%s: expected a comma-separated list of feature names, got '%s'",
+                           what, list);
+        if (len >= PG_MOE_NAME_MAX)
+            return pg_fail(err, "%s: feature name too long in '%s' (at most %d characters)",
+                           what, list, PG_MOE_NAME_MAX - 1);
+        if (*n == PG_MOE_MAX_FEATURES)
+            return pg_fail(err, "%s: at most %d features, got '%s'", what, PG_MOE_MAX_FEATURES,
+                           list);
+        memcpy(names[*n], p, len);
+        names[*n][len] = 0;
+        for (int k = 0; k < *n; k++)
+            if (!strcmp(names[k], names[*n]))
+                return pg_fail(err, "%s: feature '%s' listed twice", what, names[k]);
+        (*n)++;
+        if (!q)
+            return 0;
+        p = q + 1;
+    }
+}
+
+/* The stage that makes a feature, for messages. */
+static const char *stage_hint(const char *f)
+{
+    if (!strcmp(f, "mfcc") || !strcmp(f, "onset"))
+        return "run the audio stage (pg-audio)";
+    if (!strcmp(f, "glove"))
+        return "run the text stage (pg-text)";
+    if (!strcmp(f, "codes"))
+        return "run the codes stage (pg-vqvae codes), or leave it out of --control, e.g. "
+               "--control mfcc,glove";
+    if (!strncmp(f, "phase", 5))
+        return "run the phases stage (pg-pae phases)";
+    return "run the motion stage (pg-motion)";
+}
+
+static int feature_get(pg_store *s, int64_t id, const char *clip, const char *name, pg_mat *m,
+                       uint64_t *key, pg_err *err)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "SELECT data_hash FROM feature WHERE clip_id = ? AND name = ?",
+                         err) != 0)
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    sqlite3_bind_text(st, 2, name, -1, SQLITE_TRANSIENT);
+    int r = sqlite3_step(st);
+    char h[32] = "";
+    if (r == SQLITE_ROW && sqlite3_column_text(st, 0))
+        snprintf(h, sizeof h, "%s", (const char *)sqlite3_column_text(st, 0));
+    sqlite3_finalize(st);
+    if (r == SQLITE_DONE)
+        return pg_fail(err, "clip %s has no feature '%s' (%s)", clip, name, stage_hint(name));
+    if (r != SQLITE_ROW)
+        return pg_store_fail(s, err, "cannot read a feature");
+    *key = pg_hash64(name, strlen(name) + 1, *key);
+    *key = pg_hash64(h, strlen(h), *key);
+    return pg_store_get_matrix(s, id, name, m, NULL, err) == 0 ? 0 : -1;
+}
+
+/* Concatenates mats[0..n-1] column-wise into *out ([rows][sum cols]),
+ * zero-padding each to `rows`. */
+static float *concat(const pg_mat *mats, int n, size_t rows, int *cols)
+{
+    size_t C = 0;
+    for (int k = 0; k < n; k++)
+        C += mats[k].cols;
+    *cols = (int)C;
+    size_t nv = rows * C;
+    float *out = calloc(nv ? nv : 1, sizeof *out);
+    if (!out)
+        return NULL;
+    size_t c0 = 0;
+    for (int k = 0; k < n; k++) {
+        for (size_t r = 0; r < mats[k].rows && r < rows; r++)
+            memcpy(out + r * C + c0, pg_mat_row(&mats[k], r), mats[k].cols * sizeof(float));
+        c0 += mats[k].cols;
+    }
+    return out;
+}
+
+int pg_moe_clip_load(pg_moe_clip *c, pg_store *s, int64_t id, const pg_moe_features *f,
+                     int with_motion, pg_err *err)
+{
+    memset(c, 0, sizeof *c);
+    c->id = id;
+    pg_clip_info ci;
+    if (pg_store_clip_get(s, id, &ci, err) != 0)
+        return -1;
+    snprintf(c->name, sizeof c->name, "%s", ci.name);
+    pg_mat mats[PG_MOE_MAX_FEATURES + 2];
+    memset(mats, 0, sizeof mats);
+    int rc = -1, nm = 0;
+    uint64_t key = 0x6d6f65636c6970ull;
+    /* control: padded to the longest */
+    size_t rows = 0;
+    for (int k = 0; k < f->ncontrol; k++, nm++) {
+        if (feature_get(s, id, c->name, f->control[k], &mats[k], &key, err) != 0)
+            goto out;
+        rows = mats[k].rows > rows ? mats[k].rows : rows;
+    }
+    if (rows == 0) {
+        pg_fail(err, "clip %s: its control features have no rows", c->name);
+        goto out;
+    }
+    c->crows = rows;
+    if (!(c->control = concat(mats, f->ncontrol, rows, &c->Cc)))
+        goto oom;
+    for (int k = 0; k < nm; k++)
+        pg_mat_free(&mats[k]);
+    nm = 0;
+    if (with_motion) {
+        size_t T = 0;
+        for (int k = 0; k < f->nstate; k++, nm++) {
+            if (feature_get(s, id, c->name, f->state[k], &mats[k], &key, err) != 0)
+                goto out;
+            if (k == 0)
+                T = mats[0].rows;
+            else if (mats[k].rows != T) {
+                pg_fail(err, "clip %s: state feature '%s' has %zu rows, '%s' %zu", c->name,
+                        f->state[k], mats[k].rows, f->state[0], T);
+                nm++;
+                goto out;
+            }
+        }
+        if (T == 0) {
+            pg_fail(err, "clip %s: its state features have no rows", c->name);
+            goto out;
+        }
+        char vel[PG_MOE_NAME_MAX + 8];
+        snprintf(vel, sizeof vel, "%s_vel", f->phase);
+        if (feature_get(s, id, c->name, f->phase, &mats[nm], &key, err) != 0)
+            goto out;
+        nm++;
+        if (feature_get(s, id, c->name, vel, &mats[nm], &key, err) != 0)
+            goto out;
+        nm++;
+        const pg_mat *ph = &mats[nm - 2], *pv = &mats[nm - 1];
+        if (ph->rows != T || pv->rows != T || ph->cols != pv->cols || ph->cols == 0) {
+            pg_fail(err, "clip %s: '%s' is %zu x %zu and '%s' %zu x %zu; the state has %zu rows "
+                         "(run the phases stage again after the motion stage)", c->name,
+                    f->phase, ph->rows, ph->cols, vel, pv->rows, pv->cols, T);
+            goto out;
+        }
+        c->frames = T;
+        c->P = (int)ph->cols;
+        if (!(c->state = concat(mats, f->nstate, T, &c->S)))
+            goto oom;
+        c->phase = malloc(T * ph->cols * sizeof(float));
+        c->phase_vel = malloc(T * pv->cols * sizeof(float));
+        if (!c->phase || !c->phase_vel)
+            goto oom;
+        memcpy(c->phase, ph->data, T * ph->cols * sizeof(float));
+        memcpy(c->phase_vel, pv->data, T * pv->cols * sizeof(float));
+    }
+    c->key = key;
+    rc = 0;
+    goto out;
+oom:
+    pg_fail(err, "out of memory loading clip %s", c->name);
+out:
+    for (int k = 0; k < nm; k++)
+        pg_mat_free(&mats[k]);
+    if (rc != 0)
+        pg_moe_clip_free(c);
+    return rc;
+}
+
+void pg_moe_clip_free(pg_moe_clip *c)
+{
+    free(c->state);
+    free(c->control);
+    free(c->phase);
+    free(c->phase_vel);
+    c->state = c->control = c->phase = c->phase_vel = NULL;
+    c->frames = c->crows = 0;
+}
+
+/* ---------------------------------------------------------------- norm */
+
+int pg_moe_norm_init(pg_moe_norm *n, int S, int P, pg_err *err)
+{
+    memset(n, 0, sizeof *n);
+    n->S = S;
+    n->P = P;
+    size_t total = 2 * (size_t)S + 4 * (size_t)P;
+    n->mem = malloc((total ? total : 1) * sizeof(float));
+    if (!n->mem)
+        return pg_fail(err, "out of memory");
+    n->state_mean = n->mem;
+    n->state_std = n->state_mean + S;
+    n->phase_mean = n->state_std + S;
+    n->phase_std = n->phase_mean + P;
+    n->vel_mean = n->phase_std + P;
+    n->vel_std = n->vel_mean + P;
+    for (int i = 0; i < S; i++)
+        n->state_mean[i] = 0, n->state_std[i] = 1;
+    for (int i = 0; i < P; i++)
+        n->phase_mean[i] = n->vel_mean[i] = 0, n->phase_std[i] = n->vel_std[i] = 1;
+    return 0;
+}
+
+void pg_moe_norm_free(pg_moe_norm *n)
+{
+    free(n->mem);
+    memset(n, 0, sizeof *n);
+}
+
+/* Two passes in double over the `which` matrix of every clip. */
+static void column_stats(const pg_moe_clip *clips, size_t nclips, int which, int C, float *mean,
+                         float *std)
+{
+    double *acc = calloc((size_t)C * 2 + 1, sizeof *acc);
+    if (!acc)
+        return; /* keeps 0 / 1 */
+    double *m = acc, *v = acc + C;
+    size_t N = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        for (size_t k = 0; k < nclips; k++) {
+            const pg_moe_clip *c = &clips[k];
+            const float *x = which == 0 ? c->state : which == 1 ? c->phase : c->phase_vel;
+            for (size_t t = 0; t < c->frames; t++)
+                for (int j = 0; j < C; j++) {
+                    double d = x[t * (size_t)C + (size_t)j];
+                    if (pass == 0)
+                        m[j] += d;
+                    else
+                        v[j] += (d - m[j]) * (d - m[j]);
+                }
+            if (pass == 0)
+                N += c->frames;
+        }
+        if (N == 0)
+            break;
+        if (pass == 0)
+            for (int j = 0; j < C; j++)
+                m[j] /= (double)N;
+    }
+    for (int j = 0; j < C && N > 0; j++) {
+        double s = sqrt(v[j] / (double)N);
+        mean[j] = (float)m[j];
+        std[j] = s < PG_MOE_STD_EPS ? 1.0f : (float)s;
+    }
+    free(acc);
+}
+
+void pg_moe_norm_compute(pg_moe_norm *n, const pg_moe_clip *clips, size_t nclips)
+{
+    column_stats(clips, nclips, 0, n->S, n->state_mean, n->state_std);
+    column_stats(clips, nclips, 1, n->P, n->phase_mean, n->phase_std);
+    column_stats(clips, nclips, 2, n->P, n->vel_mean, n->vel_std);
+}
+
+static void normalise(float *x, size_t rows, int C, const float *mean, const float *std)
+{
+    for (size_t t = 0; t < rows; t++)
+        for (int j = 0; j < C; j++) {
+            float *p = x + t * (size_t)C + (size_t)j;
+            *p = (*p - mean[j]) / std[j];
+        }
+}
+
+void pg_moe_norm_apply(const pg_moe_norm *n, pg_moe_clip *c)
+{
+    if (c->state)
+        normalise(c->state, c->frames, n->S, n->state_mean, n->state_std);
+    if (c->phase)
+        normalise(c->phase, c->frames, n->P, n->phase_mean, n->phase_std);
+    if (c->phase_vel)
+        normalise(c->phase_vel, c->frames, n->P, n->vel_mean, n->vel_std);
+}
+
+/* ----------------------------------------------------------------- sets */
+
+void pg_moe_set_init(pg_moe_set *d, int include_last)
+{
+    memset(d, 0, sizeof *d);
+    d->include_last = include_last;
+}
+
+void pg_moe_set_free(pg_moe_set *d)
+{
+    for (size_t i = 0; i < d->nclips; i++)
+        pg_moe_clip_free(&d->clips[i]);
+    free(d->clips);
+    free(d->first);
+    memset(d, 0, sizeof *d);
+}
+
+int pg_moe_set_add(pg_moe_set *d, pg_moe_clip *c, pg_err *err)
+{
+    if (!c->state || c->frames == 0)
+        return pg_fail(err, "clip %s has no motion to train on", c->name);
+    size_t n = d->include_last ? c->frames : c->frames - 1;
+    if (n == 0)
+        return pg_fail(err, "clip %s has a single frame: no sample (its last frame has no next "
+                            "state)", c->name);
+    if (d->nclips == 0) {
+        d->S = c->S, d->Cc = c->Cc, d->P = c->P;
+    } else if (c->S != d->S || c->Cc != d->Cc || c->P != d->P) {
+        return pg_fail(err, "clip %s has %d state, %d control and %d phase columns; clip %s has "
+                            "%d, %d and %d", c->name, c->S, c->Cc, c->P, d->clips[0].name, d->S,
+                       d->Cc, d->P);
+    }
+    if (d->nclips == d->cap) {
+        size_t cap = d->cap ? 2 * d->cap : 16;
+        pg_moe_clip *nc = realloc(d->clips, cap * sizeof *nc);
+        if (!nc)
+            return pg_fail(err, "out of memory");
+        d->clips = nc;
+        size_t *nf = realloc(d->first, (cap + 1) * sizeof *nf);
+        if (!nf)
+            return pg_fail(err, "out of memory");
+        d->first = nf;
+        d->cap = cap;
+    }
+    if (d->nclips == 0)
+        d->first[0] = 0;
+    d->clips[d->nclips] = *c;
+    d->first[d->nclips + 1] = d->first[d->nclips] + n;
+    d->nclips++;
+    memset(c, 0, sizeof *c);
+    return 0;
+}
+
+static void locate(const pg_moe_set *d, size_t i, size_t *clip, size_t *frame)
+{
+    size_t lo = 0, hi = d->nclips; /* first[lo] <= i < first[hi] */
+    while (hi - lo > 1) {
+        size_t mid = (lo + hi) / 2;
+        if (d->first[mid] <= i)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    *clip = lo;
+    *frame = i - d->first[lo];
+}
+
+void pg_moe_phase_window(float *out, const float *ph, size_t T, int P, long i)
+{
+    for (int k = 0; k < PG_MOE_PHASE_SAMPLES; k++) {
+        long f = i + pg_moe_phase_offset(k);
+        float *o = out + (size_t)k * (size_t)P;
+        if (f < 0 || f >= (long)T)
+            memset(o, 0, (size_t)P * sizeof(float));
+        else
+            memcpy(o, ph + (size_t)f * (size_t)P, (size_t)P * sizeof(float));
+    }
+}
+
+void pg_moe_set_batch(const pg_moe_set *d, const size_t *idx, size_t B, float *state,
+                      float *control, float *phase, float *target)
+{
+    size_t S = (size_t)d->S, Cc = (size_t)d->Cc, P = (size_t)d->P;
+    size_t GI = PG_MOE_PHASE_SAMPLES * P, OUT = S + PG_MOE_FUTURES * 2 * P;
+    for (size_t b = 0; b < B; b++) {
+        size_t ci, i;
+        locate(d, idx[b], &ci, &i);
+        const pg_moe_clip *c = &d->clips[ci];
+        memcpy(state + b * S, c->state + i * S, S * sizeof(float));
+        pg_moe_control_window(control + b * PG_MOE_WINDOW * Cc, c->control, (int)c->crows,
+                              (int)Cc, PG_MOE_WINDOW, (int)i);
+        pg_moe_phase_window(phase + b * GI, c->phase, c->frames, (int)P, (long)i);
+        if (!target)
+            continue;
+        float *t = target + b * OUT;
+        if (i + 1 < c->frames)
+            memcpy(t, c->state + (i + 1) * S, S * sizeof(float));
+        else
+            memset(t, 0, S * sizeof(float));
+        for (int m = 0; m < PG_MOE_FUTURES; m++) {
+            size_t f = i + 1 + (size_t)pg_moe_phase_offset(PG_MOE_PHASE_SAMPLES / 2 + m);
+            float *o = t + S + (size_t)m * 2 * P;
+            if (f < c->frames) {
+                memcpy(o, c->phase + f * P, P * sizeof(float));
+                memcpy(o + P, c->phase_vel + f * P, P * sizeof(float));
+            } else {
+                memset(o, 0, 2 * P * sizeof(float));
+            }
+        }
+    }
+}

@@ -1,0 +1,115 @@
+/* pg_stage: see pg_stage.h. */
+#include "store/pg_stage.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+int pg_stage_init(pg_stage *st, pg_store *s, int64_t clip, const char *name,
+                  const char *code_version, const char *params_json,
+                  const char *const *input_hashes, size_t ninputs, int force, pg_err *err)
+{
+    memset(st, 0, sizeof *st);
+    st->store = s;
+    st->clip = clip;
+    st->name = name;
+    st->code_version = code_version;
+    st->params_json = strdup(params_json ? params_json : "{}");
+    if (!st->params_json)
+        return pg_fail(err, "out of memory");
+    size_t n = ninputs + 3;
+    const char **parts = calloc(n, sizeof *parts);
+    if (!parts) {
+        pg_stage_free(st);
+        return pg_fail(err, "out of memory");
+    }
+    parts[0] = name;
+    parts[1] = code_version;
+    parts[2] = st->params_json;
+    for (size_t i = 0; i < ninputs; i++)
+        parts[3 + i] = input_hashes[i];
+    pg_stage_key(st->key, parts, n);
+    free(parts);
+    if (!force) {
+        if (pg_store_stage_current(s, clip, name, st->key, &st->up_to_date, err) != 0) {
+            pg_stage_free(st);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+void pg_stage_free(pg_stage *st)
+{
+    if (!st)
+        return;
+    free(st->params_json);
+    st->params_json = NULL;
+    free(st->defaults_json);
+    st->defaults_json = NULL;
+}
+
+int pg_stage_set_defaults(pg_stage *st, const char *defaults_json, pg_err *err)
+{
+    free(st->defaults_json);
+    st->defaults_json = strdup(defaults_json);
+    return st->defaults_json ? 0 : pg_fail(err, "out of memory");
+}
+
+static int write_defaults(pg_stage *st, pg_err *err)
+{
+    if (!st->defaults_json)
+        return 0;
+    sqlite3_stmt *q;
+    if (pg_store_prepare(st->store, &q,
+                         "INSERT OR REPLACE INTO stage_defaults(stage, code_version, params) "
+                         "VALUES (?, ?, ?)", err) != 0)
+        return -1;
+    sqlite3_bind_text(q, 1, st->name, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(q, 2, st->code_version, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(q, 3, st->defaults_json, -1, SQLITE_TRANSIENT);
+    int rc = sqlite3_step(q);
+    sqlite3_finalize(q);
+    return rc == SQLITE_DONE ? 0 : pg_store_fail(st->store, err, "cannot record stage defaults");
+}
+
+int pg_stage_write_begin(pg_stage *st, pg_err *err)
+{
+    if (pg_store_begin(st->store, err) != 0)
+        return -1;
+    if (pg_store_delete_stage_features(st->store, st->clip, st->name, err) != 0) {
+        pg_store_rollback(st->store);
+        return -1;
+    }
+    return 0;
+}
+
+int pg_stage_write_commit(pg_stage *st, pg_err *err)
+{
+    if (write_defaults(st, err) != 0 ||
+        pg_store_stage_mark(st->store, st->clip, st->name, st->key, st->params_json,
+                            st->code_version, "ok", NULL, err) != 0) {
+        pg_store_rollback(st->store);
+        return -1;
+    }
+    return pg_store_commit(st->store, err);
+}
+
+void pg_stage_abort(pg_stage *st, int record_failure, const char *message)
+{
+    pg_store_rollback(st->store);
+    if (!record_failure)
+        return;
+    pg_err e;
+    if (pg_store_begin(st->store, &e) != 0)
+        return;
+    if (pg_store_stage_mark(st->store, st->clip, st->name, st->key, st->params_json,
+                            st->code_version, "failed", message, &e) != 0 ||
+        pg_store_commit(st->store, &e) != 0)
+        pg_store_rollback(st->store);
+}
+
+pg_feature_meta pg_stage_meta(const pg_stage *st)
+{
+    pg_feature_meta m = {st->name, st->params_json, st->code_version, st->key};
+    return m;
+}
