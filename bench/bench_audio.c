@@ -99,9 +99,9 @@ int main(void)
     if (!x)
         return 1;
     synth(x, n);
-    pg_err err = {{0}};
+    pg_err err = {0};
 
-    double t0 = pg_now();
+    double t0 = pg_progress_now();
     pg_mfcc_opts mo;
     pg_mfcc_opts_default(&mo);
     pg_mfcc mc;
@@ -112,7 +112,7 @@ int main(void)
         fprintf(stderr, "bench_audio: %s\n", err.msg);
         return 1;
     }
-    double t_init = pg_now() - t0;
+    double t_init = pg_progress_now() - t0;
     pg_beat_opts bo;
     pg_beat_opts_default(&bo);
     size_t T = pg_onset_frames(&oc, n);
@@ -124,18 +124,18 @@ int main(void)
     for (int r = 0; r < REPS; r++) {
         pg_mat m;
         double ca = cpu_now();
-        double a = pg_now();
+        double a = pg_progress_now();
         pg_mfcc_compute(&mc, x, n, &m, &err);
-        double b = pg_now();
+        double b = pg_progress_now();
         pg_onset_envelope(&oc, x, n, env, &err);
-        double c = pg_now();
+        double c = pg_progress_now();
         pg_beat_result br;
         pg_beats_of_envelope(env, T, &bo, &br, &err);
-        double d = pg_now();
+        double d = pg_progress_now();
         tc[r] = cpu_now() - ca;
         pg_silence s;
         pg_silence_find(x, n, PG_SILENCE_MIN_RUN, &s, &err);
-        double e = pg_now();
+        double e = pg_progress_now();
         tm[r] = b - a;
         to[r] = c - b;
         tb[r] = d - c;

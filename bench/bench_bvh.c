@@ -21,7 +21,7 @@ static double now(void)
 
 int main(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_bvh skel, clip;
     if (pg_bvh_read(&skel, check_data("samples/genea2023_skeleton.bvh"), NULL, &err) != 0) {
         fprintf(stderr, "bench_bvh: %s\n", err.msg);
@@ -33,7 +33,7 @@ int main(void)
     }
     char *text;
     size_t len;
-    if (pg_bvh_format(&clip, &text, &len, &err) != 0) {
+    if (pg_bvh_write_format(&clip, &text, &len, &err) != 0) {
         fprintf(stderr, "bench_bvh: %s\n", err.msg);
         return 1;
     }
@@ -64,13 +64,13 @@ int main(void)
         char *out;
         size_t n;
         double t0 = now();
-        pg_bvh_format(&clip, &out, &n, &err);
+        pg_bvh_write_format(&clip, &out, &n, &err);
         double t = now() - t0;
         free(out);
         if (t < best)
             best = t;
     }
-    printf("write:  %7.2f ms  %7.1f MB/s  (pg_bvh_format, best of %d)\n", best * 1e3,
+    printf("write:  %7.2f ms  %7.1f MB/s  (pg_bvh_write_format, best of %d)\n", best * 1e3,
            (double)len / best / 1e6, runs);
 
     /* For comparison: the same values through snprintf and strtod. */
@@ -93,14 +93,14 @@ int main(void)
         double t0 = now();
         size_t total = 0;
         for (size_t i = 0; i < nval; i++)
-            total += pg_numfmt(buf, clip.motion[i], 9);
+            total += pg_numparse_fmt(buf, clip.motion[i], 9);
         double t = now() - t0;
         if (t < best)
             best = t;
         if (total == 0)
             printf("?");
     }
-    printf("        %7.2f ms  pg_numfmt(9) per value\n", best * 1e3);
+    printf("        %7.2f ms  pg_numparse_fmt(9) per value\n", best * 1e3);
 
     /* Number parsing alone: pg_numparse against strtod over the motion text. */
     const char *motion = strstr(text, "Frame Time:");

@@ -33,9 +33,9 @@ static double cpu_now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-static timing start(void) { return (timing){pg_now(), cpu_now()}; }
+static timing start(void) { return (timing){pg_progress_now(), cpu_now()}; }
 
-static timing since(timing t0) { return (timing){pg_now() - t0.wall, cpu_now() - t0.cpu}; }
+static timing since(timing t0) { return (timing){pg_progress_now() - t0.wall, cpu_now() - t0.cpu}; }
 
 static void report(const char *what, double frames, timing t)
 {
@@ -62,17 +62,17 @@ int main(void)
     if (nclips < 1 || T < 1 || enc_batch < nbig)
         return 0;
     openblas_set_num_threads(1);
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_moe_config c;
     pg_moe_config_default(&c, 228);
     pg_moe m;
     pg_moe_norm norm;
-    if (pg_moe_init(&m, &c, enc_batch, &err) != 0 || pg_moe_norm_init(&norm, 228, 16, &err) != 0) {
+    if (pg_moe_init(&m, &c, enc_batch, &err) != 0 || pg_moe_data_norm_init(&norm, 228, 16, &err) != 0) {
         fprintf(stderr, "bench_generate: %s\n", err.msg);
         return 1;
     }
-    pg_rng rng;
-    pg_rng_seed(&rng, 1);
+    nn_rng rng;
+    nn_rng_seed(&rng, 1);
     pg_moe_init_params(&m, &rng);
     pg_moe_gen_clip *clips = calloc((size_t)nbig, sizeof *clips);
     float *control = malloc((size_t)nbig * T * c.control * sizeof(float));
@@ -84,9 +84,9 @@ int main(void)
         return 1;
     }
     for (size_t i = 0; i < (size_t)nbig * T * c.control; i++)
-        control[i] = (float)pg_rng_normal(&rng);
+        control[i] = (float)nn_rng_normal(&rng);
     for (size_t i = 0; i < head_in; i++)
-        head[i] = (float)pg_rng_normal(&rng);
+        head[i] = (float)nn_rng_normal(&rng);
     for (int k = 0; k < nbig; k++) {
         clips[k].control = control + (size_t)k * T * c.control;
         clips[k].T = (size_t)T;
@@ -124,7 +124,7 @@ int main(void)
     snprintf(what, sizeof what, "whole generation, %d clips together", nbig);
     report(what, 2 * frames, since(t0));
     free(clips), free(control), free(poses), free(head), free(out);
-    pg_moe_norm_free(&norm);
+    pg_moe_data_norm_free(&norm);
     pg_moe_free(&m);
     return 0;
 fail:

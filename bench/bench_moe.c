@@ -76,8 +76,8 @@ static void bench_expert(int B, int threads)
 {
     const int K = 8, IC = 1024, OC = 1024;
     openblas_set_num_threads(threads);
-    pg_rng r;
-    pg_rng_seed(&r, 5);
+    nn_rng r;
+    nn_rng_seed(&r, 5);
     size_t nw = (size_t)K * IC * OC;
     float *x = falloc((size_t)B * IC), *al = falloc((size_t)B * K), *w = falloc(nw);
     float *b = falloc((size_t)K * OC), *out = falloc((size_t)B * OC), *dout = falloc((size_t)B * OC);
@@ -85,21 +85,21 @@ static void bench_expert(int B, int threads)
     float *scratch = falloc((size_t)B * K * (IC > OC ? IC : OC));
     float *dx = falloc((size_t)B * IC), *dal = falloc((size_t)B * K), *dw = falloc(nw);
     float *db = falloc((size_t)K * OC);
-    pg_rng_fill_uniform(&r, x, (size_t)B * IC, -1, 1);
-    pg_rng_fill_uniform(&r, al, (size_t)B * K, 0, 0.25f);
-    pg_expert_init(w, b, K, IC, OC, &r);
-    pg_rng_fill_uniform(&r, dout, (size_t)B * OC, -1, 1);
+    nn_rng_fill_uniform(&r, x, (size_t)B * IC, -1, 1);
+    nn_rng_fill_uniform(&r, al, (size_t)B * K, 0, 0.25f);
+    nn_expert_init(w, b, K, IC, OC, &r);
+    nn_rng_fill_uniform(&r, dout, (size_t)B * OC, -1, 1);
     double best[2][2] = {{1e30, 1e30}, {1e30, 1e30}};
     for (int rep = 0; rep < 3; rep++) {
-        double t0 = pg_now();
-        pg_expert_forward(out, cache, x, al, w, b, B, K, IC, OC);
-        double t1 = pg_now();
-        pg_expert_backward(dx, dal, dw, db, scratch, dout, x, cache, al, w, b, B, K, IC, OC);
-        double t2 = pg_now();
+        double t0 = pg_progress_now();
+        nn_expert_forward(out, cache, x, al, w, b, B, K, IC, OC);
+        double t1 = pg_progress_now();
+        nn_expert_backward(dx, dal, dw, db, scratch, dout, x, cache, al, w, b, B, K, IC, OC);
+        double t2 = pg_progress_now();
         expert_cat_forward(out, cache, x, al, w, b, B, K, IC, OC);
-        double t3 = pg_now();
+        double t3 = pg_progress_now();
         expert_cat_backward(dx, dal, dw, db, scratch, dout, x, cache, al, w, b, B, K, IC, OC);
-        double t4 = pg_now();
+        double t4 = pg_progress_now();
         if (t1 - t0 < best[0][0]) best[0][0] = t1 - t0;
         if (t2 - t1 < best[0][1]) best[0][1] = t2 - t1;
         if (t3 - t2 < best[1][0]) best[1][0] = t3 - t2;
@@ -119,34 +119,34 @@ static void bench_expert(int B, int threads)
 static void bench_gru(int B, int threads)
 {
     openblas_set_num_threads(threads);
-    pg_gru_shape s = {.in = 228, .hid = 228, .layers = 2, .dirs = 2, .steps = 61, .t_out = 30};
-    pg_rng r;
-    pg_rng_seed(&r, 6);
-    size_t np = pg_gru_param_floats(&s), nx = (size_t)B * s.steps * s.in;
+    nn_gru_shape s = {.in = 228, .hid = 228, .layers = 2, .dirs = 2, .steps = 61, .t_out = 30};
+    nn_rng r;
+    nn_rng_seed(&r, 6);
+    size_t np = nn_gru_param_floats(&s), nx = (size_t)B * s.steps * s.in;
     float *p = falloc(np), *dp = falloc(np), *x = falloc(nx), *dx = falloc(nx);
     float *out = falloc((size_t)B * 2 * s.hid), *dout = falloc((size_t)B * 2 * s.hid);
-    float *cache = falloc(pg_gru_cache_floats(&s, B)), *scratch = falloc(pg_gru_scratch_floats(&s, B));
-    pg_gru_init(p, &s, &r);
-    pg_rng_fill_uniform(&r, x, nx, -1, 1);
-    pg_rng_fill_uniform(&r, dout, (size_t)B * 2 * s.hid, -1, 1);
+    float *cache = falloc(nn_gru_cache_floats(&s, B)), *scratch = falloc(nn_gru_scratch_floats(&s, B));
+    nn_gru_init(p, &s, &r);
+    nn_rng_fill_uniform(&r, x, nx, -1, 1);
+    nn_rng_fill_uniform(&r, dout, (size_t)B * 2 * s.hid, -1, 1);
     double bf = 1e30, bb = 1e30, bfull = 1e30;
     for (int rep = 0; rep < 2; rep++) {
-        double t0 = pg_now();
-        pg_gru_forward(out, cache, x, p, &s, B);
-        double t1 = pg_now();
-        pg_gru_backward(dx, dp, scratch, dout, cache, p, &s, B);
-        double t2 = pg_now();
+        double t0 = pg_progress_now();
+        nn_gru_forward(out, cache, x, p, &s, B);
+        double t1 = pg_progress_now();
+        nn_gru_backward(dx, dp, scratch, dout, cache, p, &s, B);
+        double t2 = pg_progress_now();
         if (t1 - t0 < bf) bf = t1 - t0;
         if (t2 - t1 < bb) bb = t2 - t1;
     }
     /* every step's output (no centre shortcut), forward only */
-    pg_gru_shape full = s;
+    nn_gru_shape full = s;
     full.t_out = -1;
     float *outfull = falloc((size_t)B * s.steps * 2 * s.hid);
     for (int rep = 0; rep < 2; rep++) {
-        double t0 = pg_now();
-        pg_gru_forward(outfull, cache, x, p, &full, B);
-        double t1 = pg_now();
+        double t0 = pg_progress_now();
+        nn_gru_forward(outfull, cache, x, p, &full, B);
+        double t1 = pg_progress_now();
         if (t1 - t0 < bfull) bfull = t1 - t0;
     }
     printf("GRU 2 x bidirectional 228, 61 steps, batch %d, %d thread%s: forward %.2f s "
@@ -156,23 +156,23 @@ static void bench_gru(int B, int threads)
     free(outfull);
 }
 
-static void bench_train(pg_moe *m, pg_adam *opt, int B, int threads, const float *state,
+static void bench_train(pg_moe *m, nn_optim_adam *opt, int B, int threads, const float *state,
                         const float *control, const float *phase, const float *target)
 {
     openblas_set_num_threads(threads);
-    pg_rng drop;
-    pg_rng_seed(&drop, 3);
+    nn_rng drop;
+    nn_rng_seed(&drop, 3);
     double bf = 1e30, bb = 1e30, bs = 1e30;
     float loss = 0.0f;
     for (int rep = 0; rep < 2; rep++) {
-        double t0 = pg_now();
+        double t0 = pg_progress_now();
         loss = pg_moe_forward(m, state, control, phase, target, B, 1, &drop);
-        double t1 = pg_now();
+        double t1 = pg_progress_now();
         pg_moe_zero_grad(m);
         pg_moe_backward(m);
-        double t2 = pg_now();
-        pg_adam_step(opt, m->params_mem, m->grads_mem, 1e-4f);
-        double t3 = pg_now();
+        double t2 = pg_progress_now();
+        nn_optim_adam_step(opt, m->params_mem, m->grads_mem, 1e-4f);
+        double t3 = pg_progress_now();
         if (t1 - t0 < bf) bf = t1 - t0;
         if (t2 - t1 < bb) bb = t2 - t1;
         if (t3 - t2 < bs) bs = t3 - t2;
@@ -187,21 +187,21 @@ static void bench_generate(const pg_moe_config *cfg, int threads, int chunk)
     openblas_set_num_threads(threads);
     const int T = 1800;
     pg_moe m;
-    pg_err err = {{0}};
+    pg_err err = {0};
     if (pg_moe_init(&m, cfg, chunk, &err) != 0) {
         fprintf(stderr, "bench_moe: %s\n", err.msg);
         return;
     }
-    pg_rng r;
-    pg_rng_seed(&r, 4);
+    nn_rng r;
+    nn_rng_seed(&r, 4);
     pg_moe_init_params(&m, &r);
     int S = cfg->state, XC = cfg->xc, GI = cfg->gating_in, OUT = cfg->output;
     float *feat = falloc((size_t)T * cfg->control), *xc = falloc((size_t)T * XC);
     float *state = falloc((size_t)S), *phase = falloc((size_t)GI), *out = falloc((size_t)OUT);
-    pg_rng_fill_uniform(&r, feat, (size_t)T * cfg->control, -1, 1);
-    double t0 = pg_now();
+    nn_rng_fill_uniform(&r, feat, (size_t)T * cfg->control, -1, 1);
+    double t0 = pg_progress_now();
     pg_moe_encode_clip(&m, xc, feat, T);
-    double t1 = pg_now();
+    double t1 = pg_progress_now();
     for (int i = 0; i < T; i++) {
         pg_moe_predict(&m, out, state, xc + (size_t)i * XC, phase, 1);
         memcpy(state, out, sizeof(float) * (size_t)S);
@@ -209,7 +209,7 @@ static void bench_generate(const pg_moe_config *cfg, int threads, int chunk)
          * generator's; its cost is negligible here) */
         for (int j = 0; j < GI; j++) phase[j] = out[S + j % (OUT - S)];
     }
-    double t2 = pg_now();
+    double t2 = pg_progress_now();
     printf("generation, %d frames, %d thread%s: control encoder %.2f s (%.0f frames/s, chunks "
            "of %d), gating + experts %.2f s (%.0f frames/s) -> %.0f frames/s\n",
            T, threads, threads > 1 ? "s" : "", t1 - t0, T / (t1 - t0), chunk, t2 - t1,
@@ -227,13 +227,13 @@ int main(void)
     pg_moe_config cfg;
     pg_moe_config_default(&cfg, 228);
     pg_moe m;
-    pg_err err = {{0}};
+    pg_err err = {0};
     if (pg_moe_init(&m, &cfg, B, &err) != 0) {
         fprintf(stderr, "bench_moe: %s\n", err.msg);
         return 1;
     }
-    pg_rng r;
-    pg_rng_seed(&r, 1);
+    nn_rng r;
+    nn_rng_seed(&r, 1);
     pg_moe_init_params(&m, &r);
     printf("motion generator: %zu parameters; batch %d: %.0f MiB of activations, %.0f MiB of "
            "activation gradients and scratch\n",
@@ -241,18 +241,18 @@ int main(void)
     size_t ns = (size_t)B * cfg.state, nc = (size_t)B * cfg.window * cfg.control;
     size_t np = (size_t)B * cfg.gating_in, nt = (size_t)B * cfg.output;
     float *state = falloc(ns), *control = falloc(nc), *phase = falloc(np), *target = falloc(nt);
-    pg_rng_fill_uniform(&r, state, ns, -1, 1);
-    pg_rng_fill_uniform(&r, control, nc, -1, 1);
-    pg_rng_fill_uniform(&r, phase, np, -1, 1);
-    pg_rng_fill_uniform(&r, target, nt, -1, 1);
-    pg_adam opt;
-    if (pg_adam_init(&opt, m.n_params, &err) != 0) {
+    nn_rng_fill_uniform(&r, state, ns, -1, 1);
+    nn_rng_fill_uniform(&r, control, nc, -1, 1);
+    nn_rng_fill_uniform(&r, phase, np, -1, 1);
+    nn_rng_fill_uniform(&r, target, nt, -1, 1);
+    nn_optim_adam opt;
+    if (nn_optim_adam_init(&opt, m.n_params, &err) != 0) {
         fprintf(stderr, "bench_moe: %s\n", err.msg);
         return 1;
     }
     bench_train(&m, &opt, B, 1, state, control, phase, target);
     bench_train(&m, &opt, B, 2, state, control, phase, target);
-    pg_adam_free(&opt);
+    nn_optim_adam_free(&opt);
     pg_moe_free(&m);
     free(state), free(control), free(phase), free(target);
 

@@ -24,7 +24,7 @@ static int fail(const pg_err *e)
 
 int main(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_bvh skel, clip;
     if (pg_bvh_read(&skel, check_data("samples/genea2023_skeleton.bvh"), NULL, &err) != 0)
         return fail(&err);
@@ -32,7 +32,7 @@ int main(void)
         return fail(&err);
     char *text;
     size_t len;
-    if (pg_bvh_format(&clip, &text, &len, &err) != 0)
+    if (pg_bvh_write_format(&clip, &text, &len, &err) != 0)
         return fail(&err);
     printf("clip: %zu joints (incl. End Sites), %zu channels, %zu frames, %.2f MB of text\n",
            clip.njoints, clip.nchannels, clip.nframes, (double)len / 1e6);
@@ -52,13 +52,13 @@ int main(void)
     for (int r = 0; r < runs; r++) {
         pg_bvh b;
         pg_motion m;
-        double t0 = pg_now();
+        double t0 = pg_progress_now();
         if (pg_bvh_parse(&b, text, len, "synthetic.bvh", NULL, &err) != 0)
             return fail(&err);
-        double t1 = pg_now();
+        double t1 = pg_progress_now();
         if (pg_motion_compute(&m, &b, "synthetic.bvh", NULL, &err) != 0)
             return fail(&err);
-        double t2 = pg_now();
+        double t2 = pg_progress_now();
         if (pg_store_begin(&s, &err) != 0 || pg_skeleton_put(&s, id, &b, &err) != 0)
             return fail(&err);
         for (int k = 0; k < PG_MOTION_NFEATURES; k++)
@@ -66,19 +66,19 @@ int main(void)
                 return fail(&err);
         if (pg_store_commit(&s, &err) != 0)
             return fail(&err);
-        double t3 = pg_now();
+        double t3 = pg_progress_now();
         /* FK alone (positions of J26, which walks their ancestors) */
         pg_jointset j26;
         size_t idx[26];
         double *pos;
-        pg_jointset_builtin(&j26, "J26", &err);
-        pg_jointset_resolve(&j26, &b, "synthetic.bvh", "positions", idx, &err);
-        double t4 = pg_now();
+        pg_motion_jointset_builtin(&j26, "J26", &err);
+        pg_motion_jointset_resolve(&j26, &b, "synthetic.bvh", "positions", idx, &err);
+        double t4 = pg_progress_now();
         if (pg_motion_positions(&b, idx, 26, &pos, &err) != 0)
             return fail(&err);
-        double t5 = pg_now();
+        double t5 = pg_progress_now();
         free(pos);
-        pg_jointset_free(&j26);
+        pg_motion_jointset_free(&j26);
         pg_motion_free(&m);
         pg_bvh_free(&b);
         if (t1 - t0 < best_parse) best_parse = t1 - t0;

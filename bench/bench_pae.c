@@ -56,21 +56,21 @@ static double conv_flops(const pg_pae_config *c, int B, int passes_fwd, int pass
 static void bench_training(int threads, int B, int steps)
 {
     openblas_set_num_threads(threads);
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_pae_config c;
     pg_pae_config_default(&c);
     pg_pae m;
-    pg_adam opt;
-    pg_rng r;
-    pg_rng_seed(&r, 1);
-    if (pg_pae_init(&m, &c, B, &err) != 0 || pg_adam_init(&opt, m.n_params, &err) != 0) {
+    nn_optim_adam opt;
+    nn_rng r;
+    nn_rng_seed(&r, 1);
+    if (pg_pae_init(&m, &c, B, &err) != 0 || nn_optim_adam_init(&opt, m.n_params, &err) != 0) {
         printf("bench_pae: %s\n", err.msg);
         return;
     }
     pg_pae_init_params(&m, &r);
     size_t nx = (size_t)B * c.in_channels * c.frames;
     float *x = malloc(sizeof(float) * nx);
-    pg_rng_fill_uniform(&r, x, nx, -1, 1);
+    nn_rng_fill_uniform(&r, x, nx, -1, 1);
     double tf = 0, tb = 0, to = 0, c0 = 0;
     float loss = 0;
     for (int s = -1; s < steps; s++) { /* step -1 warms up */
@@ -81,7 +81,7 @@ static void bench_training(int threads, int B, int steps)
         pg_pae_zero_grad(&m);
         pg_pae_backward(&m);
         double t2 = now();
-        pg_adamw_step(&opt, m.params_mem, m.grads_mem, 1e-4f, 1e-6f);
+        nn_optim_adamw_step(&opt, m.params_mem, m.grads_mem, 1e-4f, 1e-6f);
         double t3 = now();
         if (s >= 0) tf += t1 - t0, tb += t2 - t1, to += t3 - t2;
     }
@@ -100,7 +100,7 @@ static void bench_training(int threads, int B, int steps)
            threads, threads > 1 ? "s" : " ", B, 1e3 * tinf, B / tinf,
            conv_flops(&c, B, 1, 0) / tinf / 1e9);
     free(x);
-    pg_adam_free(&opt);
+    nn_optim_adam_free(&opt);
     pg_pae_free(&m);
 }
 
@@ -112,20 +112,20 @@ static void bench_conv_paths(int threads, int B)
     size_t nx = (size_t)B * IC * T, nw = (size_t)OC * IC * K;
     float *x = malloc(sizeof(float) * nx), *w = malloc(sizeof(float) * nw),
           *y = malloc(sizeof(float) * (size_t)B * OC * T), *b = calloc((size_t)OC, sizeof(float));
-    float *scratch = malloc(sizeof(float) * pg_conv1d_scratch_floats(IC, OC, T, K));
+    float *scratch = malloc(sizeof(float) * nn_conv1d_scratch_floats(IC, OC, T, K));
     float *wt = malloc(sizeof(float) * (size_t)OC * T * IC * T);
-    pg_rng r;
-    pg_rng_seed(&r, 2);
-    pg_rng_fill_uniform(&r, x, nx, -1, 1);
-    pg_rng_fill_uniform(&r, w, nw, -0.02f, 0.02f);
+    nn_rng r;
+    nn_rng_seed(&r, 2);
+    nn_rng_fill_uniform(&r, x, nx, -1, 1);
+    nn_rng_fill_uniform(&r, w, nw, -0.02f, 0.02f);
     double flops = 2.0 * B * T * K * IC * OC, best_i = 1e30, best_e = 1e30, best_x = 1e30;
     for (int rep = 0; rep < 3; rep++) {
         double t0 = now();
-        pg_conv1d_forward(y, x, w, b, B, IC, OC, T, K, scratch);
+        nn_conv1d_forward(y, x, w, b, B, IC, OC, T, K, scratch);
         double t1 = now();
-        pg_conv1d_expand(wt, w, IC, OC, T, K);
+        nn_conv1d_expand(wt, w, IC, OC, T, K);
         double t2 = now();
-        pg_conv1d_forward_expanded(y, x, wt, b, B, IC, OC, T);
+        nn_conv1d_forward_expanded(y, x, wt, b, B, IC, OC, T);
         double t3 = now();
         if (t1 - t0 < best_i) best_i = t1 - t0;
         if (t2 - t1 < best_x) best_x = t2 - t1;
@@ -142,21 +142,21 @@ static void bench_conv_paths(int threads, int B)
  * from clips in memory, as pg-pae builds every batch. */
 static void bench_windows(int B)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_pae_windows w;
-    pg_rng r;
-    pg_rng_seed(&r, 3);
+    nn_rng r;
+    nn_rng_seed(&r, 3);
     if (pg_pae_windows_init(&w, 61, &err) != 0) return;
     for (int c = 0; c < 8; c++) { /* eight 30 s clips */
         pg_mat m;
         if (pg_mat_init(&m, 900, 78, &err) != 0) break;
-        pg_rng_fill_uniform(&r, m.data, m.rows * m.cols, -1, 1);
+        nn_rng_fill_uniform(&r, m.data, m.rows * m.cols, -1, 1);
         if (pg_pae_windows_add(&w, &m, "clip", &err) != 0) pg_mat_free(&m);
     }
     size_t n = pg_pae_windows_count(&w), *idx = malloc(sizeof(size_t) * (size_t)B);
     float *x = malloc(sizeof(float) * (size_t)B * 78 * 61);
     if (!idx || !x || n == 0) { free(idx), free(x), pg_pae_windows_free(&w); return; }
-    for (int b = 0; b < B; b++) idx[b] = (size_t)pg_rng_below(&r, n);
+    for (int b = 0; b < B; b++) idx[b] = (size_t)nn_rng_below(&r, n);
     double best = 1e30;
     for (int rep = 0; rep < 5; rep++) {
         double t0 = now();

@@ -103,7 +103,7 @@ int main(void)
         for (int k = 0; k < DIM; k++) {
             double v = ((double)(next() % 2000001) - 1000000.0) / 1e6 * 1.5;
             line[len++] = ' ';
-            len += (int)pg_numfmt(line + len, v, 5);
+            len += (int)pg_numparse_fmt(line + len, v, 5);
         }
         line[len++] = '\n';
         fwrite(line, 1, (size_t)len, f);
@@ -118,7 +118,7 @@ int main(void)
     printf("generated %d x %d vector file (%.1f MB) in %.2f s; %d runs each\n", WORDS, DIM,
            (double)bytes / 1e6, t1 - t0, RUNS);
 
-    pg_err e = {{0}};
+    pg_err e = {0};
     double wall[RUNS], cpu[RUNS];
     pg_vocab v;
     size_t nwords = 0;

@@ -56,14 +56,14 @@ static flops count(const pg_vqvae_config *c, int B)
 static void bench_training(int threads, int B, int steps)
 {
     openblas_set_num_threads(threads);
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_vqvae_config c;
     pg_vqvae_config_default(&c);
     pg_vqvae m;
-    pg_adam opt;
-    pg_rng r;
-    pg_rng_seed(&r, 1);
-    if (pg_vqvae_init(&m, &c, B, &err) != 0 || pg_adam_init(&opt, m.n_params, &err) != 0) {
+    nn_optim_adam opt;
+    nn_rng r;
+    nn_rng_seed(&r, 1);
+    if (pg_vqvae_init(&m, &c, B, &err) != 0 || nn_optim_adam_init(&opt, m.n_params, &err) != 0) {
         printf("bench_vqvae: %s\n", err.msg);
         return;
     }
@@ -71,7 +71,7 @@ static void bench_training(int threads, int B, int steps)
     size_t nx = (size_t)B * c.in_channels * c.frames;
     float *x = malloc(sizeof(float) * nx);
     if (!x) return;
-    pg_rng_fill_uniform(&r, x, nx, -1, 1);
+    nn_rng_fill_uniform(&r, x, nx, -1, 1);
     double tf = 0, tb = 0, to = 0, c0 = 0;
     float loss = 0;
     for (int s = -1; s < steps; s++) { /* step -1 warms up */
@@ -82,7 +82,7 @@ static void bench_training(int threads, int B, int steps)
         pg_vqvae_zero_grad(&m);
         pg_vqvae_backward(&m);
         double t2 = now();
-        pg_adam_step(&opt, m.params_mem, m.grads_mem, 1e-3f);
+        nn_optim_adam_step(&opt, m.params_mem, m.grads_mem, 1e-3f);
         double t3 = now();
         if (s >= 0) tf += t1 - t0, tb += t2 - t1, to += t3 - t2;
     }
@@ -119,7 +119,7 @@ static void bench_training(int threads, int B, int steps)
            f.search / best_n / 1e9, 1e3 * best_e);
     free(idx);
     free(x);
-    pg_adam_free(&opt);
+    nn_optim_adam_free(&opt);
     pg_vqvae_free(&m);
 }
 
@@ -130,9 +130,9 @@ static void bench_gather(int B)
     enum { CLIPS = 8, ROWS = 2700, COLS = 54, FRAMES = 18 };
     pg_vqdata d;
     memset(&d, 0, sizeof d);
-    pg_rng r;
-    pg_rng_seed(&r, 3);
-    pg_err err = {{0}};
+    nn_rng r;
+    nn_rng_seed(&r, 3);
+    pg_err err = {0};
     d.channels = COLS, d.frames = FRAMES, d.nclips = CLIPS, d.nblocks = 4096;
     d.mats = calloc(CLIPS, sizeof *d.mats);
     d.clip_ids = calloc(CLIPS, sizeof *d.clip_ids);
@@ -142,14 +142,14 @@ static void bench_gather(int B)
     if (!d.mats || !d.clip_ids || !d.blocks || !idx || !x) goto out;
     for (int c = 0; c < CLIPS; c++) {
         if (pg_mat_init(&d.mats[c], ROWS, COLS, &err) != 0) goto out;
-        pg_rng_fill_uniform(&r, d.mats[c].data, (size_t)ROWS * COLS, -1, 1);
+        nn_rng_fill_uniform(&r, d.mats[c].data, (size_t)ROWS * COLS, -1, 1);
     }
     for (size_t i = 0; i < d.nblocks; i++) {
-        d.blocks[i].clip = (uint32_t)pg_rng_below(&r, CLIPS);
-        d.blocks[i].len = 9 + (int32_t)pg_rng_below(&r, 10);
-        d.blocks[i].start = (int32_t)pg_rng_below(&r, ROWS - 18);
+        d.blocks[i].clip = (uint32_t)nn_rng_below(&r, CLIPS);
+        d.blocks[i].len = 9 + (int32_t)nn_rng_below(&r, 10);
+        d.blocks[i].start = (int32_t)nn_rng_below(&r, ROWS - 18);
     }
-    for (int b = 0; b < B; b++) idx[b] = (size_t)pg_rng_below(&r, d.nblocks);
+    for (int b = 0; b < B; b++) idx[b] = (size_t)nn_rng_below(&r, d.nblocks);
     double best = 1e30;
     for (int rep = 0; rep < 5; rep++) {
         double t0 = now();

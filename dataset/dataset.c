@@ -4,6 +4,8 @@
  * features of each group concatenated column-wise after zero-padding the
  * shorter ones to the longest (as the reference's make_dataset does), plus
  * optionally one .npy per feature. */
+#include "store/pg_store_sql.h"
+#include "cli/pg_cli.h"
 #include "util/pg_hash.h"
 #include "util/pg_json.h"
 #include "util/pg_npy.h"
@@ -88,7 +90,7 @@ static int list_clips(pg_store *s, const char *split, const char *role, const ch
             if (!ni || !nn) {
                 sqlite3_finalize(st);
                 clip_list_free(out);
-                return pg_fail(e, "out of memory");
+                return pg_err_fail(e, "out of memory");
             }
             out->names = nn;
         }
@@ -107,7 +109,7 @@ static int list_clips(pg_store *s, const char *split, const char *role, const ch
 static int cmd_stats(pg_store *s, const char *feature, const char *split, const char *role,
                      int force)
 {
-    pg_err e;
+    pg_err e = pg_cli_err();
     clip_list cl;
     if (list_clips(s, split, role, feature, &cl, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
@@ -155,7 +157,7 @@ static int cmd_stats(pg_store *s, const char *feature, const char *split, const 
     }
     /* Two passes in double: the mean, then the centred squares (stable). */
     double *sum = NULL, *sq = NULL;
-    pg_labels labels = {0, NULL};
+    pg_mat_labels labels = {0, NULL};
     size_t cols = 0, frames = 0;
     for (int pass = 0; pass < 2; pass++) {
         for (size_t i = 0; i < cl.n; i++) {
@@ -169,11 +171,11 @@ static int cmd_stats(pg_store *s, const char *feature, const char *split, const 
                 sq = calloc(cols ? cols : 1, sizeof *sq);
                 if (!sum || !sq) {
                     pg_mat_free(&m);
-                    pg_fail(&e, "out of memory");
+                    pg_err_fail(&e, "out of memory");
                     goto fail_free;
                 }
             } else if (m.cols != cols) {
-                pg_fail(&e, "feature '%s' has %zu columns in clip %s but %zu in %s", feature, m.cols,
+                pg_err_fail(&e, "feature '%s' has %zu columns in clip %s but %zu in %s", feature, m.cols,
                         cl.names[i], cols, cl.names[0]);
                 pg_mat_free(&m);
                 goto fail_free;
@@ -195,7 +197,7 @@ static int cmd_stats(pg_store *s, const char *feature, const char *split, const 
         }
         if (pass == 0) {
             if (frames == 0) {
-                pg_fail(&e, "feature '%s' has no rows over split %s", feature, split);
+                pg_err_fail(&e, "feature '%s' has no rows over split %s", feature, split);
                 goto fail_free;
             }
             for (size_t c = 0; c < cols; c++)
@@ -206,7 +208,7 @@ static int cmd_stats(pg_store *s, const char *feature, const char *split, const 
     if (!mean || !sd) {
         free(mean);
         free(sd);
-        pg_fail(&e, "out of memory");
+        pg_err_fail(&e, "out of memory");
         goto fail_free;
     }
     for (size_t c = 0; c < cols; c++) {
@@ -250,13 +252,13 @@ static int cmd_stats(pg_store *s, const char *feature, const char *split, const 
             feature, split, role ? "/" : "", role ? role : "", cl.n, frames, cols);
     free(sum);
     free(sq);
-    pg_labels_free(&labels);
+    pg_mat_labels_free(&labels);
     clip_list_free(&cl);
     return 0;
 fail_free:
     free(sum);
     free(sq);
-    pg_labels_free(&labels);
+    pg_mat_labels_free(&labels);
 fail:
     fprintf(stderr, "%s: %s\n", prog, e.msg);
     clip_list_free(&cl);
@@ -349,7 +351,7 @@ static int build_group(pg_store *s, int64_t clip, const char *clipname, const gr
         size_t cells = maxr * tc;
         float *a = calloc(cells ? cells : 1, sizeof *a);
         if (!a) {
-            rc = pg_fail(e, "out of memory");
+            rc = pg_err_fail(e, "out of memory");
         } else {
             size_t c0 = 0;
             for (size_t k = 0; k < nm; k++) {
@@ -371,7 +373,7 @@ static int build_group(pg_store *s, int64_t clip, const char *clipname, const gr
 static int cmd_export(pg_store *s, const char *split, const char *role, const char *dir,
                       group *groups, int npy)
 {
-    pg_err e;
+    pg_err e = pg_cli_err();
     clip_list cl;
     if (mkdir_p(dir) != 0) {
         fprintf(stderr, "%s: %s: cannot create folder: %s\n", prog, dir, strerror(errno));
@@ -496,7 +498,7 @@ int main(int argc, char **argv)
         return 2;
     }
     pg_store s;
-    pg_err e;
+    pg_err e = pg_cli_err();
     if (pg_store_open(&s, store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;

@@ -3,6 +3,7 @@
  * motion that follows the speech) in the GENEA 2023 layout. It is the
  * default input of the main pipeline and of the end-to-end tests; see
  * docs/pg-gendata.md and docs/builtin-dataset.md. */
+#include "cli/pg_cli.h"
 #include "synth/pg_synth_dataset.h"
 
 #include <errno.h>
@@ -174,7 +175,7 @@ int main(int argc, char **argv)
     clock_gettime(CLOCK_MONOTONIC, &t0);
     report_ctx rc = {quiet, strlen(o.out)};
     pg_synth_dataset_stats st;
-    pg_err err = {{0}};
+    pg_err err = pg_cli_err();
     if (pg_synth_dataset_write(&o, report, &rc, &st, &err) != 0) {
         fprintf(stderr, "%s: %s\n", prog, err.msg);
         return 1;

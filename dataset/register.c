@@ -2,6 +2,8 @@
  * each split's metadata.csv and one clip per (session, role) found in the
  * layout, with the paths of its bvh/wav/tsv files. Stages hash and read the
  * files themselves; registration only says what exists. */
+#include "store/pg_store_sql.h"
+#include "cli/pg_cli.h"
 #include "dataset/pg_clipname.h"
 #include "dataset/pg_metadata.h"
 #include "store/pg_store.h"
@@ -93,7 +95,7 @@ static int register_folder(pg_store *s, const char *dir, const char *split, cons
             if (!nn) {
                 closedir(d);
                 free(names);
-                return pg_fail(e, "out of memory");
+                return pg_err_fail(e, "out of memory");
             }
             names = nn;
         }
@@ -184,7 +186,7 @@ int main(int argc, char **argv)
         nsplits = 3;
     }
     pg_store s;
-    pg_err e;
+    pg_err e = pg_cli_err();
     if (pg_store_open(&s, store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
@@ -222,7 +224,7 @@ int main(int argc, char **argv)
             }
     }
     if (rc == 0 && present == 0) {
-        pg_fail(&e, "%s: expected a GENEA layout: none of the split folders (trn, val, tst) exists",
+        pg_err_fail(&e, "%s: expected a GENEA layout: none of the split folders (trn, val, tst) exists",
                 root);
         rc = -1;
     }

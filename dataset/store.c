@@ -1,5 +1,7 @@
 /* pg-store: create and inspect a phasegest store; move features in and out
  * as .npy or CSV for Python users and spreadsheets. */
+#include "store/pg_store_sql.h"
+#include "cli/pg_cli.h"
 #include "dataset/pg_clipname.h"
 #include "util/pg_file.h"
 #include "util/pg_hash.h"
@@ -42,7 +44,7 @@ static void usage(FILE *f)
 
 static int open_store(pg_store *s, const char *path, int flags)
 {
-    pg_err e;
+    pg_err e = pg_cli_err();
     if (pg_store_open(s, path, flags, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return -1;
@@ -52,7 +54,7 @@ static int open_store(pg_store *s, const char *path, int flags)
 
 static int find_clip(pg_store *s, const char *name, int64_t *id)
 {
-    pg_err e;
+    pg_err e = pg_cli_err();
     int rc = pg_store_clip_find(s, name, id, &e);
     if (rc == 1)
         fprintf(stderr, "%s: %s: no clip named '%s'\n", prog, s->path, name);
@@ -67,7 +69,7 @@ static int cmd_info(pg_store *s)
                                           "word", "phrase", "silence", "beat", "piece", "block",
                                           "vocabulary", "vocab_word", "norm_stats", "model"};
     sqlite3_stmt *st;
-    pg_err e;
+    pg_err e = pg_cli_err();
     printf("store\t%s\n", s->path);
     if (pg_store_prepare(s, &st, "PRAGMA user_version", &e) == 0) {
         if (sqlite3_step(st) == SQLITE_ROW)
@@ -98,7 +100,7 @@ static int cmd_info(pg_store *s)
 static int print_query(pg_store *s, const char *sql, const char *arg)
 {
     sqlite3_stmt *st;
-    pg_err e;
+    pg_err e = pg_cli_err();
     if (pg_store_prepare(s, &st, sql, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
@@ -124,7 +126,7 @@ static int print_query(pg_store *s, const char *sql, const char *arg)
 
 static int write_out(const char *out, const void *data, size_t len)
 {
-    pg_err e;
+    pg_err e = pg_cli_err();
     if (out && strcmp(out, "-") != 0) {
         if (pg_file_write_atomic(out, data, len, &e) != 0) {
             fprintf(stderr, "%s: %s\n", prog, e.msg);
@@ -146,8 +148,8 @@ static int cmd_export(pg_store *s, const char *clip, const char *feature, const 
     if (find_clip(s, clip, &id) != 0)
         return 1;
     pg_mat m;
-    pg_labels l;
-    pg_err e;
+    pg_mat_labels l;
+    pg_err e = pg_cli_err();
     if (pg_store_get_matrix(s, id, feature, &m, &l, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
@@ -188,7 +190,7 @@ static int cmd_export(pg_store *s, const char *clip, const char *feature, const 
         }
     }
     pg_mat_free(&m);
-    pg_labels_free(&l);
+    pg_mat_labels_free(&l);
     return rc;
 }
 
@@ -201,7 +203,7 @@ static int read_array(pg_npy *a, const char *spec, pg_err *e)
     char path[4096], member[256];
     size_t pl = (size_t)(colon - spec) + 4;
     if (pl >= sizeof path)
-        return pg_fail(e, "%s: path too long", spec);
+        return pg_err_fail(e, "%s: path too long", spec);
     memcpy(path, spec, pl);
     path[pl] = '\0';
     snprintf(member, sizeof member, "%s.npy", colon + 5);
@@ -212,7 +214,7 @@ static int read_array(pg_npy *a, const char *spec, pg_err *e)
     size_t n;
     int rc = pg_zip_find(f.data, f.size, member, &d, &n, path, e);
     if (rc == 1)
-        rc = pg_fail(e, "%s: no array named '%s'", path, colon + 5);
+        rc = pg_err_fail(e, "%s: no array named '%s'", path, colon + 5);
     if (rc == 0)
         rc = pg_npy_parse(a, d, n, spec, e);
     pg_file_free(&f);
@@ -222,14 +224,14 @@ static int read_array(pg_npy *a, const char *spec, pg_err *e)
 static int cmd_import(pg_store *s, const char *clip, const char *feature, const char *file,
                       const char *labels_arg)
 {
-    pg_err e;
+    pg_err e = pg_cli_err();
     pg_npy a;
     if (read_array(&a, file, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
     pg_mat m;
-    pg_labels l = {0, NULL};
+    pg_mat_labels l = {0, NULL};
     int rc = 1;
     if (pg_mat_init(&m, a.rows, a.cols, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
@@ -238,14 +240,14 @@ static int cmd_import(pg_store *s, const char *clip, const char *feature, const 
     }
     for (size_t i = 0; i < a.rows * a.cols; i++)
         m.data[i] = (float)a.data[i];
-    if (pg_labels_init(&l, a.cols, &e) != 0)
+    if (pg_mat_labels_init(&l, a.cols, &e) != 0)
         goto out;
     if (labels_arg) {
         char *copy = strdup(labels_arg), *save = NULL;
         size_t n = 0;
         for (char *t = strtok_r(copy, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
             if (n < l.n)
-                pg_labels_setf(&l, n, &e, "%s", t);
+                pg_mat_labels_setf(&l, n, &e, "%s", t);
             n++;
         }
         free(copy);
@@ -256,7 +258,7 @@ static int cmd_import(pg_store *s, const char *clip, const char *feature, const 
         }
     } else {
         for (size_t c = 0; c < a.cols; c++)
-            pg_labels_setf(&l, c, &e, "c%zu", c);
+            pg_mat_labels_setf(&l, c, &e, "c%zu", c);
     }
     pg_clipname cn;
     pg_clipname_from_path(&cn, clip);
@@ -291,7 +293,7 @@ fail:
     fprintf(stderr, "%s: %s\n", prog, e.msg);
 out:
     pg_mat_free(&m);
-    pg_labels_free(&l);
+    pg_mat_labels_free(&l);
     pg_npy_free(&a);
     return rc;
 }

@@ -4,6 +4,8 @@
  * mfcc and onset, rows in tempo, beat and silence, and the clip's sample
  * count and rate. A clip whose input hash, parameters and code version are
  * unchanged since its last successful run is skipped. */
+#include "store/pg_store_sql.h"
+#include "cli/pg_cli.h"
 #include "audio/pg_audio.h"
 #include "audio/pg_beat.h"
 #include "dataset/pg_clipname.h"
@@ -253,18 +255,18 @@ static int write_clip(pg_stage *st, const options *o, const pg_clipname *cn, con
         pg_store_clip_set_audio(s, id, (int64_t)r->audio.n, r->audio.sample_rate, e) != 0)
         return -1;
     pg_feature_meta meta = pg_stage_meta(st);
-    pg_labels ml, ol;
+    pg_mat_labels ml, ol;
     if (pg_mfcc_labels(&ml, (int)r->mfcc.cols, e) != 0)
         return -1;
-    if (pg_labels_init(&ol, 1, e) != 0 || pg_labels_setf(&ol, 0, e, "onset") != 0) {
-        pg_labels_free(&ml);
+    if (pg_mat_labels_init(&ol, 1, e) != 0 || pg_mat_labels_setf(&ol, 0, e, "onset") != 0) {
+        pg_mat_labels_free(&ml);
         return -1;
     }
     int rc = pg_store_put_matrix(s, id, "mfcc", &r->mfcc, &ml, &meta, e);
     if (rc == 0)
         rc = pg_store_put_matrix(s, id, "onset", &r->onset, &ol, &meta, e);
-    pg_labels_free(&ml);
-    pg_labels_free(&ol);
+    pg_mat_labels_free(&ml);
+    pg_mat_labels_free(&ol);
     if (rc != 0)
         return -1;
     return write_rows(s, id, r, hop, e);
@@ -302,7 +304,7 @@ static int run_clip(void *ctx, pg_store *s, const char *path, pg_err *e)
         return -1;
     struct stat sb;
     if (stat(path, &sb) != 0)
-        return pg_fail(e, "%s: cannot stat", path);
+        return pg_err_fail(e, "%s: cannot stat", path);
     char hash[17];
     if (pg_hash_file(path, hash, e) != 0)
         return -1;
@@ -368,7 +370,7 @@ int main(int argc, char **argv)
     }
     if (pg_stage_cli_check_files(&o.cli, argc - optind, "audio file"))
         return 2;
-    pg_err e = {{0}};
+    pg_err e = pg_cli_err();
     engines en;
     if (engines_init(&en, &o, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);

@@ -11,6 +11,8 @@
  * read again for the per-piece beats and the silences. One transaction per
  * clip; a clip whose inputs, parameters and code version are unchanged is
  * skipped. */
+#include "store/pg_store_sql.h"
+#include "cli/pg_cli.h"
 #include "audio/pg_audio.h"
 #include "audio/pg_beat.h"
 #include "util/pg_json.h"
@@ -79,7 +81,7 @@ static int track(void *ctx, const float *x, size_t n, double *tempo, int64_t **f
     size_t nf = pg_onset_frames(&t->onset, n);
     float *env = malloc(nf * sizeof *env);
     if (!env)
-        return pg_fail(err, "out of memory for an onset envelope of %zu frames", nf);
+        return pg_err_fail(err, "out of memory for an onset envelope of %zu frames", nf);
     pg_beat_result r;
     if (pg_onset_envelope(&t->onset, x, n, env, err) ||
         pg_beats_of_envelope(env, nf, &t->beat, &r, err)) {
@@ -94,7 +96,7 @@ static int track(void *ctx, const float *x, size_t n, double *tempo, int64_t **f
         *frames = malloc(r.n_beats * sizeof **frames);
         if (!*frames) {
             pg_beat_result_free(&r);
-            return pg_fail(err, "out of memory");
+            return pg_err_fail(err, "out of memory");
         }
         memcpy(*frames, r.frames, r.n_beats * sizeof **frames);
     }
@@ -154,7 +156,7 @@ static int read_phrases(pg_store *s, clip_data *c, pg_err *e)
             pg_phrase *np = realloc(c->ph, cap * sizeof *np);
             if (!np) {
                 sqlite3_finalize(st);
-                return pg_fail(e, "out of memory reading phrases");
+                return pg_err_fail(e, "out of memory reading phrases");
             }
             c->ph = np;
         }
@@ -189,7 +191,7 @@ static int clip_audio(clip_data *c, pg_err *e)
     if (c->loaded)
         return 0;
     if (!c->has_wav)
-        return pg_fail(e, "clip %s: no audio file recorded (run pg-register or pg-audio first)",
+        return pg_err_fail(e, "clip %s: no audio file recorded (run pg-register or pg-audio first)",
                        c->info.name);
     pg_audio_opts ao;
     pg_audio_opts_default(&ao);
@@ -364,7 +366,7 @@ static int run_clip(pg_store *s, const options *o, tracker *tr, clip_data *a, cl
     size_t nmotion = 0;
     if (o->kinds & KIND_TRAIN) {
         if (!a->text_key[0]) {
-            pg_fail(e, "clip %s: no phrases (run pg-text first)", a->info.name);
+            pg_err_fail(e, "clip %s: no phrases (run pg-text first)", a->info.name);
             goto fail;
         }
         if (clip_audio(a, e))
@@ -396,12 +398,12 @@ static int run_clip(pg_store *s, const options *o, tracker *tr, clip_data *a, cl
     if ((o->kinds & KIND_INFER) && b && !strcmp(a->info.role, "main-agent") &&
         !strcmp(b->info.role, "interloctr")) {
         if (b->info.frames < 0) {
-            pg_fail(e, "clip %s: the interlocutor %s has no motion (run pg-motion first)",
+            pg_err_fail(e, "clip %s: the interlocutor %s has no motion (run pg-motion first)",
                     a->info.name, b->info.name);
             goto fail;
         }
         if (!a->text_key[0]) {
-            pg_fail(e, "clip %s: no phrases (run pg-text first)", a->info.name);
+            pg_err_fail(e, "clip %s: no phrases (run pg-text first)", a->info.name);
             goto fail;
         }
         if (clip_audio(a, e) || clip_audio(b, e))
@@ -468,7 +470,7 @@ static int id_push(id_list *l, int64_t id, pg_err *e)
         size_t nc = l->cap ? l->cap * 2 : 16;
         int64_t *nv = realloc(l->v, nc * sizeof *nv);
         if (!nv)
-            return pg_fail(e, "out of memory");
+            return pg_err_fail(e, "out of memory");
         l->v = nv;
         l->cap = nc;
     }
@@ -577,7 +579,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s: expected --session NAME, --clip NAME or --all (see --help)\n", prog);
         return finish_args(sessions, clips, 2);
     }
-    pg_err e = {{0}};
+    pg_err e = pg_cli_err();
     pg_store s;
     options dflt;
     memset(&dflt, 0, sizeof dflt);
@@ -636,7 +638,7 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < ids.n && !status; i++) {
         clip_data a, b;
         int64_t partner;
-        memset(&e, 0, sizeof e);
+        e = pg_cli_err();
         memset(&b, 0, sizeof b);
         int rc = clip_data_read(&s, ids.v[i], &a, &e);
         pg_stage_loop_show(&loop, i, a.info.name);

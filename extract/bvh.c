@@ -1,5 +1,6 @@
 /* pg-bvh: inspect or validate BVH files: the joint tree with channel
  * layouts and rotation orders, the channel columns, or a JSON summary. */
+#include "cli/pg_cli.h"
 #include "motion/pg_bvh.h"
 #include "util/pg_json.h"
 
@@ -147,7 +148,7 @@ static int print_json(const char *path, const pg_bvh *b)
     }
     pg_json_end_array(&j);
     pg_json_end_object(&j);
-    pg_err err;
+    pg_err err = pg_cli_err();
     if (pg_json_finish(&j, &err) != 0) {
         fprintf(stderr, "%s: %s\n", prog, err.msg);
         pg_json_free(&j);
@@ -198,7 +199,7 @@ int main(int argc, char **argv)
     for (int i = optind; i < argc; i++) {
         const char *path = argv[i];
         pg_bvh b;
-        pg_err err = {{0}};
+        pg_err err = pg_cli_err();
         if (pg_bvh_read(&b, path, &opts, &err) != 0) {
             fprintf(stderr, "%s: %s\n", prog, err.msg);
             status = 1;

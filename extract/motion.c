@@ -3,6 +3,7 @@
  * vectors) and store them, with the clip's skeleton rows, in one transaction
  * per clip. A clip whose input hash, parameters and code version are
  * unchanged since its last successful run is skipped. */
+#include "cli/pg_cli.h"
 #include "motion/pg_bvh.h"
 #include "dataset/pg_clipname.h"
 #include "util/pg_file.h"
@@ -133,10 +134,10 @@ static int default_params(char **out, pg_err *e)
     options d;
     memset(&d, 0, sizeof d);
     pg_motion_opts_default(&d.mopts);
-    if (pg_jointsets_default(&d.js, e) != 0)
+    if (pg_motion_jointsets_default(&d.js, e) != 0)
         return -1;
     int rc = params_json(&d, out, e);
-    pg_jointsets_free(&d.js);
+    pg_motion_jointsets_free(&d.js);
     return rc;
 }
 
@@ -169,7 +170,7 @@ static int write_clip(pg_stage *st, const options *o, const pg_clipname *cn, con
             return pg_err_prefix(e, "%s: --with-rootvel needs the root among the position joints",
                                  path);
         int rc = pg_store_put_matrix(s, id, rv.name, &rv.m, &rv.labels, &meta, e);
-        pg_feature_free(&rv);
+        pg_motion_feature_free(&rv);
         if (rc != 0)
             return -1;
     }
@@ -187,7 +188,7 @@ static int run_clip(void *ctx, pg_store *s, const char *path, pg_err *e)
         return -1;
     struct stat sb;
     if (stat(path, &sb) != 0)
-        return pg_fail(e, "%s: cannot stat", path);
+        return pg_err_fail(e, "%s: cannot stat", path);
     /* Read once: the bytes are hashed for the stage key and parsed. */
     pg_file fb;
     if (pg_file_read(&fb, path, PG_FILE_MAX_BYTES, e) != 0)
@@ -305,9 +306,9 @@ int main(int argc, char **argv)
     }
     if (pg_stage_cli_check_files(&o.cli, argc - optind, "BVH file"))
         return 2;
-    pg_err e = {{0}};
-    if (o.joints_file ? pg_jointsets_read(&o.js, o.joints_file, &e)
-                      : pg_jointsets_default(&o.js, &e)) {
+    pg_err e = pg_cli_err();
+    if (o.joints_file ? pg_motion_jointsets_read(&o.js, o.joints_file, &e)
+                      : pg_motion_jointsets_default(&o.js, &e)) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
@@ -317,7 +318,7 @@ int main(int argc, char **argv)
         double fc = o.mopts.smooth_fc ? o.mopts.smooth_fc : PG_BUTTER_FC;
         if (pg_butter_design(&bw, fc, 1.0 / o.smooth_fps, &e) != 0) {
             fprintf(stderr, "%s: %s\n", prog, e.msg);
-            pg_jointsets_free(&o.js);
+            pg_motion_jointsets_free(&o.js);
             return 2;
         }
     }
@@ -326,13 +327,13 @@ int main(int argc, char **argv)
         pg_store_open(&s, o.cli.store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         pg_stage_cli_free(&o.cli);
-        pg_jointsets_free(&o.js);
+        pg_motion_jointsets_free(&o.js);
         return 1;
     }
     size_t failed =
         pg_stage_loop_files(prog, &s, argv + optind, (size_t)(argc - optind), run_clip, &o);
     pg_store_close(&s);
     pg_stage_cli_free(&o.cli);
-    pg_jointsets_free(&o.js);
+    pg_motion_jointsets_free(&o.js);
     return failed ? 1 : 0;
 }

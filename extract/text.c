@@ -5,6 +5,8 @@
  * stores the word rows, the phrase rows and the `glove` feature (T'' x D)
  * in one transaction per clip. A clip whose transcript, vocabulary,
  * parameters and code version are unchanged is skipped. */
+#include "store/pg_store_sql.h"
+#include "cli/pg_cli.h"
 #include "dataset/pg_clipname.h"
 #include "util/pg_file.h"
 #include "text/pg_glove_align.h"
@@ -197,35 +199,35 @@ static int run_clip(void *ctx, pg_store *s, const char *path, pg_err *e)
         goto fail;
     /* Tokens first, then only their vectors from the store. */
     char **toks0;
-    if (pg_glove_tokens(&t, &toks0, e))
+    if (pg_glove_align_tokens(&t, &toks0, e))
         goto fail;
     int vrc = pg_vocab_store_subset(s, ref, toks0, t.n, &v, e);
-    pg_glove_tokens_free(toks0, t.n);
+    pg_glove_align_tokens_free(toks0, t.n);
     if (vrc)
         goto fail;
     if (pg_glove_align(&t, &v, o->fps, path, &g, e) || pg_phrases(&t, o->pause, &ph, &nph, e))
         goto fail;
-    pg_labels labels;
-    if (pg_labels_init(&labels, v.dim, e))
+    pg_mat_labels labels;
+    if (pg_mat_labels_init(&labels, v.dim, e))
         goto fail;
     for (size_t k = 0; k < v.dim; k++)
-        if (pg_labels_setf(&labels, k, e, "e%zu", k)) {
-            pg_labels_free(&labels);
+        if (pg_mat_labels_setf(&labels, k, e, "e%zu", k)) {
+            pg_mat_labels_free(&labels);
             goto fail;
         }
     if (pg_stage_write_begin(&st, e)) {
-        pg_labels_free(&labels);
+        pg_mat_labels_free(&labels);
         goto fail;
     }
     pg_feature_meta meta = pg_stage_meta(&st);
     if (pg_store_source_put(s, id, "tsv", path, hash, bytes, e) ||
         write_words(s, id, &t, &g, e) || write_phrases(s, id, ph, nph, e) ||
         pg_store_put_matrix(s, id, "glove", &g.frames, &labels, &meta, e)) {
-        pg_labels_free(&labels);
+        pg_mat_labels_free(&labels);
         pg_store_rollback(s);
         goto fail;
     }
-    pg_labels_free(&labels);
+    pg_mat_labels_free(&labels);
     if (pg_stage_write_commit(&st, e))
         goto fail;
     fprintf(stderr, "%s: clip %s: %zu words (%zu known), %zu phrases, %zu frames\n", prog,
@@ -238,7 +240,7 @@ fail:
     pg_stage_abort(&st, o->cli.record_failure, e->msg);
 done:
     free(ph);
-    pg_glove_free(&g);
+    pg_glove_align_free(&g);
     pg_vocab_free(&v);
     pg_tsv_free(&t);
     pg_stage_free(&st);
@@ -320,14 +322,14 @@ int main(int argc, char **argv)
     }
     if (pg_stage_cli_check_clip(&o.cli, argc - optind))
         return 2;
-    pg_err e = {{0}};
+    pg_err e = pg_cli_err();
     pg_store s;
     if (pg_store_open(&s, o.cli.store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
     pg_vocab_ref ref;
-    double t0 = pg_now();
+    double t0 = pg_progress_now();
     if (pg_vocab_store_ensure(&s, o.vectors, o.dim, &ref, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         pg_store_close(&s);
@@ -335,7 +337,7 @@ int main(int argc, char **argv)
     }
     if (ref.imported)
         fprintf(stderr, "%s: imported %s: %zu words x %zu (%zu duplicates skipped) in %.2f s\n",
-                prog, o.vectors, ref.words, ref.dim, ref.duplicates, pg_now() - t0);
+                prog, o.vectors, ref.words, ref.dim, ref.duplicates, pg_progress_now() - t0);
     if (o.import_only) {
         if (!ref.imported)
             fprintf(stderr, "%s: %s: already in the store (vocabulary %lld, %zu words x %zu)\n",

@@ -15,6 +15,8 @@
  * feature, and written into a copy of a template skeleton whose first
  * frame gives every other channel (the root translation, joints outside
  * the state). The loop itself is pg_moe_gen's. */
+#include "store/pg_store_sql.h"
+#include "cli/pg_cli.h"
 #include "models/moe/pg_moe.h"
 #include "motion/pg_bvh.h"
 #include "motion/pg_butter.h"
@@ -76,7 +78,7 @@ typedef struct gen_model {
     pg_moe_norm norm;
     pg_moe_features feats;
     pg_rot_conv conv;
-    pg_labels state_labels;
+    pg_mat_labels state_labels;
     int P;                  /* phase channels */
     char rot6d[PG_MOE_NAME_MAX];
     char name[256];
@@ -85,22 +87,22 @@ typedef struct gen_model {
 static void gen_model_free(gen_model *g)
 {
     pg_moe_free(&g->m);
-    pg_moe_norm_free(&g->norm);
-    pg_labels_free(&g->state_labels);
+    pg_moe_data_norm_free(&g->norm);
+    pg_mat_labels_free(&g->state_labels);
 }
 
-static int split_labels(const char *s, pg_labels *l, pg_err *e)
+static int split_labels(const char *s, pg_mat_labels *l, pg_err *e)
 {
     size_t n = 1;
     for (const char *p = s; *p; p++)
         n += *p == ',';
-    if (pg_labels_init(l, n, e) != 0)
+    if (pg_mat_labels_init(l, n, e) != 0)
         return -1;
     const char *p = s;
     for (size_t i = 0; i < n; i++) {
         const char *q = strchr(p, ',');
         int len = (int)(q ? (size_t)(q - p) : strlen(p));
-        if (pg_labels_setf(l, i, e, "%.*s", len, p) != 0)
+        if (pg_mat_labels_setf(l, i, e, "%.*s", len, p) != 0)
             return -1;
         p = q ? q + 1 : p + len;
     }
@@ -122,16 +124,16 @@ static int load_model(pg_store *s, const char *name, int batch, gen_model *g, pg
     pg_moe_config c;
     char *labels = NULL;
     if (strcmp(info.kind, "moe") != 0) {
-        pg_fail(e, "model '%s' is a %s model, not a moe (train one with pg-moe train)", name,
+        pg_err_fail(e, "model '%s' is a %s model, not a moe (train one with pg-moe train)", name,
                 info.kind);
         goto out;
     }
     if (info.epoch == 0) {
-        pg_fail(e, "model '%s' has no checkpoint yet (its training has not finished an epoch)",
+        pg_err_fail(e, "model '%s' has no checkpoint yet (its training has not finished an epoch)",
                 name);
         goto out;
     }
-    if (pg_moe_config_parse(&c, info.config_json, e) != 0) {
+    if (pg_moe_ckpt_config_parse(&c, info.config_json, e) != 0) {
         pg_err_prefix(e, "model '%s'", name);
         goto out;
     }
@@ -140,50 +142,50 @@ static int load_model(pg_store *s, const char *name, int batch, gen_model *g, pg
         pg_json_get(info.config_json, "control_features", ct, sizeof ct) != 0 ||
         pg_json_get(info.config_json, "phase_feature", g->feats.phase, sizeof g->feats.phase) != 0 ||
         pg_json_get(info.config_json, "rot6d_feature", g->rot6d, sizeof g->rot6d) != 0) {
-        pg_fail(e, "model '%s': its configuration lacks the feature lists", name);
+        pg_err_fail(e, "model '%s': its configuration lacks the feature lists", name);
         goto out;
     }
     pg_json_get(info.config_json, "rot6d_convention", conv, sizeof conv);
     g->conv = !strcmp(conv, "intrinsic") ? PG_ROT_INTRINSIC : PG_ROT_EXTRINSIC;
-    if (pg_moe_parse_list(g->feats.state, &g->feats.nstate, st, "state_features", e) != 0 ||
-        pg_moe_parse_list(g->feats.control, &g->feats.ncontrol, ct, "control_features", e) != 0)
+    if (pg_moe_data_parse_list(g->feats.state, &g->feats.nstate, st, "state_features", e) != 0 ||
+        pg_moe_data_parse_list(g->feats.control, &g->feats.ncontrol, ct, "control_features", e) != 0)
         goto out;
     size_t cap = 16 * (size_t)c.state + 64;
     labels = malloc(cap);
     if (!labels) {
-        pg_fail(e, "out of memory");
+        pg_err_fail(e, "out of memory");
         goto out;
     }
     if (pg_json_get(info.config_json, "state_labels", labels, cap) != 0 ||
         split_labels(labels, &g->state_labels, e) != 0 ||
         g->state_labels.n != (size_t)c.state) {
-        pg_fail(e, "model '%s': its configuration's state labels do not match its %d state "
+        pg_err_fail(e, "model '%s': its configuration's state labels do not match its %d state "
                    "columns", name, c.state);
         goto out;
     }
     if (!g->rot6d[0]) {
-        pg_fail(e, "model '%s': its state (%s) has no 6D rotations to write as BVH", name, st);
+        pg_err_fail(e, "model '%s': its state (%s) has no 6D rotations to write as BVH", name, st);
         goto out;
     }
     g->P = (c.output - c.state) / (2 * PG_MOE_FUTURES);
     if (g->P <= 0 || c.gating_in != PG_MOE_PHASE_SAMPLES * g->P) {
-        pg_fail(e, "model '%s': %d outputs and %d gating inputs do not fit %d phase channels",
+        pg_err_fail(e, "model '%s': %d outputs and %d gating inputs do not fit %d phase channels",
                 name, c.output, c.gating_in, g->P);
         goto out;
     }
-    if (pg_moe_init(&g->m, &c, batch, e) != 0 || pg_moe_norm_init(&g->norm, c.state, g->P, e) != 0)
+    if (pg_moe_init(&g->m, &c, batch, e) != 0 || pg_moe_data_norm_init(&g->norm, c.state, g->P, e) != 0)
         goto out;
     pg_moe_tensors tt;
     memset(&tt, 0, sizeof tt);
-    pg_moe_tensors_add_params(&tt, &g->m, "param/", g->m.params_mem);
-    pg_moe_tensors_add_stats(&tt, &g->m);
-    pg_moe_tensors_add_norm(&tt, &g->norm);
+    pg_moe_ckpt_tensors_add_params(&tt, &g->m, "param/", g->m.params_mem);
+    pg_moe_ckpt_tensors_add_stats(&tt, &g->m);
+    pg_moe_ckpt_tensors_add_norm(&tt, &g->norm);
     if (pg_ckpt_load(s, info.id, tt.t, tt.n, NULL, 0, e) != 0) {
         pg_err_prefix(e, "model '%s'", name);
         goto out;
     }
     if (strcmp(info.status, "done") != 0)
-        pg_warn("%s: model %s is still training (epoch %d); its latest checkpoint is used", prog,
+        pg_cli_warn("%s: model %s is still training (epoch %d); its latest checkpoint is used", prog,
                 name, info.epoch);
     rc = 0;
 out:
@@ -203,7 +205,7 @@ typedef struct job {
 
 static void job_free(job *j)
 {
-    pg_moe_clip_free(&j->clip);
+    pg_moe_data_clip_free(&j->clip);
     free(j->poses);
     j->poses = NULL;
 }
@@ -214,14 +216,14 @@ static int run_jobs(gen_model *g, job *jobs, size_t n, double lambda, pg_err *e)
     size_t S = (size_t)g->m.cfg.state;
     pg_moe_gen_clip *gc = calloc(n, sizeof *gc);
     if (!gc)
-        return pg_fail(e, "out of memory");
+        return pg_err_fail(e, "out of memory");
     int rc = 0;
     for (size_t k = 0; k < n && rc == 0; k++) {
         job *j = &jobs[k];
         j->T = j->clip.crows;
         j->poses = malloc(j->T * S * sizeof(float));
         if (!j->poses)
-            rc = pg_fail(e, "out of memory for session %s (%zu frames)", j->session, j->T);
+            rc = pg_err_fail(e, "out of memory for session %s (%zu frames)", j->session, j->T);
         gc[k].control = j->clip.control;
         gc[k].T = j->T;
         gc[k].poses = j->poses;
@@ -239,7 +241,7 @@ static int write_job(gen_model *g, const job *j, const pg_bvh *tmpl, int smooth,
     size_t S = (size_t)g->m.cfg.state, T = j->T;
     double *x = malloc(T * S * sizeof *x);
     if (!x)
-        return pg_fail(e, "out of memory");
+        return pg_err_fail(e, "out of memory");
     for (size_t k = 0; k < T * S; k++)
         x[k] = j->poses[k];
     if (smooth) {
@@ -258,15 +260,15 @@ static int write_job(gen_model *g, const job *j, const pg_bvh *tmpl, int smooth,
         n6 += ln > 4 && l[ln - 4] == '.' && l[ln - 3] == 'a' && (l[ln - 2] == '1' || l[ln - 2] == '2');
     }
     pg_mat m = {0};
-    pg_labels lab = {0};
+    pg_mat_labels lab = {0};
     pg_bvh b = {0};
     int rc = -1;
     if (n6 == 0 || n6 % 6 != 0) {
-        pg_fail(e, "model '%s': %zu state columns look like 6D rotations (expected a multiple of 6)",
+        pg_err_fail(e, "model '%s': %zu state columns look like 6D rotations (expected a multiple of 6)",
                 g->name, n6);
         goto out;
     }
-    if (pg_mat_init(&m, T, n6, e) != 0 || pg_labels_init(&lab, n6, e) != 0)
+    if (pg_mat_init(&m, T, n6, e) != 0 || pg_mat_labels_init(&lab, n6, e) != 0)
         goto out;
     size_t c6 = 0;
     for (size_t k = 0; k < S; k++) {
@@ -274,7 +276,7 @@ static int write_job(gen_model *g, const job *j, const pg_bvh *tmpl, int smooth,
         size_t ln = strlen(l);
         if (!(ln > 4 && l[ln - 4] == '.' && l[ln - 3] == 'a' && (l[ln - 2] == '1' || l[ln - 2] == '2')))
             continue;
-        if (pg_labels_setf(&lab, c6, e, "%s", l) != 0)
+        if (pg_mat_labels_setf(&lab, c6, e, "%s", l) != 0)
             goto out;
         for (size_t t = 0; t < T; t++)
             pg_mat_row(&m, t)[c6] = (float)(x[t * S + k] * g->norm.state_std[k] + g->norm.state_mean[k]);
@@ -294,7 +296,7 @@ static int write_job(gen_model *g, const job *j, const pg_bvh *tmpl, int smooth,
 out:
     free(x);
     pg_mat_free(&m);
-    pg_labels_free(&lab);
+    pg_mat_labels_free(&lab);
     pg_bvh_free(&b);
     return rc;
 }
@@ -317,7 +319,7 @@ static int split_sessions(pg_store *s, const char *split, char (**out)[128], siz
             char (*nv)[128] = realloc(*out, cap * sizeof *nv);
             if (!nv) {
                 sqlite3_finalize(st);
-                return pg_fail(e, "out of memory");
+                return pg_err_fail(e, "out of memory");
             }
             *out = nv;
         }
@@ -397,7 +399,7 @@ int main(int argc, char **argv)
         return 2;
     }
     openblas_set_num_threads(threads);
-    pg_err e = {{0}};
+    pg_err e = pg_cli_err();
     pg_store s;
     pg_bvh tmpl = {0};
     gen_model g;
@@ -414,7 +416,7 @@ int main(int argc, char **argv)
                              "built-in GENEA skeleton", NULL, &e))
         goto fail;
     if (tmpl.nframes == 0) {
-        pg_fail(&e, "%s: the template has no frame (its first frame gives the channels the model "
+        pg_err_fail(&e, "%s: the template has no frame (its first frame gives the channels the model "
                     "does not generate)", tpath);
         goto fail;
     }
@@ -423,7 +425,7 @@ int main(int argc, char **argv)
         if (split_sessions(&s, split, &sessions, &nsess, &e) != 0)
             goto fail;
         if (nsess == 0) {
-            pg_fail(&e, "%s: no session of split %s has a main-agent clip", store, split);
+            pg_err_fail(&e, "%s: no session of split %s has a main-agent clip", store, split);
             goto fail;
         }
     }
@@ -433,7 +435,7 @@ int main(int argc, char **argv)
         together = g.m.batch_max;
     jobs = calloc(nsess, sizeof *jobs);
     if (!jobs) {
-        pg_fail(&e, "out of memory");
+        pg_err_fail(&e, "out of memory");
         goto fail;
     }
     /* every session's control first: unknown sessions and missing features
@@ -447,22 +449,22 @@ int main(int argc, char **argv)
         if (r < 0)
             goto fail;
         if (r == 1) {
-            pg_fail(&e, "%s: no session '%s' (no clip %s)", store, sessions[k], clip);
+            pg_err_fail(&e, "%s: no session '%s' (no clip %s)", store, sessions[k], clip);
             goto fail;
         }
-        if (pg_moe_clip_load(&jobs[k].clip, &s, id, &g.feats, 0, &e) != 0)
+        if (pg_moe_data_clip_load(&jobs[k].clip, &s, id, &g.feats, 0, &e) != 0)
             goto fail;
         if (jobs[k].clip.Cc != g.m.cfg.control) {
-            pg_fail(&e, "clip %s: its control features (%s ...) have %d columns, model %s takes %d",
+            pg_err_fail(&e, "clip %s: its control features (%s ...) have %d columns, model %s takes %d",
                     clip, g.feats.control[0], jobs[k].clip.Cc, model, g.m.cfg.control);
             goto fail;
         }
     }
     if (mkdir(outdir, 0777) != 0 && errno != EEXIST) {
-        pg_fail(&e, "%s: cannot create the output folder: %s", outdir, strerror(errno));
+        pg_err_fail(&e, "%s: cannot create the output folder: %s", outdir, strerror(errno));
         goto fail;
     }
-    double t0 = pg_now();
+    double t0 = pg_progress_now();
     size_t frames = 0;
     for (size_t k0 = 0; k0 < nsess; k0 += (size_t)together) {
         size_t n = nsess - k0 < (size_t)together ? nsess - k0 : (size_t)together;
@@ -480,7 +482,7 @@ int main(int argc, char **argv)
             job_free(&jobs[k]);
         }
     }
-    double secs = pg_now() - t0;
+    double secs = pg_progress_now() - t0;
     fprintf(stderr, "%s: %zu session%s, %zu frames in %.2f s (%.0f frames/s, %d at once, %d "
                     "thread%s)\n", prog, nsess, nsess > 1 ? "s" : "", frames, secs,
             secs > 0 ? (double)frames / secs : 0.0, together, threads, threads > 1 ? "s" : "");

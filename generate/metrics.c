@@ -6,6 +6,8 @@
  * natural set, against the paired natural clip, and pooled generated
  * against pooled natural as the GENEA scripts report it). Prints a table or
  * JSON; with --store, writes the run into the store in one transaction. */
+#include "store/pg_store_sql.h"
+#include "cli/pg_cli.h"
 #include "motion/pg_bvh.h"
 #include "dataset/pg_clipname.h"
 #include "util/pg_file.h"
@@ -140,15 +142,15 @@ static int expand(pathlist *out, const char *path, int kind, pg_err *e)
 {
     struct stat sb;
     if (stat(path, &sb) != 0)
-        return pg_fail(e, "%s: cannot read: %s", path, strerror(errno));
+        return pg_err_fail(e, "%s: cannot read: %s", path, strerror(errno));
     if (!S_ISDIR(sb.st_mode)) {
         if (pathlist_push(out, path, kind) != 0)
-            return pg_fail(e, "out of memory");
+            return pg_err_fail(e, "out of memory");
         return 0;
     }
     DIR *d = opendir(path);
     if (!d)
-        return pg_fail(e, "%s: cannot open the folder: %s", path, strerror(errno));
+        return pg_err_fail(e, "%s: cannot open the folder: %s", path, strerror(errno));
     pathlist tmp = {0};
     struct dirent *de;
     int rc = 0;
@@ -160,26 +162,26 @@ static int expand(pathlist *out, const char *path, int kind, pg_err *e)
         size_t n = plen + strlen(de->d_name) + 2;
         char *full = malloc(n);
         if (!full) {
-            rc = pg_fail(e, "out of memory");
+            rc = pg_err_fail(e, "out of memory");
             break;
         }
         snprintf(full, n, "%s%s%s", path, slash ? "" : "/", de->d_name);
         struct stat fs;
         int regular = stat(full, &fs) == 0 && S_ISREG(fs.st_mode);
         if (regular && pathlist_push(&tmp, full, kind) != 0)
-            rc = pg_fail(e, "out of memory");
+            rc = pg_err_fail(e, "out of memory");
         free(full);
         if (rc)
             break;
     }
     closedir(d);
     if (rc == 0 && tmp.n == 0)
-        rc = pg_fail(e, "%s: no .bvh files in this folder", path);
+        rc = pg_err_fail(e, "%s: no .bvh files in this folder", path);
     if (rc == 0) {
         qsort(tmp.v, tmp.n, sizeof *tmp.v, cmp_str);
         for (size_t i = 0; i < tmp.n && rc == 0; i++)
             if (pathlist_push(out, tmp.v[i], kind) != 0)
-                rc = pg_fail(e, "out of memory");
+                rc = pg_err_fail(e, "out of memory");
     }
     pathlist_free(&tmp);
     return rc;
@@ -221,10 +223,10 @@ static int joints_from_file(joints_opt *jo, const char *path, pg_err *e)
     pg_jointsets js;
     int rc;
     if (sectioned) {
-        rc = pg_jointsets_parse(&js, f.data, f.size, path, e);
+        rc = pg_motion_jointsets_parse(&js, f.data, f.size, path, e);
         if (rc == 0 && !strstr(f.data, "[positions]")) {
-            pg_jointsets_free(&js);
-            rc = pg_fail(e, "%s: no [positions] section: expected the joints to evaluate there "
+            pg_motion_jointsets_free(&js);
+            rc = pg_err_fail(e, "%s: no [positions] section: expected the joints to evaluate there "
                             "(or a plain list of names)", path);
         }
     } else {
@@ -234,12 +236,12 @@ static int joints_from_file(joints_opt *jo, const char *path, pg_err *e)
         char *t = malloc(n + 1);
         if (!t) {
             pg_file_free(&f);
-            return pg_fail(e, "out of memory");
+            return pg_err_fail(e, "out of memory");
         }
         memcpy(t, head, sizeof head - 1);
         memcpy(t + sizeof head - 1, f.data, f.size);
         t[n] = '\0';
-        rc = pg_jointsets_parse(&js, t, n, path, e);
+        rc = pg_motion_jointsets_parse(&js, t, n, path, e);
         free(t);
         if (rc != 0 && strstr(e->msg, "section [positions] lists no joints"))
             snprintf(e->msg, sizeof e->msg, "%s: lists no joints: expected joint names or *",
@@ -251,7 +253,7 @@ static int joints_from_file(joints_opt *jo, const char *path, pg_err *e)
     jo->all = js.positions_all;
     jo->set = js.positions;
     memset(&js.positions, 0, sizeof js.positions);
-    pg_jointsets_free(&js);
+    pg_motion_jointsets_free(&js);
     return 0;
 }
 
@@ -260,7 +262,7 @@ static int joints_init(joints_opt *jo, const char *spec, pg_err *e)
     memset(jo, 0, sizeof *jo);
     jo->spec = spec ? spec : "J26";
     if (strcmp(jo->spec, "J26") == 0 || strcmp(jo->spec, "J25") == 0)
-        return pg_jointset_builtin(&jo->set, jo->spec, e);
+        return pg_motion_jointset_builtin(&jo->set, jo->spec, e);
     if (strcmp(jo->spec, "all") == 0 || strcmp(jo->spec, "*") == 0) {
         jo->all = 1;
         return 0;
@@ -285,7 +287,7 @@ static void clip_free(clip *c)
     free(c->jerk_j);
     free(c->speed_j);
     free(c->hell_j);
-    pg_speed_hist_free(&c->hist);
+    pg_metrics_speed_hist_free(&c->hist);
 }
 
 /* The rate of a file: its Frame Time, snapped to an integer rate like the
@@ -318,7 +320,7 @@ static int clip_compute(clip *c, const options *o, const pg_jointset *js, double
         c->fps = o->fps;
     } else {
         if (ref_fps > 0 && fabs(ffps - ref_fps) > 0.01) {
-            pg_fail(e, "%s: %g fps, but %s is %g fps: every clip must have the same frame rate "
+            pg_err_fail(e, "%s: %g fps, but %s is %g fps: every clip must have the same frame rate "
                        "(resample, or state one with --fps)",
                     c->path, ffps, ref_path, ref_fps);
             goto done;
@@ -332,10 +334,10 @@ static int clip_compute(clip *c, const options *o, const pg_jointset *js, double
     c->speed_j = malloc(nj * sizeof *c->speed_j);
     c->hell_j = malloc(nj * sizeof *c->hell_j);
     if (!idx || !c->acc_j || !c->jerk_j || !c->speed_j || !c->hell_j) {
-        pg_fail(e, "out of memory");
+        pg_err_fail(e, "out of memory");
         goto done;
     }
-    if (pg_jointset_resolve(js, &b, c->path, "evaluated", idx, e) != 0 ||
+    if (pg_motion_jointset_resolve(js, &b, c->path, "evaluated", idx, e) != 0 ||
         pg_motion_positions(&b, idx, nj, &pos, e) != 0)
         goto done;
     size_t cols = 3 * nj;
@@ -343,8 +345,8 @@ static int clip_compute(clip *c, const options *o, const pg_jointset *js, double
         pg_metrics_acceleration(pos, b.nframes, cols, c->fps, c->path, c->acc_j, &c->acc, e) != 0 ||
         pg_metrics_avg_diff(pos, b.nframes, cols, c->fps, 1, c->path, c->speed_j, &c->speed, e) != 0)
         goto done;
-    if (pg_speed_hist_init(&c->hist, nj, &o->hist, e) != 0 ||
-        pg_speed_hist_add(&c->hist, pos, b.nframes, cols, c->fps, c->path, e) != 0)
+    if (pg_metrics_speed_hist_init(&c->hist, nj, &o->hist, e) != 0 ||
+        pg_metrics_speed_hist_add(&c->hist, pos, b.nframes, cols, c->fps, c->path, e) != 0)
         goto done;
     c->dropped = 0;
     for (size_t j = 0; j < nj; j++)
@@ -397,7 +399,7 @@ static int pair_by_order(clip *clips, size_t n, pg_err *e)
     for (size_t i = 0; i < n; i++)
         *(clips[i].kind == GEN ? &ng : &nn) += 1;
     if (ng != nn)
-        return pg_fail(e, "--pair-by order: %zu generated and %zu natural clips: expected as many "
+        return pg_err_fail(e, "--pair-by order: %zu generated and %zu natural clips: expected as many "
                           "of each", ng, nn);
     size_t k = 0;
     for (size_t i = 0; i < n; i++) {
@@ -429,7 +431,7 @@ typedef struct summary {
 static void summary_free(summary *s)
 {
     for (int k = 0; k < 2; k++) {
-        pg_speed_hist_free(&s->pool[k]);
+        pg_metrics_speed_hist_free(&s->pool[k]);
         free(s->acc_j[k]);
         free(s->jerk_j[k]);
     }
@@ -448,7 +450,7 @@ static int summarise(summary *s, clip *clips, size_t n, size_t nj, const options
     }
     if (!v || !s->h_joint || !s->acc_j[0] || !s->acc_j[1] || !s->jerk_j[0] || !s->jerk_j[1]) {
         free(v);
-        return pg_fail(e, "out of memory");
+        return pg_err_fail(e, "out of memory");
     }
     for (size_t j = 0; j < nj; j++)
         s->h_joint[j] = NAN;
@@ -456,11 +458,11 @@ static int summarise(summary *s, clip *clips, size_t n, size_t nj, const options
     for (size_t i = 0; i < n; i++) {
         int k = clips[i].kind;
         if (!s->have_pool[k]) {
-            if (pg_speed_hist_init(&s->pool[k], nj, &o->hist, e) != 0)
+            if (pg_metrics_speed_hist_init(&s->pool[k], nj, &o->hist, e) != 0)
                 goto fail;
             s->have_pool[k] = 1;
         }
-        if (pg_speed_hist_merge(&s->pool[k], &clips[i].hist, e) != 0)
+        if (pg_metrics_speed_hist_merge(&s->pool[k], &clips[i].hist, e) != 0)
             goto fail;
         s->n[k]++;
         s->dropped[k] += clips[i].dropped;
@@ -486,10 +488,10 @@ static int summarise(summary *s, clip *clips, size_t n, size_t nj, const options
         if (c->dropped == c->hist.samples * (int64_t)nj) { /* an empty histogram */
             fprintf(stderr, "%s: warning: %s: every joint speed is above %g cm/s: no Hellinger "
                     "distance for this clip (raise --max-speed or use --overflow)\n",
-                    prog, c->path, pg_speed_hist_edge(&c->hist, c->hist.nedges - 1));
+                    prog, c->path, pg_metrics_speed_hist_edge(&c->hist, c->hist.nedges - 1));
             continue;
         }
-        if (pg_speed_hist_hellinger(&c->hist, &s->pool[NAT], &c->h_pool, c->hell_j, NULL, NULL,
+        if (pg_metrics_speed_hist_hellinger(&c->hist, &s->pool[NAT], &c->h_pool, c->hell_j, NULL, NULL,
                                     e) != 0) {
             pg_err_prefix(e, "%s against the natural motion", c->path);
             goto fail;
@@ -498,7 +500,7 @@ static int summarise(summary *s, clip *clips, size_t n, size_t nj, const options
         if (pc && pc->dropped == pc->hist.samples * (int64_t)nj)
             continue; /* its own warning says why */
         if (pc &&
-            pg_speed_hist_hellinger(&c->hist, &clips[c->pair].hist, &c->h_pair, NULL, NULL, NULL,
+            pg_metrics_speed_hist_hellinger(&c->hist, &clips[c->pair].hist, &c->h_pair, NULL, NULL, NULL,
                                     e) != 0) {
             pg_err_prefix(e, "%s against %s", c->path, clips[c->pair].path);
             goto fail;
@@ -526,13 +528,13 @@ static int summarise(summary *s, clip *clips, size_t n, size_t nj, const options
     pg_metrics_mean_std(v, m, &s->hpair_m, &s->hpair_s);
     for (int k = 0; k < 2; k++)
         if (s->have_pool[k] && s->have_pool[NAT] && s->dropped[k] == s->speeds[k]) {
-            pg_fail(e, "every joint speed of the %s motion is above %g cm/s: its speed histogram is "
+            pg_err_fail(e, "every joint speed of the %s motion is above %g cm/s: its speed histogram is "
                        "empty (raise --max-speed or use --overflow)",
-                    kind_name[k], pg_speed_hist_edge(&s->pool[k], s->pool[k].nedges - 1));
+                    kind_name[k], pg_metrics_speed_hist_edge(&s->pool[k], s->pool[k].nedges - 1));
             goto fail;
         }
     if (s->have_pool[GEN] && s->have_pool[NAT] &&
-        pg_speed_hist_hellinger(&s->pool[GEN], &s->pool[NAT], &s->h_total, s->h_joint,
+        pg_metrics_speed_hist_hellinger(&s->pool[GEN], &s->pool[NAT], &s->h_total, s->h_joint,
                                 &s->h_joint_mean, &s->h_joints, e) != 0) {
         pg_err_prefix(e, "the generated set against the natural set");
         goto fail;
@@ -579,7 +581,7 @@ static void print_table(const clip *clips, size_t n, const summary *s, const opt
     printf("# speed histograms: bins of %g cm/s up to %g cm/s%s; hellinger: against the pooled "
            "natural histogram,\n# pair_hellinger: against the paired natural clip (all joints "
            "summed, as the GENEA scripts)\n",
-           o->hist.bin_width, pg_speed_hist_edge(&clips[0].hist, clips[0].hist.nedges - 1),
+           o->hist.bin_width, pg_metrics_speed_hist_edge(&clips[0].hist, clips[0].hist.nedges - 1),
            o->hist.overflow ? " plus an overflow bin" : " (faster speeds left out)");
     printf("%-9s  %-*s  %7s  %12s  %12s  %10s  %9s  %14s  %s\n", "kind", (int)w, "clip", "frames",
            "acceleration", "jerk", "speed", "hellinger", "pair_hellinger", "pair");
@@ -860,9 +862,9 @@ static int store_rows(pg_store *s, const clip *clips, size_t n, const summary *s
                 bind_text(st_h, 3, kind_name[c->kind]);
                 bind_text(st_h, 4, jn);
                 sqlite3_bind_int64(st_h, 5, (sqlite3_int64)b);
-                sqlite3_bind_double(st_h, 6, pg_speed_hist_edge(h, b));
+                sqlite3_bind_double(st_h, 6, pg_metrics_speed_hist_edge(h, b));
                 if (b + 1 < h->nedges)
-                    sqlite3_bind_double(st_h, 7, pg_speed_hist_edge(h, b + 1));
+                    sqlite3_bind_double(st_h, 7, pg_metrics_speed_hist_edge(h, b + 1));
                 else
                     sqlite3_bind_null(st_h, 7);
                 sqlite3_bind_int64(st_h, 8, (sqlite3_int64)cnt);
@@ -969,7 +971,7 @@ int main(int argc, char **argv)
         {NULL, 0, NULL, 0}};
     options o;
     memset(&o, 0, sizeof o);
-    pg_hist_opts_default(&o.hist);
+    pg_metrics_hist_opts_default(&o.hist);
     const char *joints_spec = NULL;
     pathlist args = {0};
     int cur = GEN, c;
@@ -1065,15 +1067,15 @@ int main(int argc, char **argv)
         pathlist_free(&args);
         return 2;
     }
-    pg_err e = {{0}};
+    pg_err e = pg_cli_err();
     /* histogram options are checked before any file is read */
     pg_speed_hist probe;
-    if (pg_speed_hist_init(&probe, 1, &o.hist, &e) != 0) {
+    if (pg_metrics_speed_hist_init(&probe, 1, &o.hist, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         pathlist_free(&args);
         return 2;
     }
-    pg_speed_hist_free(&probe);
+    pg_metrics_speed_hist_free(&probe);
 
     rcode = 1;
     pathlist files = {0};
@@ -1088,7 +1090,7 @@ int main(int argc, char **argv)
             goto fail;
     clips = calloc(files.n, sizeof *clips);
     if (!clips) {
-        pg_fail(&e, "out of memory");
+        pg_err_fail(&e, "out of memory");
         goto fail;
     }
     /* names: unique within a kind (they key the store's rows) */
@@ -1100,13 +1102,13 @@ int main(int argc, char **argv)
         cl->path = strdup(files.v[i]);
         n++;
         if (!cl->path) {
-            pg_fail(&e, "out of memory");
+            pg_err_fail(&e, "out of memory");
             goto fail;
         }
         pg_clipname_from_path(&cl->cn, cl->path);
         for (size_t k = 0; k < i; k++)
             if (clips[k].kind == cl->kind && strcmp(clips[k].cn.name, cl->cn.name) == 0) {
-                pg_fail(&e, "%s and %s are both %s clip '%s': expected one file per clip name",
+                pg_err_fail(&e, "%s and %s are both %s clip '%s': expected one file per clip name",
                         clips[k].path, cl->path, kind_name[cl->kind], cl->cn.name);
                 goto fail;
             }
@@ -1123,7 +1125,7 @@ int main(int argc, char **argv)
                 pg_progress_done(&pr);
                 goto fail;
             }
-            int rc = pg_jointset_all(&o.joints.set, &b, &e);
+            int rc = pg_motion_jointset_all(&o.joints.set, &b, &e);
             pg_bvh_free(&b);
             if (rc != 0) {
                 pg_err_prefix(&e, "%s", clips[0].path);
@@ -1154,7 +1156,7 @@ int main(int argc, char **argv)
                     "of the histograms, as the GENEA scripts do (--overflow counts them)\n",
                     prog, (long long)sm.dropped[k], (long long)sm.speeds[k], kind_name[k],
                     100.0 * (double)sm.dropped[k] / (double)sm.speeds[k],
-                    pg_speed_hist_edge(&clips[0].hist, clips[0].hist.nedges - 1));
+                    pg_metrics_speed_hist_edge(&clips[0].hist, clips[0].hist.nedges - 1));
     if (o.store && store_write(clips, n, &sm, &o, &o.joints.set, &e) != 0)
         goto fail;
     if (o.json) {
@@ -1164,7 +1166,7 @@ int main(int argc, char **argv)
         print_table(clips, n, &sm, &o, &o.joints.set);
     }
     if (fflush(stdout) != 0 || ferror(stdout)) {
-        pg_fail(&e, "cannot write the results to standard output: %s", strerror(errno));
+        pg_err_fail(&e, "cannot write the results to standard output: %s", strerror(errno));
         goto fail;
     }
     if (o.store)
@@ -1181,6 +1183,6 @@ done:
     free(clips);
     pathlist_free(&files);
     pathlist_free(&args);
-    pg_jointset_free(&o.joints.set);
+    pg_motion_jointset_free(&o.joints.set);
     return rcode;
 }

@@ -29,7 +29,7 @@ static double max_abs_diff(const double *a, const double *b, size_t n)
 
 static void test_load_clip(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_audio_opts o;
     pg_audio_opts_default(&o);
     int rc = pg_audio_load(&g_clip, check_data("parity-inputs/parity_clip.wav"), &o, &err);
@@ -41,7 +41,7 @@ static void test_load_clip(void)
 
 static void test_mfcc_parity(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_mfcc_opts mo;
     pg_mfcc_opts_default(&mo);
     pg_mfcc c;
@@ -71,7 +71,7 @@ static size_t g_T;
 
 static void test_onset_parity(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_onset_opts oo;
     pg_onset_opts_default(&oo);
     pg_onset c;
@@ -97,7 +97,7 @@ static void test_onset_parity(void)
 
 static void test_beats_parity(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_beat_opts bo;
     pg_beat_opts_default(&bo);
     pg_beat_result r;
@@ -143,7 +143,7 @@ static const long k_piece_samples[8] = {63945, 83053, 122454, 2716, 14925, 22050
 
 static void test_piece_beats(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_npy sb;
     CHECK(pg_npy_read(&sb, check_data("parity-ref/split_borders.npy"), &err) == 0);
     CHECK(sb.rows == 8 && sb.cols == 2);
@@ -168,7 +168,7 @@ static void test_piece_beats(void)
 
 static void test_silence_parity(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_silence s;
     CHECK(pg_silence_find(g_clip.samples, g_clip.n, PG_SILENCE_MIN_RUN, &s, &err) == 0);
     pg_npy ref;
@@ -242,7 +242,7 @@ static float g_ex[EX_N];
 
 static void test_formats(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_audio a;
     for (size_t i = 0; i < EX_N; i++)
         g_ex[i] = g_clip.samples[100000 + i];
@@ -330,7 +330,7 @@ static void test_formats(void)
 
 static void test_rates(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_audio a;
     const char *p = tmp_path("r48.wav");
     CHECK(write_sf(p, SF_FORMAT_WAV | SF_FORMAT_PCM_16, 48000, 1, g_ex, 4800) == 0);
@@ -345,7 +345,7 @@ static void test_rates(void)
 
 static void test_not_audio(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_audio a;
     const char *p = tmp_path("text.wav");
     const char *txt = "this is a text file, not audio\n";
@@ -456,7 +456,7 @@ static void test_not_audio(void)
 
 static void test_silent_and_short(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_beat_opts bo;
     pg_beat_opts_default(&bo);
     pg_beat_result r;
@@ -510,7 +510,7 @@ static void test_silent_and_short(void)
 
 static void test_param_errors(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_beat_opts bo;
     pg_beat_opts_default(&bo);
     pg_beat_result r;
@@ -533,7 +533,7 @@ static void test_param_errors(void)
     pg_beat_opts_default(&bo);
     bo.sample_rate = 10; /* 8 s -> 80 samples -> 0 frames of 1470 */
     double bpm;
-    CHECK(pg_tempo_of_envelope(env, 4, &bo, &bpm, &err) == -1);
+    CHECK(pg_beat_tempo_of_envelope(env, 4, &bo, &bpm, &err) == -1);
     CHECK(strstr(err.msg, "autocorrelation window") != NULL);
 
     pg_stft st;
@@ -558,11 +558,11 @@ static void test_param_errors(void)
  * n_fft=2048) computed from the formulas (band edges, peak of band 0). */
 static void test_mel_scale(void)
 {
-    CHECK_NEAR(pg_hz_to_mel(1000.0), 15.0, 1e-12);
-    CHECK_NEAR(pg_hz_to_mel(500.0), 7.5, 1e-12);
-    CHECK_NEAR(pg_mel_to_hz(pg_hz_to_mel(6400.0)), 6400.0, 1e-9);
-    CHECK_NEAR(pg_hz_to_mel(6400.0), 42.0, 1e-9); /* 15 + 27 */
-    pg_err err = {{0}};
+    CHECK_NEAR(pg_mel_from_hz(1000.0), 15.0, 1e-12);
+    CHECK_NEAR(pg_mel_from_hz(500.0), 7.5, 1e-12);
+    CHECK_NEAR(pg_mel_to_hz(pg_mel_from_hz(6400.0)), 6400.0, 1e-9);
+    CHECK_NEAR(pg_mel_from_hz(6400.0), 42.0, 1e-9); /* 15 + 27 */
+    pg_err err = {0};
     pg_mel m;
     CHECK(pg_mel_init(&m, 22050, 2048, 128, 0, 0, &err) == 0);
     /* Every band has weights; their area (sum * bin width) is ~2. */
@@ -578,7 +578,7 @@ static void test_mel_scale(void)
  * loader: each either loads or fails with the name; never crashes. */
 static void test_mutations(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_audio_opts o;
     pg_audio_opts_default(&o);
     const char *src[2] = {tmp_path("m.wav"), tmp_path("m.flac")};
@@ -620,14 +620,14 @@ static void test_mutations(void)
 /* Envelopes with a known pulse; the true-rate option on the clip. */
 static void test_synthetic_pulse(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_beat_opts bo;
     pg_beat_opts_default(&bo);
     float env[300];
     for (int t = 0; t < 300; t++)
         env[t] = t % 10 == 3 ? 1.0f : 0.0f;
     double bpm;
-    CHECK(pg_tempo_of_envelope(env, 300, &bo, &bpm, &err) == 0);
+    CHECK(pg_beat_tempo_of_envelope(env, 300, &bo, &bpm, &err) == 0);
     CHECK_NEAR(bpm, 90.0, 0); /* 900 / 10 frames */
     pg_beat_result r;
     CHECK(pg_beats_of_envelope(env, 300, &bo, &r, &err) == 0);
@@ -647,7 +647,7 @@ static void test_synthetic_pulse(void)
     bo.trim = 1;
     pg_beat_result_free(&r);
     memset(env, 0, sizeof env);
-    CHECK(pg_tempo_of_envelope(env, 300, &bo, &bpm, &err) == 0 && bpm == 0);
+    CHECK(pg_beat_tempo_of_envelope(env, 300, &bo, &bpm, &err) == 0 && bpm == 0);
     CHECK(pg_beats_of_envelope(env, 300, &bo, &r, &err) == 0 && r.n_beats == 0);
 
     /* The corrected option: the true rate. Lags are 1800/k bpm. */

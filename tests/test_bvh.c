@@ -34,7 +34,7 @@ static void expect_err_n(const char *text, size_t len, const pg_bvh_opts *opts, 
                          const char *want, int srcline)
 {
     pg_bvh b;
-    pg_err err = {{0}};
+    pg_err err = {0};
     int rc = parse_n(&b, text, len, opts, &err);
     char head[64];
     snprintf(head, sizeof head, "t.bvh:%d: ", line);
@@ -92,7 +92,7 @@ static const char *small_bvh =
 static void test_small_layout(void)
 {
     pg_bvh b;
-    pg_err err = {{0}};
+    pg_err err = {0};
     CHECK(parse_s(&b, small_bvh, NULL, &err) == 0);
     CHECK_MSG(err.msg[0] == 0, "%s", err.msg);
     CHECK(b.njoints == 6);
@@ -158,7 +158,7 @@ static void test_crlf_tabs(void)
         }
     }
     pg_bvh a, b;
-    pg_err err = {{0}};
+    pg_err err = {0};
     CHECK(parse_s(&a, small_bvh, NULL, &err) == 0);
     CHECK(parse_n(&b, t, o, NULL, &err) == 0);
     CHECK_MSG(err.msg[0] == 0, "%s", err.msg);
@@ -189,7 +189,7 @@ static void test_crlf_tabs(void)
 static void test_samples(void)
 {
     pg_bvh b;
-    pg_err err = {{0}};
+    pg_err err = {0};
     CHECK(pg_bvh_read(&b, check_data("parity-inputs/parity_clip.bvh"), NULL, &err) == 0);
     CHECK_MSG(err.msg[0] == 0, "%s", err.msg);
     size_t ends = 0;
@@ -265,7 +265,7 @@ static const char *tiny(const char *tail)
 static void test_frame_counts(void)
 {
     pg_bvh b;
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_bvh_opts acc = {1, 0, 0};
     /* Fewer frames than declared. */
     EXPECT_ERR(tiny("Frames: 3\nFrame Time: 0.1\n1 2 3\n4 5 6\n"), NULL, 8,
@@ -434,7 +434,7 @@ static char *make_skeleton(size_t n, int chain, size_t *len)
 static void test_bounds(void)
 {
     pg_bvh b;
-    pg_err err = {{0}};
+    pg_err err = {0};
     size_t len;
     /* More joints than the default bound: a clear error, no crash. */
     char *t = make_skeleton(70000, 0, &len);
@@ -489,7 +489,7 @@ static void test_truncation_and_noise(void)
     int ok_msgs = 1, parsed_full = 0;
     for (size_t k = 0; k <= n; k++) {
         pg_bvh b;
-        pg_err err = {{0}};
+        pg_err err = {0};
         if (parse_n(&b, small_bvh, k, NULL, &err) == 0) {
             if (k >= n - 1)
                 parsed_full = 1;
@@ -511,7 +511,7 @@ static void test_truncation_and_noise(void)
             t[(s >> 33) % n] = (char)(s >> 13);
         }
         pg_bvh b;
-        pg_err err = {{0}};
+        pg_err err = {0};
         if (parse_n(&b, t, n, trial % 2 ? NULL : &(pg_bvh_opts){1, 0, 0}, &err) == 0)
             pg_bvh_free(&b);
         else if (strncmp(err.msg, "t.bvh:", 6) != 0)
@@ -543,7 +543,7 @@ static int same_hierarchy(const pg_bvh *a, const pg_bvh *b)
 static void test_roundtrip(void)
 {
     pg_bvh a, b;
-    pg_err err = {{0}};
+    pg_err err = {0};
     /* The parity clip comes back byte for byte. */
     const char *path = check_data("parity-inputs/parity_clip.bvh");
     FILE *fp = fopen(path, "rb");
@@ -555,7 +555,7 @@ static void test_roundtrip(void)
     CHECK(parse_n(&a, orig, olen, NULL, &err) == 0);
     char *text;
     size_t len;
-    CHECK(pg_bvh_format(&a, &text, &len, &err) == 0);
+    CHECK(pg_bvh_write_format(&a, &text, &len, &err) == 0);
     CHECK(len == olen && memcmp(text, orig, len) == 0);
     CHECK(parse_n(&b, text, len, NULL, &err) == 0);
     CHECK(same_hierarchy(&a, &b));
@@ -582,11 +582,11 @@ static void test_roundtrip(void)
     for (int d = 0; d < 4; d++) {
         char *t1, *t2;
         size_t l1, l2;
-        CHECK(pg_bvh_format_digits(&a, digits[d], &t1, &l1, &err) == 0);
+        CHECK(pg_bvh_write_format_digits(&a, digits[d], &t1, &l1, &err) == 0);
         CHECK(parse_n(&b, t1, l1, NULL, &err) == 0 && same_hierarchy(&a, &b));
         if (digits[d] == 17)
             CHECK(memcmp(a.motion, b.motion, a.nframes * a.nchannels * sizeof(double)) == 0);
-        CHECK(pg_bvh_format_digits(&b, digits[d], &t2, &l2, &err) == 0);
+        CHECK(pg_bvh_write_format_digits(&b, digits[d], &t2, &l2, &err) == 0);
         CHECK(l1 == l2 && memcmp(t1, t2, l1) == 0);
         pg_bvh_free(&b);
         free(t1);
@@ -595,7 +595,7 @@ static void test_roundtrip(void)
     /* The small file (two roots, 3-channel joints, names with blanks). */
     pg_bvh c;
     CHECK(parse_s(&c, small_bvh, NULL, &err) == 0);
-    CHECK(pg_bvh_format(&c, &text, &len, &err) == 0);
+    CHECK(pg_bvh_write_format(&c, &text, &len, &err) == 0);
     CHECK(parse_n(&b, text, len, NULL, &err) == 0 && same_hierarchy(&b, &c));
     CHECK(memcmp(b.motion, c.motion, c.nframes * c.nchannels * sizeof(double)) == 0);
     CHECK(strstr(text, "ROOT prop\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xposition Yposition Zposition\n}\nMOTION\nFrames: 2\nFrame Time: 0.00834202\n1 2 3 4 5"));
@@ -606,13 +606,13 @@ static void test_roundtrip(void)
 
     /* Writer errors. */
     c.motion[3] = NAN;
-    CHECK(pg_bvh_format(&c, &text, &len, &err) != 0 && strstr(err.msg, "value 4 of frame 1 is not finite"));
+    CHECK(pg_bvh_write_format(&c, &text, &len, &err) != 0 && strstr(err.msg, "value 4 of frame 1 is not finite"));
     c.motion[3] = 0;
     c.joints[2].parent = 5;
-    CHECK(pg_bvh_format(&c, &text, &len, &err) != 0 && strstr(err.msg, "pre-order"));
+    CHECK(pg_bvh_write_format(&c, &text, &len, &err) != 0 && strstr(err.msg, "pre-order"));
     c.joints[2].parent = 1;
     c.nchannels++;
-    CHECK(pg_bvh_format(&c, &text, &len, &err) != 0 && strstr(err.msg, "nchannels"));
+    CHECK(pg_bvh_write_format(&c, &text, &len, &err) != 0 && strstr(err.msg, "nchannels"));
     c.nchannels--;
     CHECK(pg_bvh_write(&c, "/nonexistent-dir/x.bvh", &err) != 0 && strstr(err.msg, "x.bvh"));
     pg_bvh_free(&c);
@@ -622,7 +622,7 @@ static void test_roundtrip(void)
 static void test_synth(void)
 {
     pg_bvh skel, a, b;
-    pg_err err = {{0}};
+    pg_err err = {0};
     CHECK(pg_bvh_read(&skel, check_data("samples/genea2023_skeleton.bvh"), NULL, &err) == 0);
     CHECK(pg_bvh_synth_genea(&a, &skel, 1800, 7, &err) == 0);
     CHECK(a.nframes == 1800 && a.njoints == skel.njoints && a.frame_time == 0.0333333);
@@ -646,7 +646,7 @@ static void test_synth(void)
     /* Its %g text parses back to exactly the same values, at ~7.8 MB. */
     char *text;
     size_t len;
-    CHECK(pg_bvh_format_digits(&a, 6, &text, &len, &err) == 0);
+    CHECK(pg_bvh_write_format_digits(&a, 6, &text, &len, &err) == 0);
     CHECK(len > 7000000 && len < 9000000);
     CHECK(parse_n(&b, text, len, NULL, &err) == 0);
     CHECK(memcmp(a.motion, b.motion, 1800 * a.nchannels * sizeof(double)) == 0);
@@ -787,7 +787,7 @@ static int fmt_like_printf(double x, int digits)
 {
     char a[64], b[PG_NUMFMT_MAX + 1];
     snprintf(a, sizeof a, "%.*g", digits, x);
-    size_t n = pg_numfmt(b, x, digits);
+    size_t n = pg_numparse_fmt(b, x, digits);
     if (strcmp(a, b) != 0 || n != strlen(a)) {
         fprintf(stderr, "numfmt %.17g at %d digits: '%s', printf '%s'\n", x, digits, b, a);
         return 0;
@@ -833,8 +833,8 @@ static void test_numfmt(void)
     }
     CHECK(bad_n == 0);
     char b[PG_NUMFMT_MAX + 1];
-    CHECK(pg_numfmt(b, 1.0, 0) == 1 && strcmp(b, "1") == 0); /* digits clamped */
-    CHECK(pg_numfmt(b, 1.0 / 3, 99) == 19 && strcmp(b, "0.33333333333333331") == 0);
+    CHECK(pg_numparse_fmt(b, 1.0, 0) == 1 && strcmp(b, "1") == 0); /* digits clamped */
+    CHECK(pg_numparse_fmt(b, 1.0 / 3, 99) == 19 && strcmp(b, "0.33333333333333331") == 0);
 }
 
 int main(void)

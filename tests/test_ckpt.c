@@ -10,7 +10,7 @@
 
 int main(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_store s;
     char path[512];
     snprintf(path, sizeof path, "%s/m.db", check_tmpdir());

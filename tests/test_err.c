@@ -1,6 +1,8 @@
-/* test_err: the error channel (pg_fail, pg_err_prefix) and the warning line
- * pg_warn prints: "<program>: warning: <what>", the program being this
- * executable (test_err), silenced by PG_QUIET. */
+/* test_err: the error channel (pg_err_fail, pg_err_prefix), warnings handed
+ * to the caller's sink (pg_err_warn), and the line the front end's sink
+ * prints: "<program>: warning: <what>", the program being this executable
+ * (test_err), silenced by PG_QUIET. */
+#include "cli/pg_cli.h"
 #include "check.h"
 #include "util/pg_err.h"
 
@@ -10,7 +12,7 @@
 #include <string.h>
 #include <unistd.h>
 
-/* stderr during one pg_warn call, into out */
+/* stderr during one pg_err_warn call, into out */
 static void warn_into(char *out, size_t cap, const char *word, int n)
 {
     char path[600];
@@ -23,7 +25,8 @@ static void warn_into(char *out, size_t cap, const char *word, int n)
         return;
     }
     close(fd);
-    pg_warn("%s %d", word, n);
+    pg_err w = pg_cli_err();
+    pg_err_warn(&w, "%s %d", word, n);
     fflush(stderr);
     dup2(saved, 2);
     close(saved);
@@ -34,14 +37,32 @@ static void warn_into(char *out, size_t cap, const char *word, int n)
         fclose(f);
 }
 
+/* a sink that keeps the last warning */
+static void keep_last(void *ctx, const char *msg)
+{
+    snprintf((char *)ctx, 64, "%s", msg);
+}
+
 int main(void)
 {
-    pg_err e = {{0}};
-    CHECK(pg_fail(&e, "f.bvh:%d: expected %s", 3, "ROOT") == -1);
+    pg_err e = {0};
+    CHECK(pg_err_fail(&e, "f.bvh:%d: expected %s", 3, "ROOT") == -1);
     CHECK(strcmp(e.msg, "f.bvh:3: expected ROOT") == 0);
     CHECK(pg_err_prefix(&e, "clip %s", "a") == -1);
     CHECK_MSG(strcmp(e.msg, "clip a: f.bvh:3: expected ROOT") == 0, "prefixed: '%s'", e.msg);
-    CHECK(pg_fail(NULL, "no sink") == -1);
+    CHECK(pg_err_fail(NULL, "no sink") == -1);
+
+    /* the library hands warnings to the caller's sink, formatted; a failure
+     * after it leaves the sink in place; no sink, no warning */
+    char last[64] = "";
+    pg_err k = {.warn = keep_last, .warn_ctx = last};
+    pg_err_warn(&k, "%s:%d: odd", "a.tsv", 7);
+    CHECK_MSG(strcmp(last, "a.tsv:7: odd") == 0, "sink got '%s'", last);
+    pg_err_fail(&k, "x");
+    CHECK(k.warn == keep_last && k.warn_ctx == last);
+    pg_err none = {0};
+    pg_err_warn(&none, "dropped");
+    pg_err_warn(NULL, "dropped");
 
     char out[4096];
     setenv("PG_QUIET", "0", 1);

@@ -79,14 +79,14 @@ static size_t frame_at(double t)
 static void test_skeleton(void)
 {
     pg_file f;
-    pg_err e = {{0}};
+    pg_err e = {0};
     CHECK(pg_file_read(&f, check_data("samples/genea2023_skeleton.bvh"), 1 << 20, &e) == 0);
     CHECK(f.size == pg_genea_skeleton_bvh_len);
     CHECK(f.size == pg_genea_skeleton_bvh_len && memcmp(f.data, pg_genea_skeleton_bvh, f.size) == 0);
     pg_file_free(&f);
 
     pg_bvh b;
-    CHECK(pg_synth_skeleton(&b, &e) == 0);
+    CHECK(pg_synth_motion_skeleton(&b, &e) == 0);
     size_t joints = 0, ends = 0;
     int all6 = 1;
     for (size_t j = 0; j < b.njoints; j++) {
@@ -134,23 +134,23 @@ static void test_rng_and_shapes(void)
     CHECK_NEAR(ss / 20000, 1.0, 0.05);
     CHECK(lo == 0 && hi == 9);
 
-    CHECK_NEAR(pg_synth_bump(0), 1.0, 0);
-    CHECK_NEAR(pg_synth_bump(1), 0.0, 0);
-    CHECK_NEAR(pg_synth_bump(-1.5), 0.0, 0);
-    CHECK_NEAR(pg_synth_bump(0.5), 0.421875, 1e-15);
+    CHECK_NEAR(pg_synth_motion_bump(0), 1.0, 0);
+    CHECK_NEAR(pg_synth_motion_bump(1), 0.0, 0);
+    CHECK_NEAR(pg_synth_motion_bump(-1.5), 0.0, 0);
+    CHECK_NEAR(pg_synth_motion_bump(0.5), 0.421875, 1e-15);
     /* C2 at the edge: value, slope and curvature go to 0. */
     double h = 1e-4, u = 1 - h;
-    CHECK(pg_synth_bump(u) < 1e-10);
-    CHECK(fabs((pg_synth_bump(u) - pg_synth_bump(u - h)) / h) < 1e-6);
-    CHECK_NEAR(pg_synth_smoothstep(0.5), 0.5, 1e-15);
-    CHECK_NEAR(pg_synth_smoothstep(-1), 0.0, 0);
-    CHECK_NEAR(pg_synth_smoothstep(2), 1.0, 0);
+    CHECK(pg_synth_motion_bump(u) < 1e-10);
+    CHECK(fabs((pg_synth_motion_bump(u) - pg_synth_motion_bump(u - h)) / h) < 1e-6);
+    CHECK_NEAR(pg_synth_motion_smoothstep(0.5), 0.5, 1e-15);
+    CHECK_NEAR(pg_synth_motion_smoothstep(-1), 0.0, 0);
+    CHECK_NEAR(pg_synth_motion_smoothstep(2), 1.0, 0);
 }
 
 static void test_vocab_and_tokens(void)
 {
     pg_synth_vocab v;
-    pg_err e = {{0}};
+    pg_err e = {0};
     CHECK(pg_synth_vocab_init(&v, &e) == 0);
     CHECK(v.n >= 300 && v.n <= 600);
     int contiguous = 1, apostrophes = 0, multi = 0, sylok = 1;
@@ -176,7 +176,7 @@ static void test_vocab_and_tokens(void)
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char tok[64];
-        pg_synth_token(cases[i][0], tok, sizeof tok);
+        pg_synth_text_token(cases[i][0], tok, sizeof tok);
         CHECK_MSG(strcmp(tok, cases[i][1]) == 0, "token(%s) = %s, want %s", cases[i][0], tok,
                   cases[i][1]);
         char *ref = pg_token_new(cases[i][0], strlen(cases[i][0]), &e);
@@ -192,7 +192,7 @@ static void test_vocab_and_tokens(void)
 static void test_timeline(void)
 {
     pg_synth_vocab v;
-    pg_err e = {{0}};
+    pg_err e = {0};
     CHECK(pg_synth_vocab_init(&v, &e) == 0);
     int sorted = 1, inside = 1, monotone = 1, syl_ok = 1, pauses_ok = 1, text_ok = 1;
     int alternate = 1;
@@ -201,7 +201,7 @@ static void test_timeline(void)
     double syl_time = 0, nsyl = 0;
     for (size_t sess = 0; sess < 12; sess++) {
         pg_synth_timeline tl;
-        CHECK(pg_synth_session_make(&tl, &v, 7, 0, sess, 900, &e) == 0);
+        CHECK(pg_synth_dataset_session_make(&tl, &v, 7, 0, sess, 900, &e) == 0);
         CHECK(tl.samples == 900 * 1470);
         CHECK(tl.nphrases > 4);
         double last_end[2] = {-1, -1};
@@ -292,7 +292,7 @@ static void handmade_make(handmade *h, int hands)
     tl->seed = 99;
     tl->time_decimals = 3;
     for (int r = 0; r < 2; r++) {
-        pg_synth_speaker_make(&tl->speaker[r], 5, 20 + r);
+        pg_synth_timeline_speaker_make(&tl->speaker[r], 5, 20 + r);
         tl->speaker[r].gesture = 1.0;
         tl->speaker[r].has_fingers = 1;
     }
@@ -334,9 +334,9 @@ static void handmade_make(handmade *h, int hands)
 
 static void test_motion_rules(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_bvh skel;
-    CHECK(pg_synth_skeleton(&skel, &e) == 0);
+    CHECK(pg_synth_motion_skeleton(&skel, &e) == 0);
     handmade h;
     handmade_make(&h, PG_SYNTH_HANDS_RIGHT);
     pg_bvh m0, m1;
@@ -466,7 +466,7 @@ static double rms_at(const int16_t *x, size_t n, double t, double half)
 
 static void test_audio_rules(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     handmade h;
     handmade_make(&h, PG_SYNTH_HANDS_RIGHT);
     int16_t *a0 = malloc(h.tl.samples * sizeof *a0), *a1 = malloc(h.tl.samples * sizeof *a1);
@@ -534,7 +534,7 @@ static void test_audio_rules(void)
 static int files_equal(const char *a, const char *b)
 {
     pg_file fa, fb;
-    pg_err e = {{0}};
+    pg_err e = {0};
     if (pg_file_read(&fa, a, (size_t)1 << 30, &e) != 0)
         return 0;
     if (pg_file_read(&fb, b, (size_t)1 << 30, &e) != 0) {
@@ -550,9 +550,9 @@ static int files_equal(const char *a, const char *b)
 static void clip(char *out, size_t cap, const char *root, int split, int role, const char *kind,
                  size_t i)
 {
-    snprintf(out, cap, "%s/%s/%s/%s/%s_2023_v0_%03zu_%s.%s", root, pg_synth_split_names[split],
-             pg_synth_role_names[role], kind, pg_synth_split_names[split], i,
-             pg_synth_role_names[role], kind);
+    snprintf(out, cap, "%s/%s/%s/%s/%s_2023_v0_%03zu_%s.%s", root, pg_synth_dataset_split_names[split],
+             pg_synth_dataset_role_names[role], kind, pg_synth_dataset_split_names[split], i,
+             pg_synth_dataset_role_names[role], kind);
 }
 
 static int16_t *read_wav(const char *path, size_t *n, int *rate, int *channels, int *format)
@@ -597,7 +597,7 @@ static void test_dataset(void)
     snprintf(root, sizeof root, "%s/data", tmp);
     snprintf(root2, sizeof root2, "%s/data2", tmp);
     snprintf(root3, sizeof root3, "%s/data3", tmp);
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_synth_dataset_opts o = {root, 3, {3, 1, 1}, 450, 0};
     pg_synth_dataset_stats st;
     CHECK(pg_synth_dataset_write(&o, NULL, NULL, &st, &e) == 0);
@@ -623,7 +623,7 @@ static void test_dataset(void)
 
     /* metadata.csv: the real columns, one row per session. */
     for (int s = 0; s < 3; s++) {
-        snprintf(path, sizeof path, "%s/%s/metadata.csv", root, pg_synth_split_names[s]);
+        snprintf(path, sizeof path, "%s/%s/metadata.csv", root, pg_synth_dataset_split_names[s]);
         pg_file f;
         CHECK(pg_file_read(&f, path, 1 << 20, &e) == 0);
         static const char header[] = "prefix,main-agent_id,main-agent_has_fingers,"
@@ -635,7 +635,7 @@ static void test_dataset(void)
         CHECK(m.nrows == o.sessions[s]);
         for (size_t i = 0; i < m.nrows; i++) {
             char want[32];
-            snprintf(want, sizeof want, "%s_2023_v0_%03zu", pg_synth_split_names[s], i);
+            snprintf(want, sizeof want, "%s_2023_v0_%03zu", pg_synth_dataset_split_names[s], i);
             CHECK(strcmp(m.rows[i].session, want) == 0);
             CHECK(m.rows[i].main_speaker && strlen(m.rows[i].main_speaker) == 2);
             CHECK(m.rows[i].interloc_speaker &&
@@ -667,7 +667,7 @@ static void test_dataset(void)
     for (int s = 0; s < 3; s++)
         for (size_t i = 0; i < o.sessions[s]; i++) {
             pg_synth_timeline tl;
-            CHECK(pg_synth_session_make(&tl, &sv, o.seed, s, i, o.frames, &e) == 0);
+            CHECK(pg_synth_dataset_session_make(&tl, &sv, o.seed, s, i, o.frames, &e) == 0);
             for (int r = 0; r < 2; r++) {
                 size_t n;
                 int rate, ch, fmt;
@@ -716,7 +716,7 @@ static void test_dataset(void)
                               t.rows[k].end <= o.frames / 30.0 && !t.rows[k].missing;
                     prev = t.rows[k].end;
                     char tok[64];
-                    pg_synth_token(t.rows[k].word, tok, sizeof tok);
+                    pg_synth_text_token(t.rows[k].word, tok, sizeof tok);
                     int dup = 0;
                     for (size_t q = 0; q < ndistinct && !dup; q++)
                         dup = strcmp(distinct[q], tok) == 0;
@@ -747,7 +747,7 @@ static void test_dataset(void)
                           fabs(b.frame_time - 0.0333333) < 1e-12;
                 /* File content equals the in-memory generator. */
                 pg_bvh skel, mem;
-                CHECK(pg_synth_skeleton(&skel, &e) == 0);
+                CHECK(pg_synth_motion_skeleton(&skel, &e) == 0);
                 CHECK(pg_synth_motion_make(&mem, &skel, &tl, r, &e) == 0);
                 bvh_ok &= memcmp(mem.motion, b.motion, b.nframes * b.nchannels * sizeof(double)) == 0;
                 pg_bvh_free(&mem);
@@ -817,8 +817,8 @@ static void test_dataset(void)
     CHECK(pg_synth_dataset_write(&o2, NULL, NULL, &st, &e) == 0);
     int same = 1;
     for (int s = 0; s < 3; s++) {
-        snprintf(path, sizeof path, "%s/%s/metadata.csv", root, pg_synth_split_names[s]);
-        snprintf(path2, sizeof path2, "%s/%s/metadata.csv", root2, pg_synth_split_names[s]);
+        snprintf(path, sizeof path, "%s/%s/metadata.csv", root, pg_synth_dataset_split_names[s]);
+        snprintf(path2, sizeof path2, "%s/%s/metadata.csv", root2, pg_synth_dataset_split_names[s]);
         same &= files_equal(path, path2);
         for (size_t i = 0; i < o.sessions[s]; i++)
             for (int r = 0; r < 2; r++)

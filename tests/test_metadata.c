@@ -11,7 +11,7 @@ static int parse(pg_metadata *m, const char *text, pg_err *e)
 
 int main(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_metadata m;
     const char *ok = "prefix,main-agent_id,main-agent_has_fingers,interloctr_id,interloctr_has_fingers,note\n"
                      "trn_2023_v0_000,12,finger_incl,7,no_finger,\"a, quoted note\"\r\n"

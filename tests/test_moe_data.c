@@ -32,40 +32,40 @@ static float val(int f, size_t r, size_t c) { return 1000.0f * f + 10.0f * (floa
 static void put(pg_store *s, int64_t id, const char *name, int f, size_t rows, size_t cols,
                 const char *label)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_mat m;
-    pg_labels l;
+    pg_mat_labels l;
     CHECK(pg_mat_init(&m, rows, cols, &e) == 0);
-    CHECK(pg_labels_init(&l, cols, &e) == 0);
+    CHECK(pg_mat_labels_init(&l, cols, &e) == 0);
     for (size_t r = 0; r < rows; r++)
         for (size_t c = 0; c < cols; c++)
             m.data[r * cols + c] = val(f, r, c);
     for (size_t c = 0; c < cols; c++)
-        pg_labels_setf(&l, c, &e, "%s%zu", label, c);
+        pg_mat_labels_setf(&l, c, &e, "%s%zu", label, c);
     pg_feature_meta meta = {"test", "{}", "test/1", "0000000000000000"};
     CHECK(pg_store_put_matrix(s, id, name, &m, &l, &meta, &e) == 0);
     pg_mat_free(&m);
-    pg_labels_free(&l);
+    pg_mat_labels_free(&l);
 }
 
 static void test_lists(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     char names[PG_MOE_MAX_FEATURES][PG_MOE_NAME_MAX];
     int n;
-    CHECK(pg_moe_parse_list(names, &n, "mfcc,glove,codes", "--control", &e) == 0);
+    CHECK(pg_moe_data_parse_list(names, &n, "mfcc,glove,codes", "--control", &e) == 0);
     CHECK(n == 3 && !strcmp(names[2], "codes"));
-    CHECK(pg_moe_parse_list(names, &n, "mfcc,,glove", "--control", &e) != 0);
+    CHECK(pg_moe_data_parse_list(names, &n, "mfcc,,glove", "--control", &e) != 0);
     CHECK(has(&e, "--control: expected a comma-separated list of feature names, got 'mfcc,,glove'"));
-    CHECK(pg_moe_parse_list(names, &n, "", "--state", &e) != 0 && has(&e, "--state: expected"));
+    CHECK(pg_moe_data_parse_list(names, &n, "", "--state", &e) != 0 && has(&e, "--state: expected"));
     char longname[100];
     memset(longname, 'x', 80);
     longname[80] = 0;
-    CHECK(pg_moe_parse_list(names, &n, longname, "--state", &e) != 0 && has(&e, "feature name too long"));
-    CHECK(pg_moe_parse_list(names, &n, "a,b,c,d,e,f,g,h,i", "--state", &e) != 0 && has(&e, "at most 8 features"));
-    CHECK(pg_moe_parse_list(names, &n, "a,b,a", "--state", &e) != 0 && has(&e, "feature 'a' listed twice"));
+    CHECK(pg_moe_data_parse_list(names, &n, longname, "--state", &e) != 0 && has(&e, "feature name too long"));
+    CHECK(pg_moe_data_parse_list(names, &n, "a,b,c,d,e,f,g,h,i", "--state", &e) != 0 && has(&e, "at most 8 features"));
+    CHECK(pg_moe_data_parse_list(names, &n, "a,b,a", "--state", &e) != 0 && has(&e, "feature 'a' listed twice"));
     for (int k = 0; k < PG_MOE_PHASE_SAMPLES; k++)
-        CHECK(pg_moe_phase_offset(k) == -30 + 5 * k);
+        CHECK(pg_moe_data_phase_offset(k) == -30 + 5 * k);
 }
 
 static pg_moe_features feats(void)
@@ -88,7 +88,7 @@ static void check_batch(const pg_moe_set *d, const pg_moe_clip *c)
     size_t S = 3, Cc = 3, P = 2, W = PG_MOE_WINDOW, GI = 13 * P, OUT = S + 7 * 2 * P;
     float *st = malloc(4 * S * sizeof(float)), *ctl = malloc(4 * W * Cc * sizeof(float));
     float *ph = malloc(4 * GI * sizeof(float)), *tg = malloc(4 * OUT * sizeof(float));
-    pg_moe_set_batch(d, idx, 4, st, ctl, ph, tg);
+    pg_moe_data_set_batch(d, idx, 4, st, ctl, ph, tg);
     int bad = 0;
     for (size_t b = 0; b < 4; b++) {
         long i = (long)idx[b];
@@ -128,7 +128,7 @@ static void test_store(void)
 {
     char path[512];
     snprintf(path, sizeof path, "%s/moe.db", check_tmpdir());
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_store s;
     CHECK(pg_store_open(&s, path, 0, &e) == 0);
     int64_t a = 0, b = 0, one = 0;
@@ -142,14 +142,14 @@ static void test_store(void)
     put(&s, a, "glove", 4, T - 3, 1, "g");
     pg_moe_features f = feats();
     pg_moe_clip c;
-    CHECK(pg_moe_clip_load(&c, &s, a, &f, 1, &e) != 0);
+    CHECK(pg_moe_data_clip_load(&c, &s, a, &f, 1, &e) != 0);
     CHECK(has(&e, "clip trn_2023_v0_000_main-agent has no feature 'phase' (run the phases stage (pg-pae phases))"));
     put(&s, a, "phase", 5, T, 2, "p");
     put(&s, a, "phase_vel", 6, T - 1, 2, "pv");
-    CHECK(pg_moe_clip_load(&c, &s, a, &f, 1, &e) != 0);
+    CHECK(pg_moe_data_clip_load(&c, &s, a, &f, 1, &e) != 0);
     CHECK(has(&e, "'phase' is 40 x 2 and 'phase_vel' 39 x 2; the state has 40 rows"));
     put(&s, a, "phase_vel", 6, T, 2, "pv");
-    CHECK(pg_moe_clip_load(&c, &s, a, &f, 1, &e) == 0);
+    CHECK(pg_moe_data_clip_load(&c, &s, a, &f, 1, &e) == 0);
     CHECK(c.frames == T && c.crows == T + 1 && c.S == 3 && c.Cc == 3 && c.P == 2);
     CHECK(c.state[5 * 3 + 0] == val(1, 5, 0) && c.state[5 * 3 + 2] == val(2, 5, 0));
     /* the control: glove zero-padded to the longest (mfcc's T + 1 rows) */
@@ -160,34 +160,34 @@ static void test_store(void)
     fc.ncontrol = 3;
     snprintf(fc.control[2], PG_MOE_NAME_MAX, "codes");
     pg_moe_clip tmp;
-    CHECK(pg_moe_clip_load(&tmp, &s, a, &fc, 1, &e) != 0);
+    CHECK(pg_moe_data_clip_load(&tmp, &s, a, &fc, 1, &e) != 0);
     CHECK(has(&e, "has no feature 'codes' (run the codes stage (pg-vqvae codes), or leave it out of --control, e.g. --control mfcc,glove)"));
     snprintf(fc.control[2], PG_MOE_NAME_MAX, "glove2");
     fc.ncontrol = 2;
     snprintf(fc.control[1], PG_MOE_NAME_MAX, "glove2");
-    CHECK(pg_moe_clip_load(&tmp, &s, a, &fc, 0, &e) != 0 && has(&e, "(run the motion stage (pg-motion))"));
+    CHECK(pg_moe_data_clip_load(&tmp, &s, a, &fc, 0, &e) != 0 && has(&e, "(run the motion stage (pg-motion))"));
     /* state rows disagree */
     put(&s, b, "s1", 1, T, 2, "j.a1");
     put(&s, b, "s2", 2, T - 1, 1, "v");
     put(&s, b, "mfcc", 3, T + 1, 2, "m");
     put(&s, b, "glove", 4, T, 1, "g");
-    CHECK(pg_moe_clip_load(&tmp, &s, b, &f, 1, &e) != 0);
+    CHECK(pg_moe_data_clip_load(&tmp, &s, b, &f, 1, &e) != 0);
     CHECK(has(&e, "clip trn_2023_v0_001_main-agent: state feature 's2' has 39 rows, 's1' 40"));
     /* empty control */
     put(&s, one, "mfcc", 3, 0, 2, "m");
     put(&s, one, "glove", 4, 0, 1, "g");
     pg_moe_features f0 = f;
-    CHECK(pg_moe_clip_load(&tmp, &s, one, &f0, 0, &e) != 0 && has(&e, "its control features have no rows"));
+    CHECK(pg_moe_data_clip_load(&tmp, &s, one, &f0, 0, &e) != 0 && has(&e, "its control features have no rows"));
 
     /* sets */
     pg_moe_set d;
-    pg_moe_set_init(&d, 0);
+    pg_moe_data_set_init(&d, 0);
     pg_moe_clip nomotion;
     put(&s, one, "mfcc", 3, 3, 2, "m");
-    CHECK(pg_moe_clip_load(&nomotion, &s, one, &f, 0, &e) == 0);
-    CHECK(pg_moe_set_add(&d, &nomotion, &e) != 0 && has(&e, "has no motion to train on"));
-    pg_moe_clip_free(&nomotion);
-    CHECK(pg_moe_set_add(&d, &c, &e) == 0);
+    CHECK(pg_moe_data_clip_load(&nomotion, &s, one, &f, 0, &e) == 0);
+    CHECK(pg_moe_data_set_add(&d, &nomotion, &e) != 0 && has(&e, "has no motion to train on"));
+    pg_moe_data_clip_free(&nomotion);
+    CHECK(pg_moe_data_set_add(&d, &c, &e) == 0);
     CHECK(pg_moe_set_count(&d) == T - 1);
     check_batch(&d, &d.clips[0]);
     /* a single frame has no sample unless the last frame counts */
@@ -196,31 +196,31 @@ static void test_store(void)
     put(&s, one, "phase", 5, 1, 2, "p");
     put(&s, one, "phase_vel", 6, 1, 2, "pv");
     pg_moe_clip single;
-    CHECK(pg_moe_clip_load(&single, &s, one, &f, 1, &e) == 0);
-    CHECK(pg_moe_set_add(&d, &single, &e) != 0 && has(&e, "has a single frame: no sample"));
+    CHECK(pg_moe_data_clip_load(&single, &s, one, &f, 1, &e) == 0);
+    CHECK(pg_moe_data_set_add(&d, &single, &e) != 0 && has(&e, "has a single frame: no sample"));
     pg_moe_set d2;
-    pg_moe_set_init(&d2, 1);
-    CHECK(pg_moe_set_add(&d2, &single, &e) == 0 && pg_moe_set_count(&d2) == 1);
+    pg_moe_data_set_init(&d2, 1);
+    CHECK(pg_moe_data_set_add(&d2, &single, &e) == 0 && pg_moe_set_count(&d2) == 1);
     /* include_last: the last frame's next state is zero */
     float st[3], ctl[PG_MOE_WINDOW * 3], ph[26], tg[3 + 28];
     size_t i0 = 0;
-    pg_moe_set_batch(&d2, &i0, 1, st, ctl, ph, tg);
+    pg_moe_data_set_batch(&d2, &i0, 1, st, ctl, ph, tg);
     CHECK(tg[0] == 0.0f && tg[2] == 0.0f && st[0] == val(1, 0, 0));
     /* widths must agree */
     put(&s, b, "s2", 2, T, 2, "v");
     pg_moe_clip wide;
-    CHECK(pg_moe_clip_load(&wide, &s, b, &f, 1, &e) != 0); /* b has no phases yet */
+    CHECK(pg_moe_data_clip_load(&wide, &s, b, &f, 1, &e) != 0); /* b has no phases yet */
     put(&s, b, "phase", 5, T, 2, "p");
     put(&s, b, "phase_vel", 6, T, 2, "pv");
-    CHECK(pg_moe_clip_load(&wide, &s, b, &f, 1, &e) == 0);
-    CHECK(pg_moe_set_add(&d, &wide, &e) != 0);
+    CHECK(pg_moe_data_clip_load(&wide, &s, b, &f, 1, &e) == 0);
+    CHECK(pg_moe_data_set_add(&d, &wide, &e) != 0);
     CHECK(has(&e, "clip trn_2023_v0_001_main-agent has 4 state, 3 control and 2 phase columns; clip trn_2023_v0_000_main-agent has 3, 3 and 2"));
-    pg_moe_clip_free(&wide);
+    pg_moe_data_clip_free(&wide);
 
     /* normalisation: ddof 0 per column, a constant column gets std 1 */
     pg_moe_norm n;
-    CHECK(pg_moe_norm_init(&n, 3, 2, &e) == 0);
-    pg_moe_norm_compute(&n, d.clips, d.nclips);
+    CHECK(pg_moe_data_norm_init(&n, 3, 2, &e) == 0);
+    pg_moe_data_norm_compute(&n, d.clips, d.nclips);
     double m = 0, v = 0;
     for (size_t r = 0; r < T; r++)
         m += val(1, r, 1);
@@ -232,41 +232,41 @@ static void test_store(void)
     CHECK_NEAR(n.phase_mean[0], 5000.0 + 10.0 * (T - 1) / 2.0, 1e-3);
     CHECK(single.state == NULL); /* d2 owns it now */
     pg_moe_norm nc;
-    CHECK(pg_moe_norm_init(&nc, 3, 2, &e) == 0);
-    pg_moe_norm_compute(&nc, d2.clips, d2.nclips); /* one frame: every column constant */
+    CHECK(pg_moe_data_norm_init(&nc, 3, 2, &e) == 0);
+    pg_moe_data_norm_compute(&nc, d2.clips, d2.nclips); /* one frame: every column constant */
     CHECK(nc.state_std[0] == 1.0f && nc.state_mean[0] == val(1, 0, 0) && nc.vel_std[1] == 1.0f);
-    pg_moe_norm_apply(&nc, &d2.clips[0]);
+    pg_moe_data_norm_apply(&nc, &d2.clips[0]);
     CHECK(d2.clips[0].state[0] == 0.0f && d2.clips[0].phase_vel[1] == 0.0f);
-    pg_moe_norm_free(&n);
-    pg_moe_norm_free(&nc);
-    pg_moe_set_free(&d);
-    pg_moe_set_free(&d2);
+    pg_moe_data_norm_free(&n);
+    pg_moe_data_norm_free(&nc);
+    pg_moe_data_set_free(&d);
+    pg_moe_data_set_free(&d2);
     pg_store_close(&s);
 }
 
 static void test_ckpt(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_moe_train_state a, b;
     memset(&a, 0, sizeof a);
-    pg_rng_seed(&a.rng, 7);
+    nn_rng_seed(&a.rng, 7);
     a.adam_t = 123;
     a.best_val = 0.25;
     a.best_epoch = 4;
     unsigned char blob[PG_MOE_STATE_BYTES];
-    pg_moe_state_encode(&a, blob);
-    CHECK(pg_moe_state_decode(&b, blob, &e) == 0);
+    pg_moe_ckpt_state_encode(&a, blob);
+    CHECK(pg_moe_ckpt_state_decode(&b, blob, &e) == 0);
     CHECK(b.adam_t == 123 && b.best_val == 0.25 && b.best_epoch == 4 && b.rng.s[3] == a.rng.s[3]);
     unsigned char bad[PG_MOE_STATE_BYTES];
     memcpy(bad, blob, sizeof bad);
     bad[0] = 'X';
-    CHECK(pg_moe_state_decode(&b, bad, &e) != 0 && has(&e, "is not a motion generator trainer's"));
+    CHECK(pg_moe_ckpt_state_decode(&b, bad, &e) != 0 && has(&e, "is not a motion generator trainer's"));
     memcpy(bad, blob, sizeof bad);
     bad[7] = 9;
-    CHECK(pg_moe_state_decode(&b, bad, &e) != 0 && has(&e, "trainer state version 9 (this build reads 1)"));
+    CHECK(pg_moe_ckpt_state_decode(&b, bad, &e) != 0 && has(&e, "trainer state version 9 (this build reads 1)"));
     memcpy(bad, blob, sizeof bad);
     memset(bad + 8, 0, 32);
-    CHECK(pg_moe_state_decode(&b, bad, &e) != 0 && has(&e, "the trainer state is damaged"));
+    CHECK(pg_moe_ckpt_state_decode(&b, bad, &e) != 0 && has(&e, "the trainer state is damaged"));
 
     pg_moe_config c, r;
     pg_moe_config_default(&c, 228);
@@ -274,15 +274,15 @@ static void test_ckpt(void)
     pg_json j;
     pg_json_init(&j);
     pg_json_begin_object(&j);
-    pg_moe_config_json(&c, &j);
+    pg_moe_ckpt_config_json(&c, &j);
     pg_json_end_object(&j);
     CHECK(pg_json_finish(&j, &e) == 0);
-    CHECK(pg_moe_config_parse(&r, j.buf, &e) == 0);
+    CHECK(pg_moe_ckpt_config_parse(&r, j.buf, &e) == 0);
     CHECK(r.hidden == 256 && r.state == 228 && r.output == 452 && fabsf(r.dropout - 0.3f) < 1e-7f);
     pg_json_free(&j);
-    CHECK(pg_moe_config_parse(&r, "{\"state\":228}", &e) != 0 && has(&e, "model configuration: no 'control'"));
-    CHECK(pg_moe_config_parse(&r, "{\"state\":\"x\"}", &e) != 0 && has(&e, "'state' is 'x' (expected a positive integer)"));
-    CHECK(pg_moe_config_parse(&r, "{\"state\":1,\"control\":1,\"window\":1,\"enc_width\":1,\"gru_layers\":1,"
+    CHECK(pg_moe_ckpt_config_parse(&r, "{\"state\":228}", &e) != 0 && has(&e, "model configuration: no 'control'"));
+    CHECK(pg_moe_ckpt_config_parse(&r, "{\"state\":\"x\"}", &e) != 0 && has(&e, "'state' is 'x' (expected a positive integer)"));
+    CHECK(pg_moe_ckpt_config_parse(&r, "{\"state\":1,\"control\":1,\"window\":1,\"enc_width\":1,\"gru_layers\":1,"
                                   "\"xc\":1,\"gating_in\":1,\"gating_hidden\":1,\"experts\":1,\"hidden\":1,"
                                   "\"output\":1,\"enc_dropout\":1.5,\"dropout\":0}", &e) != 0 &&
           has(&e, "'enc_dropout' is '1.5' (expected 0 <= p < 1)"));
@@ -321,18 +321,18 @@ static void generate_direct(pg_moe *m, const pg_moe_norm *n, const float *contro
 
 static void test_generate(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_moe_config c;
     pg_moe_config_default(&c, 6);
     c.control = 5, c.enc_width = 4, c.gating_hidden = 8, c.experts = 3, c.hidden = 16;
     c.gating_in = 13 * 2, c.output = 6 + 7 * 4;
     pg_moe m;
     CHECK(pg_moe_init(&m, &c, 32, &e) == 0);
-    pg_rng rng;
-    pg_rng_seed(&rng, 3);
+    nn_rng rng;
+    nn_rng_seed(&rng, 3);
     pg_moe_init_params(&m, &rng);
     pg_moe_norm n;
-    CHECK(pg_moe_norm_init(&n, 6, 2, &e) == 0);
+    CHECK(pg_moe_data_norm_init(&n, 6, 2, &e) == 0);
     for (int p = 0; p < 2; p++) {
         n.phase_mean[p] = 0.1f * (float)(p + 1), n.phase_std[p] = 0.5f + (float)p;
         n.vel_mean[p] = -0.05f, n.vel_std[p] = 0.2f;
@@ -344,14 +344,14 @@ static void test_generate(void)
         ctl[k] = malloc(lens[k] * 5 * sizeof(float));
         poses[k] = malloc(lens[k] * 6 * sizeof(float));
         for (size_t i = 0; i < lens[k] * 5; i++)
-            ctl[k][i] = (float)pg_rng_normal(&rng);
+            ctl[k][i] = (float)nn_rng_normal(&rng);
         g[k].control = ctl[k], g[k].T = lens[k], g[k].poses = poses[k];
     }
     CHECK(pg_moe_generate(&m, &n, g, 0, 0.5, &e) != 0 && has(&e, "0 clips at once: expected 1..32"));
     pg_moe_norm wrong;
-    CHECK(pg_moe_norm_init(&wrong, 6, 3, &e) == 0);
+    CHECK(pg_moe_data_norm_init(&wrong, 6, 3, &e) == 0);
     CHECK(pg_moe_generate(&m, &wrong, g, 1, 0.5, &e) != 0 && has(&e, "do not fit 3 phase channels"));
-    pg_moe_norm_free(&wrong);
+    pg_moe_data_norm_free(&wrong);
     for (int lam = 0; lam < 3; lam++) {
         double lambda = lam * 0.5;
         CHECK(pg_moe_generate(&m, &n, g, 3, lambda, &e) == 0);
@@ -377,7 +377,7 @@ static void test_generate(void)
     for (int k = 0; k < 3; k++)
         free(ctl[k]), free(poses[k]);
     free(direct);
-    pg_moe_norm_free(&n);
+    pg_moe_data_norm_free(&n);
     pg_moe_free(&m);
 }
 

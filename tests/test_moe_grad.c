@@ -346,7 +346,7 @@ static double bn_run(void *p, int backward)
     return grad_dot(c->wy, c->y, n);
 }
 
-static void check_bn(pg_rng *r, const char *what, int B, int C, int L, int training)
+static void check_bn(nn_rng *r, const char *what, int B, int C, int L, int training)
 {
     bn_ctx c = {.B = B, .C = C, .L = L, .training = training};
     size_t n = (size_t)B * C * L;
@@ -367,9 +367,9 @@ static void check_bn(pg_rng *r, const char *what, int B, int C, int L, int train
     bn_run(&c, 1);
     float *fy = grad_falloc(n), *fdx = grad_falloc(n), *fdw = grad_falloc(C), *fdb = grad_falloc(C);
     float *mean = grad_falloc(C), *rstd = grad_falloc(C);
-    pg_batchnorm_forward(fy, mean, rstd, frm, frv, fx, fw, fb, B, C, L, PG_BN_EPS,
+    nn_batchnorm_forward(fy, mean, rstd, frm, frv, fx, fw, fb, B, C, L, PG_BN_EPS,
                          PG_BN_MOMENTUM, training);
-    pg_batchnorm_backward(fdx, fdw, fdb, fwy, fx, mean, rstd, fw, B, C, L, training);
+    nn_batchnorm_backward(fdx, fdw, fdb, fwy, fx, mean, rstd, fw, B, C, L, training);
     char name[96];
     snprintf(name, sizeof name, "%s out", what);
     GRAD_CMP_F(name, fy, c.y, n, 1e-6);
@@ -391,7 +391,7 @@ static void check_bn(pg_rng *r, const char *what, int B, int C, int L, int train
     free(c.dw), free(c.db);
 }
 
-static void test_batchnorm(pg_rng *r)
+static void test_batchnorm(nn_rng *r)
 {
     /* (a) window positions as channels: [B][C][L] */
     check_bn(r, "bn [B][C][L] training", 3, 4, 5, 1);
@@ -423,7 +423,7 @@ static void test_bn_running(void)
                 x[(bb * 2 + 0) * 2 + l] = xs[s][bb * 2 + l];
                 x[(bb * 2 + 1) * 2 + l] = xs[s][bb * 2 + l] + 10.0f;
             }
-        pg_batchnorm_forward(y, mean, rstd, rm, rv, x, w, b, 2, 2, 2, PG_BN_EPS, PG_BN_MOMENTUM, 1);
+        nn_batchnorm_forward(y, mean, rstd, rm, rv, x, w, b, 2, 2, 2, PG_BN_EPS, PG_BN_MOMENTUM, 1);
         CHECK_NEAR(rm[0], want_rm0[s], 1e-6);
         CHECK_NEAR(rm[1], want_rm1[s], 1e-6);
         CHECK_NEAR(rv[0], want_rv[s], 1e-6);
@@ -433,12 +433,12 @@ static void test_bn_running(void)
     CHECK_NEAR(y[0], 0.0, 1e-6);
     /* inference: (x − rm)/√(rv + eps) */
     x[0] = 3.0f;
-    pg_batchnorm_forward(y, mean, rstd, rm, rv, x, w, b, 2, 2, 2, PG_BN_EPS, PG_BN_MOMENTUM, 0);
+    nn_batchnorm_forward(y, mean, rstd, rm, rv, x, w, b, 2, 2, 2, PG_BN_EPS, PG_BN_MOMENTUM, 0);
     CHECK_NEAR(y[0], (3.0 - 0.4925) / sqrt(1.224 + 1e-5), 1e-5);
     CHECK_NEAR(rm[0], 0.4925, 1e-6);
     /* [B][C] */
     float x1[4] = {1, 2, 3, 4}, y1[4], rm1 = 0, rv1 = 1;
-    pg_batchnorm_forward(y1, mean, rstd, &rm1, &rv1, x1, w, b, 4, 1, 1, PG_BN_EPS, PG_BN_MOMENTUM, 1);
+    nn_batchnorm_forward(y1, mean, rstd, &rm1, &rv1, x1, w, b, 4, 1, 1, PG_BN_EPS, PG_BN_MOMENTUM, 1);
     CHECK_NEAR(rm1, 0.25, 1e-7);
     CHECK_NEAR(rv1, 0.9 + 0.1 * 5.0 / 3.0, 1e-6);
     CHECK_NEAR(y1[0], -1.5 / sqrt(1.25 + 1e-5), 1e-6);
@@ -467,7 +467,7 @@ static double gru_run(void *q, int backward)
     return grad_dot(c->wy, g->y[g->L - 1], ny);
 }
 
-static void check_gru(pg_rng *r, int NI, int H, int L, int D, int T, int B, int t_out,
+static void check_gru(nn_rng *r, int NI, int H, int L, int D, int T, int B, int t_out,
                       double tol)
 {
     gru_ctx c = {.fault = 0.0};
@@ -498,14 +498,14 @@ static void check_gru(pg_rng *r, int NI, int H, int L, int D, int T, int B, int 
         c.fault = 0.0;
     }
 
-    pg_gru_shape s = {.in = NI, .hid = H, .layers = L, .dirs = D, .steps = T, .t_out = t_out};
-    CHECK_MSG(pg_gru_param_floats(&s) == np, "%s: %zu parameters, reference %zu", what,
-              pg_gru_param_floats(&s), np);
+    nn_gru_shape s = {.in = NI, .hid = H, .layers = L, .dirs = D, .steps = T, .t_out = t_out};
+    CHECK_MSG(nn_gru_param_floats(&s) == np, "%s: %zu parameters, reference %zu", what,
+              nn_gru_param_floats(&s), np);
     for (int l = 0; l < L; l++)
         for (int d = 0; d < D; d++)
             for (int w = 0; w < 4; w++) {
                 size_t sz;
-                CHECK(pg_gru_param_offset(&s, l, d, w, &sz) == rgru_off(g, l, d, w));
+                CHECK(nn_gru_param_offset(&s, l, d, w, &sz) == rgru_off(g, l, d, w));
             }
     float *fx = grad_to_float(c.x, nx), *fp = grad_to_float(c.p, np),
           *fwy = grad_to_float(c.wy, ny);
@@ -513,8 +513,8 @@ static void check_gru(pg_rng *r, int NI, int H, int L, int D, int T, int B, int 
     size_t nout = t_out >= 0 ? (size_t)B * DH : ny;
     float *fy = grad_falloc(nout), *fdout = grad_falloc(nout), *fdx = grad_falloc(nx),
           *fdp = grad_falloc(np);
-    float *cache = grad_falloc(pg_gru_cache_floats(&s, B)),
-          *scratch = grad_falloc(pg_gru_scratch_floats(&s, B));
+    float *cache = grad_falloc(nn_gru_cache_floats(&s, B)),
+          *scratch = grad_falloc(nn_gru_scratch_floats(&s, B));
     double *want_y = grad_dalloc(nout);
     for (int b = 0; b < B; b++)
         for (int t = 0; t < T; t++) {
@@ -523,8 +523,8 @@ static void check_gru(pg_rng *r, int NI, int H, int L, int D, int T, int B, int 
             memcpy(want_y + dst, g->y[L - 1] + src, sizeof(double) * DH);
             for (size_t j = 0; j < DH; j++) fdout[dst + j] = fwy[src + j];
         }
-    pg_gru_forward(fy, cache, fx, fp, &s, B);
-    pg_gru_backward(fdx, fdp, scratch, fdout, cache, fp, &s, B);
+    nn_gru_forward(fy, cache, fx, fp, &s, B);
+    nn_gru_backward(fdx, fdp, scratch, fdout, cache, fp, &s, B);
     char name[128];
     snprintf(name, sizeof name, "%s out (naive steps)", what);
     GRAD_CMP_F(name, fy, want_y, nout, tol);
@@ -533,7 +533,7 @@ static void check_gru(pg_rng *r, int NI, int H, int L, int D, int T, int B, int 
     snprintf(name, sizeof name, "%s dparams", what);
     GRAD_CMP_F(name, fdp, c.dp, np, tol);
     /* backward accumulates; a NULL dinp skips the input gradient */
-    pg_gru_backward(NULL, fdp, scratch, fdout, cache, fp, &s, B);
+    nn_gru_backward(NULL, fdp, scratch, fdout, cache, fp, &s, B);
     for (size_t i = 0; i < np; i++) c.dp[i] *= 2;
     snprintf(name, sizeof name, "%s dparams accumulate", what);
     GRAD_CMP_F(name, fdp, c.dp, np, tol);
@@ -543,7 +543,7 @@ static void check_gru(pg_rng *r, int NI, int H, int L, int D, int T, int B, int 
     rgru_free(g);
 }
 
-static void test_gru(pg_rng *r)
+static void test_gru(nn_rng *r)
 {
     check_gru(r, 3, 4, 1, 1, 4, 2, -1, 1e-5);
     check_gru(r, 3, 4, 1, 2, 3, 2, -1, 1e-5);
@@ -551,9 +551,9 @@ static void test_gru(pg_rng *r)
     check_gru(r, 5, 3, 2, 2, 5, 2, 2, 1e-5); /* the generator's use: centre step only */
     check_gru(r, 4, 3, 2, 1, 5, 2, 3, 1e-5);
     char name[32];
-    pg_gru_param_name(name, sizeof name, 1, 1, PG_GRU_W_IH);
+    nn_gru_param_name(name, sizeof name, 1, 1, PG_GRU_W_IH);
     CHECK(strcmp(name, "weight_ih_l1_reverse") == 0);
-    pg_gru_param_name(name, sizeof name, 0, 0, PG_GRU_B_HH);
+    nn_gru_param_name(name, sizeof name, 0, 0, PG_GRU_B_HH);
     CHECK(strcmp(name, "bias_hh_l0") == 0);
 }
 
@@ -579,7 +579,7 @@ static double exp_run(void *p, int backward)
     return grad_dot(c->wy, c->y, (size_t)c->B * c->OC);
 }
 
-static void test_expert(pg_rng *r)
+static void test_expert(nn_rng *r)
 {
     exp_ctx c = {.B = 5, .K = 3, .IC = 4, .OC = 6};
     size_t nx = (size_t)c.B * c.IC, na = (size_t)c.B * c.K, nW = (size_t)c.K * c.IC * c.OC;
@@ -601,22 +601,22 @@ static void test_expert(pg_rng *r)
     float *fy = grad_falloc(ny), *xa = grad_falloc(nx * c.K), *dxa = grad_falloc(nx * c.K),
           *fdx = grad_falloc(nx);
     float *fdal = grad_falloc(na), *fdW = grad_falloc(nW), *fdb = grad_falloc(nb);
-    pg_expert_forward(fy, xa, fx, fal, fW, fb, c.B, c.K, c.IC, c.OC);
-    pg_expert_backward(fdx, fdal, fdW, fdb, dxa, fwy, fx, xa, fal, fW, fb, c.B, c.K, c.IC, c.OC);
+    nn_expert_forward(fy, xa, fx, fal, fW, fb, c.B, c.K, c.IC, c.OC);
+    nn_expert_backward(fdx, fdal, fdW, fdb, dxa, fwy, fx, xa, fal, fW, fb, c.B, c.K, c.IC, c.OC);
     GRAD_CMP_F("expert out (one GEMM vs per-expert loop)", fy, c.y, ny, 1e-6);
     GRAD_CMP_F("expert dx", fdx, c.dx, nx, 1e-6);
     GRAD_CMP_F("expert dalpha", fdal, c.dal, na, 1e-6);
     GRAD_CMP_F("expert dW", fdW, c.dW, nW, 1e-6);
     GRAD_CMP_F("expert db", fdb, c.db, nb, 1e-6);
     /* NULL outputs are skipped, the rest still accumulate */
-    pg_expert_backward(NULL, NULL, fdW, NULL, dxa, fwy, fx, xa, fal, fW, fb, c.B, c.K, c.IC, c.OC);
+    nn_expert_backward(NULL, NULL, fdW, NULL, dxa, fwy, fx, xa, fal, fW, fb, c.B, c.K, c.IC, c.OC);
     for (size_t i = 0; i < nW; i++) c.dW[i] *= 2;
     GRAD_CMP_F("expert dW accumulates", fdW, c.dW, nW, 1e-6);
 
     /* the reference's initialisation bounds, and values that fill them */
     int K = 8, IC = 40, OC = 30;
     float *w = grad_falloc((size_t)K * IC * OC), *bb = grad_falloc((size_t)K * OC);
-    pg_expert_init(w, bb, K, IC, OC, r);
+    nn_expert_init(w, bb, K, IC, OC, r);
     double wb = sqrt(6.0 / (IC * OC)), bbd = sqrt(6.0 / OC), wmax = 0, bmax = 0;
     for (int i = 0; i < K * IC * OC; i++) wmax = fmax(wmax, fabs(w[i]));
     for (int i = 0; i < K * OC; i++) bmax = fmax(bmax, fabs(bb[i]));
@@ -877,16 +877,16 @@ typedef struct moe_batch {
     float *state, *control, *phase, *target;
 } moe_batch;
 
-static void batch_alloc(moe_batch *b, const pg_moe_config *c, int B, pg_rng *r)
+static void batch_alloc(moe_batch *b, const pg_moe_config *c, int B, nn_rng *r)
 {
     size_t ns = (size_t)B * c->state, nc = (size_t)B * c->window * c->control;
     size_t np = (size_t)B * c->gating_in, nt = (size_t)B * c->output;
     b->state = grad_falloc(ns), b->control = grad_falloc(nc), b->phase = grad_falloc(np),
     b->target = grad_falloc(nt);
-    pg_rng_fill_uniform(r, b->state, ns, -1, 1);
-    pg_rng_fill_uniform(r, b->control, nc, -1, 2);
-    pg_rng_fill_uniform(r, b->phase, np, -1, 1);
-    pg_rng_fill_uniform(r, b->target, nt, -1, 1);
+    nn_rng_fill_uniform(r, b->state, ns, -1, 1);
+    nn_rng_fill_uniform(r, b->control, nc, -1, 2);
+    nn_rng_fill_uniform(r, b->phase, np, -1, 1);
+    nn_rng_fill_uniform(r, b->target, nt, -1, 1);
 }
 
 static void batch_free(moe_batch *b) { free(b->state), free(b->control), free(b->phase), free(b->target); }
@@ -924,22 +924,22 @@ static void fd_model(const char *what, refm *r, pg_moe *m)
     fd_check(what, refm_run, r, ts, PG_MOE_NPARAMS);
 }
 
-static void test_moe_model(pg_rng *rng)
+static void test_moe_model(nn_rng *rng)
 {
     pg_moe_config cfg;
     small_config(&cfg);
     const int B = 4;
     pg_moe m;
-    pg_err err = {{0}};
+    pg_err err = {0};
     CHECK(pg_moe_init(&m, &cfg, B, &err) == 0);
     pg_moe_init_params(&m, rng);
     /* batch norms away from their identity start */
     for (int l = 0; l < 3; l++) {
-        pg_rng_fill_uniform(rng, m.params.enc_bn_w[l], (size_t)cfg.window, 0.5f, 1.5f);
-        pg_rng_fill_uniform(rng, m.params.enc_bn_b[l], (size_t)cfg.window, -0.5f, 0.5f);
+        nn_rng_fill_uniform(rng, m.params.enc_bn_w[l], (size_t)cfg.window, 0.5f, 1.5f);
+        nn_rng_fill_uniform(rng, m.params.enc_bn_b[l], (size_t)cfg.window, -0.5f, 0.5f);
     }
-    pg_rng_fill_uniform(rng, m.params.bn_w, 2 * (size_t)cfg.enc_width, 0.5f, 1.5f);
-    pg_rng_fill_uniform(rng, m.params.bn_b, 2 * (size_t)cfg.enc_width, -0.5f, 0.5f);
+    nn_rng_fill_uniform(rng, m.params.bn_w, 2 * (size_t)cfg.enc_width, 0.5f, 1.5f);
+    nn_rng_fill_uniform(rng, m.params.bn_b, 2 * (size_t)cfg.enc_width, -0.5f, 0.5f);
     moe_batch bt;
     batch_alloc(&bt, &cfg, B, rng);
 
@@ -948,8 +948,8 @@ static void test_moe_model(pg_rng *rng)
     refm_init(&r, &m, B);
     r.training = 1;
     refm_inputs(&r, &bt);
-    pg_rng drop;
-    pg_rng_seed(&drop, 7);
+    nn_rng drop;
+    nn_rng_seed(&drop, 7);
     pg_moe_forward(&m, bt.state, bt.control, bt.phase, bt.target, B, 1, &drop);
     pg_moe_zero_grad(&m);
     pg_moe_backward(&m);
@@ -1000,14 +1000,14 @@ static void test_moe_model(pg_rng *rng)
 /* The inference path: encoder batched first, then the head per step, gives
  * the full inference forward; clip windows are the clip's rows with zeros
  * past the edges. */
-static void test_moe_inference(pg_rng *rng)
+static void test_moe_inference(nn_rng *rng)
 {
     pg_moe_config cfg;
     small_config(&cfg);
     cfg.window = 7;
     const int B = 6, T = 9;
     pg_moe m;
-    pg_err err = {{0}};
+    pg_err err = {0};
     CHECK(pg_moe_init(&m, &cfg, B, &err) == 0);
     pg_moe_init_params(&m, rng);
     for (int i = 0; i < 2 * cfg.enc_width; i++) m.stats.mean[i] = 0.1f * i, m.stats.var[i] = 0.5f + 0.1f * i;
@@ -1047,7 +1047,7 @@ static void test_moe_inference(pg_rng *rng)
     size_t nf = (size_t)T * cfg.control, nw = (size_t)cfg.window * cfg.control;
     float *feat = grad_falloc(nf), *xclip = grad_falloc((size_t)T * cfg.xc), *win = grad_falloc(nw);
     float *xone = grad_falloc(cfg.xc);
-    pg_rng_fill_uniform(rng, feat, nf, -1, 1);
+    nn_rng_fill_uniform(rng, feat, nf, -1, 1);
     pg_moe_encode_clip(&m, xclip, feat, T);
     worst = 0.0;
     int zeros_ok = 1;
@@ -1078,7 +1078,7 @@ static void test_moe_inference(pg_rng *rng)
 static void expect_init_error(const pg_moe_config *c, int batch, const char *want)
 {
     pg_moe m;
-    pg_err err = {{0}};
+    pg_err err = {0};
     int rc = pg_moe_init(&m, c, batch, &err);
     CHECK_MSG(rc == -1 && strstr(err.msg, want), "pg_moe_init: rc %d, message \"%s\", expected \"%s\"",
               rc, err.msg, want);
@@ -1135,23 +1135,23 @@ static void train_losses(float *losses, int steps)
     small_config(&cfg);
     const int B = 8;
     pg_moe m;
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_moe_init(&m, &cfg, B, &err);
-    pg_rng init, drop;
-    pg_rng_seed(&init, 11);
-    pg_rng_seed(&drop, 12);
+    nn_rng init, drop;
+    nn_rng_seed(&init, 11);
+    nn_rng_seed(&drop, 12);
     pg_moe_init_params(&m, &init);
     moe_batch bt;
     batch_alloc(&bt, &cfg, B, &init);
-    pg_adam opt;
-    pg_adam_init(&opt, m.n_params, &err);
+    nn_optim_adam opt;
+    nn_optim_adam_init(&opt, m.n_params, &err);
     for (int s = 0; s < steps; s++) {
         losses[s] = pg_moe_forward(&m, bt.state, bt.control, bt.phase, bt.target, B, 1, &drop);
         pg_moe_zero_grad(&m);
         pg_moe_backward(&m);
-        pg_adam_step(&opt, m.params_mem, m.grads_mem, 3e-3f);
+        nn_optim_adam_step(&opt, m.params_mem, m.grads_mem, 3e-3f);
     }
-    pg_adam_free(&opt);
+    nn_optim_adam_free(&opt);
     batch_free(&bt);
     pg_moe_free(&m);
 }
@@ -1172,8 +1172,8 @@ int main(void)
 {
     verbose = grad_verbose();
     openblas_set_num_threads(1);
-    pg_rng r;
-    pg_rng_seed(&r, 20230802);
+    nn_rng r;
+    nn_rng_seed(&r, 20230802);
     test_batchnorm(&r);
     test_bn_running();
     test_gru(&r);

@@ -49,7 +49,7 @@ static double *load(const char *name, size_t n)
     char rel[256];
     snprintf(rel, sizeof rel, "twin/moe/%s.npy", name);
     pg_npy a;
-    pg_err err = {{0}};
+    pg_err err = {0};
     if (pg_npy_read(&a, check_data(rel), &err) != 0) {
         CHECK_MSG(0, "%s", err.msg);
         return NULL;
@@ -142,7 +142,7 @@ int main(void)
     pg_moe_config cfg;
     twin_config(&cfg);
     pg_moe m;
-    pg_err err = {{0}};
+    pg_err err = {0};
     if (pg_moe_init(&m, &cfg, B, &err) != 0) {
         CHECK_MSG(0, "%s", err.msg);
         return check_report("test_moe_twin");
@@ -154,8 +154,8 @@ int main(void)
         pg_moe_free(&m);
         return check_report("test_moe_twin");
     }
-    pg_rng rng; /* dropout is 0: the masks are all ones */
-    pg_rng_seed(&rng, 1);
+    nn_rng rng; /* dropout is 0: the masks are all ones */
+    nn_rng_seed(&rng, 1);
 
     /* one training forward and backward */
     float loss = pg_moe_forward(&m, b0.state, b0.control, b0.phase, b0.target, B, 1, &rng);
@@ -177,8 +177,8 @@ int main(void)
     }
 
     /* 10 Adam steps over the two batches in turn, from that state */
-    pg_adam opt;
-    if (pg_adam_init(&opt, m.n_params, &err) != 0) {
+    nn_optim_adam opt;
+    if (nn_optim_adam_init(&opt, m.n_params, &err) != 0) {
         CHECK_MSG(0, "%s", err.msg);
     } else {
         float losses[STEPS];
@@ -190,13 +190,13 @@ int main(void)
                                        data.phase + j * np, data.target + j * nt, B, 1, &rng);
             pg_moe_zero_grad(&m);
             pg_moe_backward(&m);
-            pg_adam_step(&opt, m.params_mem, m.grads_mem, LR);
+            nn_optim_adam_step(&opt, m.params_mem, m.grads_mem, LR);
         }
         compare("training losses (10 Adam steps)", losses, "train_losses", STEPS);
         pg_moe_forward(&m, b0.state, b0.control, b0.phase, NULL, B, 0, NULL);
         compare("inference prediction after training", pg_moe_prediction(&m), "eval_out",
                 (size_t)B * cfg.output);
-        pg_adam_free(&opt);
+        nn_optim_adam_free(&opt);
     }
     free_batch(&b0), free_batch(&data);
     pg_moe_free(&m);

@@ -46,7 +46,7 @@ static const char *const ORDERS[6] = {"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"};
 static void test_rot_conventions(void)
 {
     pg_rot_order o;
-    pg_err err = {{0}};
+    pg_err err = {0};
     CHECK(pg_rot_order_parse(&o, "ZXY", &err) == 0);
     double ang[3] = {0.3, -0.7, 1.1}, R[9], Rz[9], Rx[9], Ry[9], T[9], W[9];
     pg_rot_axis(2, ang[0], Rz);
@@ -54,18 +54,18 @@ static void test_rot_conventions(void)
     pg_rot_axis(1, ang[2], Ry);
     /* intrinsic ZXY = Rz·Rx·Ry */
     pg_rot_from_euler(&o, ang, PG_ROT_INTRINSIC, R);
-    pg_mat3_mul(Rz, Rx, T);
-    pg_mat3_mul(T, Ry, W);
+    pg_rot_mat3_mul(Rz, Rx, T);
+    pg_rot_mat3_mul(T, Ry, W);
     CHECK(mat_maxdiff(R, W) < 1e-15);
     /* extrinsic zxy = Ry·Rx·Rz */
     pg_rot_from_euler(&o, ang, PG_ROT_EXTRINSIC, R);
-    pg_mat3_mul(Ry, Rx, T);
-    pg_mat3_mul(T, Rz, W);
+    pg_rot_mat3_mul(Ry, Rx, T);
+    pg_rot_mat3_mul(T, Rz, W);
     CHECK(mat_maxdiff(R, W) < 1e-15);
     /* right-handed: Rz(90°) takes x to y */
     double x[3] = {1, 0, 0}, y[3];
     pg_rot_axis(2, M_PI / 2, Rz);
-    pg_mat3_apply(Rz, x, y);
+    pg_rot_mat3_apply(Rz, x, y);
     CHECK(fabs(y[0]) < 1e-15 && fabs(y[1] - 1) < 1e-15 && fabs(y[2]) < 1e-15);
     /* degrees wrapper */
     double deg[3] = {30, -40, 50}, rad[3] = {30 * M_PI / 180, -40 * M_PI / 180, 50 * M_PI / 180};
@@ -82,13 +82,13 @@ static void test_rot_conventions(void)
 static void test_rot_order_errors(void)
 {
     pg_rot_order o;
-    pg_err err = {{0}};
+    pg_err err = {0};
     CHECK(pg_rot_order_parse(&o, "ZXZ", &err) == -1 && strstr(err.msg, "proper Euler"));
     CHECK(pg_rot_order_parse(&o, "ZAY", &err) == -1 && strstr(err.msg, "only the letters X, Y, Z"));
     CHECK(pg_rot_order_parse(&o, "", &err) == -1 && strstr(err.msg, "empty rotation order"));
     CHECK(pg_rot_order_parse(&o, "XYZX", &err) == -1 && strstr(err.msg, "at most 3"));
     double R[9], a[3];
-    pg_mat3_identity(R);
+    pg_rot_mat3_identity(R);
     CHECK(pg_rot_order_parse(&o, "ZX", &err) == 0);
     CHECK(pg_rot_to_euler(R, &o, PG_ROT_INTRINSIC, a, &err) == -1 &&
           strstr(err.msg, "expected 3 distinct axes"));
@@ -96,7 +96,7 @@ static void test_rot_order_errors(void)
 
 static void test_euler_roundtrip(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     double worst_m = 0, worst_a = 0;
     int ok_all = 1;
     for (int oi = 0; oi < 6; oi++) {
@@ -183,7 +183,7 @@ static void test_rotvec(void)
 {
     double R[9], rv[3];
     /* identity */
-    pg_mat3_identity(R);
+    pg_rot_mat3_identity(R);
     pg_rot_to_rotvec(R, rv);
     CHECK(rv[0] == 0 && rv[1] == 0 && rv[2] == 0);
     /* tiny angle: exactly axis·angle to relative precision */
@@ -236,7 +236,7 @@ static void test_rotvec(void)
 static void test_butter(void)
 {
     pg_butter f;
-    pg_err err = {{0}};
+    pg_err err = {0};
     CHECK(pg_butter_design(&f, PG_BUTTER_FC, PG_BUTTER_DT, &err) == 0);
     CHECK_NEAR(f.a + f.b + f.c + f.d + f.e, 1.0, 1e-15); /* unit DC gain */
     double work[64], x[16], y[16];
@@ -291,9 +291,9 @@ static void test_butter(void)
 /* ---- parity with the reference ---- */
 
 /* Column labels of one reference output, from summary.json "columns". */
-static int ref_columns(const char *summary, const char *output, pg_labels *l)
+static int ref_columns(const char *summary, const char *output, pg_mat_labels *l)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     const char *cols = strstr(summary, "\"columns\"");
     if (!cols)
         return -1;
@@ -346,9 +346,9 @@ static void ref_label(const char *ours, char *out, size_t cap)
 static double compare_ref_as(const pg_feature *f, const char *summary, const char *output,
                              const char *columns_of, double tol)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_npy ref;
-    pg_labels rl;
+    pg_mat_labels rl;
     char path[256];
     snprintf(path, sizeof path, "parity-ref/%s.npy", output);
     if (pg_npy_read(&ref, check_data(path), &err) != 0) {
@@ -369,7 +369,7 @@ static double compare_ref_as(const pg_feature *f, const char *summary, const cha
     for (size_t c = 0; c < f->m.cols; c++) {
         char lab[300];
         ref_label(f->labels.names[c], lab, sizeof lab);
-        long rc = pg_labels_find(&rl, lab);
+        long rc = pg_mat_labels_find(&rl, lab);
         if (rc < 0) {
             CHECK_MSG(0, "%s: our column '%s' (as '%s') is not in the reference", output,
                       f->labels.names[c], lab);
@@ -388,7 +388,7 @@ static double compare_ref_as(const pg_feature *f, const char *summary, const cha
     if (verbose)
         printf("%-28s vs %-30s max |diff| %.3g (tol %.0e)\n", f->name, output, worst, tol);
     free(used);
-    pg_labels_free(&rl);
+    pg_mat_labels_free(&rl);
     pg_npy_free(&ref);
     return worst;
 }
@@ -401,7 +401,7 @@ static double compare_ref(const pg_feature *f, const char *summary, const char *
 
 static void test_parity(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_bvh b;
     pg_file sf;
     if (pg_file_read(&sf, check_data("parity-ref/summary.json"), 1 << 24, &err) != 0) {
@@ -430,23 +430,23 @@ static void test_parity(void)
         pg_jointset s25, s18;
         size_t i25[25], i18[18];
         pg_feature r6, rq;
-        CHECK(pg_jointset_builtin(&s25, "J25", &err) == 0 && pg_jointset_builtin(&s18, "VQ18", &err) == 0);
-        CHECK(pg_jointset_resolve(&s25, &b, "p", "rotations", i25, &err) == 0);
-        CHECK(pg_jointset_resolve(&s18, &b, "p", "vq", i18, &err) == 0);
+        CHECK(pg_motion_jointset_builtin(&s25, "J25", &err) == 0 && pg_motion_jointset_builtin(&s18, "VQ18", &err) == 0);
+        CHECK(pg_motion_jointset_resolve(&s25, &b, "p", "rotations", i25, &err) == 0);
+        CHECK(pg_motion_jointset_resolve(&s18, &b, "p", "vq", i18, &err) == 0);
         CHECK(pg_motion_rot6d(&b, i25, 25, PG_ROT_EXTRINSIC, &r6, &err) == 0);
         CHECK(pg_motion_rotvec(&b, i18, 18, PG_ROT_EXTRINSIC, &rq, &err) == 0);
         CHECK(r6.m.cols == 150 && memcmp(r6.m.data, m.f[PG_MOTION_ROT6D].m.data, 600 * 150 * sizeof(float)) == 0);
         CHECK(rq.m.cols == 54 && memcmp(rq.m.data, m.f[PG_MOTION_VQ_ROTVEC].m.data, 600 * 54 * sizeof(float)) == 0);
         CHECK(strcmp(r6.labels.names[149], "b_root.a2z") == 0 && strcmp(rq.labels.names[53], "b_spine0.rz") == 0);
-        pg_feature_free(&r6);
-        pg_feature_free(&rq);
-        pg_jointset_free(&s25);
-        pg_jointset_free(&s18);
+        pg_motion_feature_free(&r6);
+        pg_motion_feature_free(&rq);
+        pg_motion_jointset_free(&s25);
+        pg_motion_jointset_free(&s18);
         pg_feature rv;
         CHECK(pg_motion_rootvel(&m.f[PG_MOTION_ROT6D], &m.f[PG_MOTION_VELOCITIES], "body_world",
                                 &rv, &err) == 0);
         compare_ref(&rv, sf.data, "ortho6d_fixed_rootvel", 1e-4);
-        pg_feature_free(&rv);
+        pg_motion_feature_free(&rv);
         CHECK(pg_motion_rootvel(&m.f[PG_MOTION_ROT6D], &m.f[PG_MOTION_VELOCITIES], "nope", &rv,
                                 &err) == -1 && strstr(err.msg, "no column 'nope.vx'"));
     }
@@ -486,8 +486,8 @@ static void test_parity(void)
     /* FK in double against the reference positions */
     pg_jointset j26;
     size_t idx[26];
-    CHECK(pg_jointset_builtin(&j26, "J26", &err) == 0);
-    CHECK(pg_jointset_resolve(&j26, &b, "parity_clip.bvh", "positions", idx, &err) == 0);
+    CHECK(pg_motion_jointset_builtin(&j26, "J26", &err) == 0);
+    CHECK(pg_motion_jointset_resolve(&j26, &b, "parity_clip.bvh", "positions", idx, &err) == 0);
     double *p = NULL;
     CHECK(pg_motion_positions(&b, idx, 26, &p, &err) == 0);
     CHECK(pg_npy_read(&pos, check_data("parity-ref/positions.npy"), &err) == 0);
@@ -501,7 +501,7 @@ static void test_parity(void)
                worst);
     free(p);
     pg_npy_free(&pos);
-    pg_jointset_free(&j26);
+    pg_motion_jointset_free(&j26);
 
     pg_bvh_free(&b);
     pg_file_free(&sf);
@@ -511,7 +511,7 @@ static void test_parity(void)
  * conventions (the inverse used by generation). */
 static void test_inverse(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_bvh b;
     if (pg_bvh_read(&b, check_data("parity-inputs/parity_clip.bvh"), NULL, &err) != 0) {
         CHECK_MSG(0, "%s", err.msg);
@@ -574,22 +574,22 @@ static void test_inverse(void)
         worst = fmax(worst, fabs((double)r6->m.data[i] - m2.f[PG_MOTION_ROT6D].m.data[i]));
     CHECK_MSG(worst < 1e-6, "apply_rot6d round trip %g", worst);
     /* label errors */
-    pg_labels bad;
-    pg_labels_init(&bad, r6->labels.n, &err);
+    pg_mat_labels bad;
+    pg_mat_labels_init(&bad, r6->labels.n, &err);
     for (size_t i = 0; i < bad.n; i++)
-        pg_labels_setf(&bad, i, &err, "%s", r6->labels.names[i]);
-    pg_labels_setf(&bad, 1, &err, "b_l_foot.zzz");
+        pg_mat_labels_setf(&bad, i, &err, "%s", r6->labels.names[i]);
+    pg_mat_labels_setf(&bad, 1, &err, "b_l_foot.zzz");
     CHECK(pg_motion_apply_rot6d(&b, &r6->m, &bad, PG_ROT_EXTRINSIC, &err) == -1 &&
           strstr(err.msg, "expected 'b_l_foot.a1y'"));
     for (int k = 0; k < 6; k++)
-        pg_labels_setf(&bad, (size_t)k, &err, "nosuch.%s", k < 3 ? (k == 0 ? "a1x" : k == 1 ? "a1y" : "a1z")
+        pg_mat_labels_setf(&bad, (size_t)k, &err, "nosuch.%s", k < 3 ? (k == 0 ? "a1x" : k == 1 ? "a1y" : "a1z")
                                                               : (k == 3 ? "a2x" : k == 4 ? "a2y" : "a2z"));
     CHECK(pg_motion_apply_rot6d(&b, &r6->m, &bad, PG_ROT_EXTRINSIC, &err) == -1 &&
           strstr(err.msg, "'nosuch' is not in the skeleton"));
-    pg_labels_setf(&bad, 0, &err, "x");
+    pg_mat_labels_setf(&bad, 0, &err, "x");
     CHECK(pg_motion_apply_rot6d(&b, &r6->m, &bad, PG_ROT_EXTRINSIC, &err) == -1 &&
           strstr(err.msg, "expected '<joint>.a1x'"));
-    pg_labels_free(&bad);
+    pg_mat_labels_free(&bad);
     /* an End Site has no rotation channels */
     double six[6] = {1, 0, 0, 0, 1, 0};
     long nub = pg_bvh_find(&b, "b_l_foot_Nub");
@@ -605,37 +605,37 @@ static void test_inverse(void)
 
 static void test_jointsets(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_bvh b;
     if (pg_bvh_read(&b, check_data("parity-inputs/parity_clip.bvh"), NULL, &err) != 0) {
         CHECK_MSG(0, "%s", err.msg);
         return;
     }
     pg_jointset s;
-    CHECK(pg_jointset_builtin(&s, "J26", &err) == 0 && s.n == 26);
-    pg_jointset_free(&s);
-    CHECK(pg_jointset_builtin(&s, "J25", &err) == 0 && s.n == 25);
+    CHECK(pg_motion_jointset_builtin(&s, "J26", &err) == 0 && s.n == 26);
+    pg_motion_jointset_free(&s);
+    CHECK(pg_motion_jointset_builtin(&s, "J25", &err) == 0 && s.n == 25);
     /* J25 is J26 minus body_world in reverse file pre-order */
     size_t idx[25];
-    CHECK(pg_jointset_resolve(&s, &b, "f", "rotations", idx, &err) == 0);
+    CHECK(pg_motion_jointset_resolve(&s, &b, "f", "rotations", idx, &err) == 0);
     int rev = 1;
     for (size_t i = 1; i < 25; i++)
         if (idx[i] >= idx[i - 1])
             rev = 0;
     CHECK(rev);
-    pg_jointset_free(&s);
-    CHECK(pg_jointset_builtin(&s, "VQ18", &err) == 0 && s.n == 18);
-    pg_jointset_free(&s);
-    CHECK(pg_jointset_builtin(&s, "J99", &err) == -1 && strstr(err.msg, "unknown joint set 'J99'"));
+    pg_motion_jointset_free(&s);
+    CHECK(pg_motion_jointset_builtin(&s, "VQ18", &err) == 0 && s.n == 18);
+    pg_motion_jointset_free(&s);
+    CHECK(pg_motion_jointset_builtin(&s, "J99", &err) == -1 && strstr(err.msg, "unknown joint set 'J99'"));
 
     /* a missing joint names itself, the set and the file */
     const char *names[2] = {"b_root", "b_tail"};
-    CHECK(pg_jointset_from_names(&s, names, 2, &err) == 0);
-    CHECK(pg_jointset_resolve(&s, &b, "clip.bvh", "positions", idx, &err) == -1);
+    CHECK(pg_motion_jointset_from_names(&s, names, 2, &err) == 0);
+    CHECK(pg_motion_jointset_resolve(&s, &b, "clip.bvh", "positions", idx, &err) == -1);
     CHECK(strstr(err.msg, "clip.bvh: joint 'b_tail' of the positions joint set is not in the skeleton") != NULL);
     pg_jointsets js;
-    CHECK(pg_jointsets_default(&js, &err) == 0);
-    pg_jointset_free(&js.vq);
+    CHECK(pg_motion_jointsets_default(&js, &err) == 0);
+    pg_motion_jointset_free(&js.vq);
     js.vq = s;
     pg_motion_opts o;
     pg_motion_opts_default(&o);
@@ -643,13 +643,13 @@ static void test_jointsets(void)
     pg_motion m;
     CHECK(pg_motion_compute(&m, &b, "clip.bvh", &o, &err) == -1);
     CHECK(strstr(err.msg, "clip.bvh: joint 'b_tail' of the vq joint set") != NULL);
-    pg_jointsets_free(&js);
+    pg_motion_jointsets_free(&js);
     const char *dup[2] = {"b_root", "b_root"};
-    CHECK(pg_jointset_from_names(&s, dup, 2, &err) == -1 && strstr(err.msg, "'b_root' is listed twice"));
+    CHECK(pg_motion_jointset_from_names(&s, dup, 2, &err) == -1 && strstr(err.msg, "'b_root' is listed twice"));
 
     /* joints files */
     const char *good = "# my skeleton\n[positions]\nb_root b_head\n  b_l_wrist # hand\n[vq]\r\n*\n";
-    CHECK(pg_jointsets_parse(&js, good, strlen(good), "j.txt", &err) == 0);
+    CHECK(pg_motion_jointsets_parse(&js, good, strlen(good), "j.txt", &err) == 0);
     CHECK(js.positions.n == 3 && strcmp(js.positions.names[2], "b_l_wrist") == 0);
     CHECK(js.rotations.n == 25 && !js.rotations_all); /* default kept */
     CHECK(js.vq_all == 1);
@@ -658,7 +658,7 @@ static void test_jointsets(void)
     CHECK(m.f[PG_MOTION_POSITIONS].m.cols == 9);
     CHECK(m.f[PG_MOTION_VQ_ROTVEC].m.cols == 3 * 83); /* every joint that is not an End Site */
     pg_motion_free(&m);
-    pg_jointsets_free(&js);
+    pg_motion_jointsets_free(&js);
     struct { const char *text, *msg; size_t len; /* 0: strlen */ } bad[] = {
         {"b_root\n", "j.txt:1: joint name 'b_root' before any section", 0},
         {"[positions]\nb_root\n[hands]\n", "j.txt:3: unknown section '[hands]'", 0},
@@ -670,11 +670,11 @@ static void test_jointsets(void)
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         memset(&err, 0, sizeof err);
-        CHECK_MSG(pg_jointsets_parse(&js, bad[i].text, bad[i].len ? bad[i].len : strlen(bad[i].text), "j.txt", &err) == -1 &&
+        CHECK_MSG(pg_motion_jointsets_parse(&js, bad[i].text, bad[i].len ? bad[i].len : strlen(bad[i].text), "j.txt", &err) == -1 &&
                       strstr(err.msg, bad[i].msg),
                   "joints file case %zu: got '%s'", i, err.msg);
     }
-    CHECK(pg_jointsets_read(&js, "tests/data/no/such/file", &err) == -1);
+    CHECK(pg_motion_jointsets_read(&js, "tests/data/no/such/file", &err) == -1);
     pg_bvh_free(&b);
 }
 
@@ -696,7 +696,7 @@ static void check_bones(const pg_bvh *b, const pg_feature *pos, const char *what
         const pg_joint *jt = &b->joints[j];
         char pname[300];
         snprintf(pname, sizeof pname, "%s.x", b->joints[jt->parent].name);
-        long pc = pg_labels_find(&pos->labels, pname);
+        long pc = pg_mat_labels_find(&pos->labels, pname);
         if (pc < 0)
             continue;
         double len = sqrt(jt->offset[0] * jt->offset[0] + jt->offset[1] * jt->offset[1] +
@@ -727,21 +727,21 @@ static void test_samples(void)
          "[positions]\n*\n[rotations]\n*\n[vq]\nLeftShoulder LeftElbow Head\n", "Hips", "Head"},
     };
     for (size_t c = 0; c < 2; c++) {
-        pg_err err = {{0}};
+        pg_err err = {0};
         pg_bvh b;
         if (pg_bvh_read(&b, check_data(cases[c].file), NULL, &err) != 0) {
             CHECK_MSG(0, "%s", err.msg);
             continue;
         }
         pg_jointsets js;
-        CHECK(pg_jointsets_parse(&js, cases[c].joints, strlen(cases[c].joints), "joints", &err) == 0);
+        CHECK(pg_motion_jointsets_parse(&js, cases[c].joints, strlen(cases[c].joints), "joints", &err) == 0);
         pg_motion_opts o;
         pg_motion_opts_default(&o);
         o.joints = &js;
         pg_motion m;
         if (pg_motion_compute(&m, &b, cases[c].file, &o, &err) != 0) {
             CHECK_MSG(0, "%s: %s", cases[c].file, err.msg);
-            pg_jointsets_free(&js);
+            pg_motion_jointsets_free(&js);
             pg_bvh_free(&b);
             continue;
         }
@@ -759,7 +759,7 @@ static void test_samples(void)
         const pg_feature *pos = &m.f[PG_MOTION_POSITIONS];
         char lab[64];
         snprintf(lab, sizeof lab, "%s.x", cases[c].root);
-        long rc = pg_labels_find(&pos->labels, lab);
+        long rc = pg_mat_labels_find(&pos->labels, lab);
         CHECK(root >= 0 && rc >= 0);
         double worst = 0;
         for (size_t t = 0; rc >= 0 && t < b.nframes; t++)
@@ -787,7 +787,7 @@ static void test_samples(void)
         if (c == 0)
             CHECK_NEAR(m.smooth_dt, 1.0 / 120, 1e-12);
         pg_motion_free(&m);
-        pg_jointsets_free(&js);
+        pg_motion_jointsets_free(&js);
         /* the default joint sets do not fit: a clear message */
         CHECK(pg_motion_compute(&m, &b, cases[c].file, NULL, &err) == -1);
         CHECK(strstr(err.msg, "joint 'body_world' of the positions joint set is not in the skeleton"));
@@ -805,7 +805,7 @@ static void test_fk_small(void)
         "  End Site\n  {\n   OFFSET 0 0 5\n  }\n }\n}\n"
         "MOTION\nFrames: 2\nFrame Time: 0.008333\n"
         "90 0 0 4 0 0 0\n0 0 0 0 0 0 90\n";
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_bvh b;
     if (pg_bvh_parse(&b, text, strlen(text), "small.bvh", NULL, &err) != 0) {
         CHECK_MSG(0, "%s", err.msg);
@@ -833,7 +833,7 @@ static void test_fk_small(void)
     pg_motion m;
     pg_jointsets js;
     const char *jt = "[positions]\nA B\n[rotations]\nB\n[vq]\nB\n";
-    CHECK(pg_jointsets_parse(&js, jt, strlen(jt), "j", &err) == 0);
+    CHECK(pg_motion_jointsets_parse(&js, jt, strlen(jt), "j", &err) == 0);
     pg_motion_opts o;
     pg_motion_opts_default(&o);
     o.joints = &js;
@@ -854,7 +854,7 @@ static void test_fk_small(void)
     b.frame_time = 0;
     CHECK(pg_motion_compute(&m, &b, "small.bvh", &o, &err) == -1 &&
           strstr(err.msg, "small.bvh: frame time 0 s: expected a positive value"));
-    pg_jointsets_free(&js);
+    pg_motion_jointsets_free(&js);
 
     /* every message of pg_fk_check, on a damaged copy of the skeleton */
     b.frame_time = 0.008333;
@@ -879,19 +879,19 @@ static void test_fk_small(void)
     CHECK(pg_motion_set_rot6d(&b, 1, 7, six, PG_ROT_EXTRINSIC, &err) == -1 &&
           strstr(err.msg, "frame 7 out of range"));
     pg_mat m5;
-    pg_labels l5;
+    pg_mat_labels l5;
     pg_mat_init(&m5, 2, 5, &err);
-    pg_labels_init(&l5, 5, &err);
+    pg_mat_labels_init(&l5, 5, &err);
     CHECK(pg_motion_apply_rot6d(&b, &m5, &l5, PG_ROT_EXTRINSIC, &err) == -1 &&
           strstr(err.msg, "expected 6 per joint"));
     pg_mat_free(&m5);
-    pg_labels_free(&l5);
+    pg_mat_labels_free(&l5);
     pg_mat_init(&m5, 3, 6, &err);
-    pg_labels_init(&l5, 6, &err);
+    pg_mat_labels_init(&l5, 6, &err);
     CHECK(pg_motion_apply_rot6d(&b, &m5, &l5, PG_ROT_EXTRINSIC, &err) == -1 &&
           strstr(err.msg, "3 rows, the BVH 2 frames"));
     pg_mat_free(&m5);
-    pg_labels_free(&l5);
+    pg_mat_labels_free(&l5);
     pg_bvh_free(&b);
 }
 

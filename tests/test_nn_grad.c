@@ -318,7 +318,7 @@ static double lin_run(void *p, int backward)
     return grad_dot(c->w, c->y, (size_t)c->B * c->OC);
 }
 
-static void test_linear(pg_rng *r)
+static void test_linear(nn_rng *r)
 {
     lin_ctx c = {.B = 5, .IC = 7, .OC = 4, .fault = 0.0};
     size_t nx = (size_t)c.B * c.IC, nW = (size_t)c.OC * c.IC, ny = (size_t)c.B * c.OC;
@@ -342,14 +342,14 @@ static void test_linear(pg_rng *r)
     lin_run(&c, 1);
     float *fy = grad_falloc(ny), *fdx = grad_falloc(nx), *fdW = grad_falloc(nW),
           *fdb = grad_falloc(c.OC);
-    pg_linear_forward(fy, fx, fW, fb, c.B, c.IC, c.OC);
-    pg_linear_backward(fdx, fdW, fdb, fw, fx, fW, c.B, c.IC, c.OC);
+    nn_linear_forward(fy, fx, fW, fb, c.B, c.IC, c.OC);
+    nn_linear_backward(fdx, fdW, fdb, fw, fx, fW, c.B, c.IC, c.OC);
     GRAD_CMP_F("linear out", fy, c.y, ny, 1e-6);
     GRAD_CMP_F("linear dx", fdx, c.dx, nx, 1e-6);
     GRAD_CMP_F("linear dW", fdW, c.dW, nW, 1e-6);
     GRAD_CMP_F("linear db", fdb, c.db, c.OC, 1e-6);
     /* Backward accumulates: a second call doubles the gradients. */
-    pg_linear_backward(fdx, fdW, fdb, fw, fx, fW, c.B, c.IC, c.OC);
+    nn_linear_backward(fdx, fdW, fdb, fw, fx, fW, c.B, c.IC, c.OC);
     for (size_t i = 0; i < nW; i++) c.dW[i] *= 2;
     GRAD_CMP_F("linear dW accumulates", fdW, c.dW, nW, 1e-6);
     free(fx), free(fW), free(fb), free(fw), free(fy), free(fdx), free(fdW), free(fdb);
@@ -383,7 +383,7 @@ static double conv_run(void *p, int backward)
 
 /* One conv configuration: finite differences on the reference (if small
  * enough), then the library's paths against the reference. */
-static void check_conv(pg_rng *r, int B, int IC, int OC, int T, int K, int transposed, double tol)
+static void check_conv(nn_rng *r, int B, int IC, int OC, int T, int K, int transposed, double tol)
 {
     char what[96];
     snprintf(what, sizeof what, "%s B%d %d->%d T%d K%d", transposed ? "convT1d" : "conv1d", B, IC,
@@ -405,14 +405,14 @@ static void check_conv(pg_rng *r, int B, int IC, int OC, int T, int K, int trans
     conv_run(&c, 1);
     float *fy = grad_falloc(ny), *fdx = grad_falloc(nx), *fdW = grad_falloc(nW),
           *fdb = grad_falloc(OC);
-    float *scratch = grad_falloc(pg_conv1d_scratch_floats(IC, OC, T, K));
+    float *scratch = grad_falloc(nn_conv1d_scratch_floats(IC, OC, T, K));
     char name[160];
     if (transposed) {
-        pg_convt1d_forward(fy, fx, fW, fb, B, IC, OC, T, K, scratch);
-        pg_convt1d_backward(fdx, fdW, fdb, fw, fx, fW, B, IC, OC, T, K, scratch);
+        nn_conv1d_transposed_forward(fy, fx, fW, fb, B, IC, OC, T, K, scratch);
+        nn_conv1d_transposed_backward(fdx, fdW, fdb, fw, fx, fW, B, IC, OC, T, K, scratch);
     } else {
-        pg_conv1d_forward(fy, fx, fW, fb, B, IC, OC, T, K, scratch);
-        pg_conv1d_backward(fdx, fdW, fdb, fw, fx, fW, B, IC, OC, T, K, scratch);
+        nn_conv1d_forward(fy, fx, fW, fb, B, IC, OC, T, K, scratch);
+        nn_conv1d_backward(fdx, fdW, fdb, fw, fx, fW, B, IC, OC, T, K, scratch);
     }
     snprintf(name, sizeof name, "%s out", what), GRAD_CMP_F(name, fy, c.y, ny, tol);
     snprintf(name, sizeof name, "%s dx", what), GRAD_CMP_F(name, fdx, c.dx, nx, tol);
@@ -424,9 +424,9 @@ static void check_conv(pg_rng *r, int B, int IC, int OC, int T, int K, int trans
               *dwt = grad_falloc((size_t)OC * T * IC * T);
         memset(fdx, 0, sizeof(float) * nx), memset(fdW, 0, sizeof(float) * nW);
         memset(fdb, 0, sizeof(float) * OC);
-        pg_conv1d_expand(wt, fW, IC, OC, T, K);
-        pg_conv1d_forward_expanded(fy, fx, wt, fb, B, IC, OC, T);
-        pg_conv1d_backward_expanded(fdx, fdW, fdb, dwt, fw, fx, wt, B, IC, OC, T, K);
+        nn_conv1d_expand(wt, fW, IC, OC, T, K);
+        nn_conv1d_forward_expanded(fy, fx, wt, fb, B, IC, OC, T);
+        nn_conv1d_backward_expanded(fdx, fdW, fdb, dwt, fw, fx, wt, B, IC, OC, T, K);
         snprintf(name, sizeof name, "%s expanded out", what), GRAD_CMP_F(name, fy, c.y, ny, tol);
         snprintf(name, sizeof name, "%s expanded dx", what), GRAD_CMP_F(name, fdx, c.dx, nx, tol);
         snprintf(name, sizeof name, "%s expanded dW", what), GRAD_CMP_F(name, fdW, c.dW, nW, tol);
@@ -437,7 +437,7 @@ static void check_conv(pg_rng *r, int B, int IC, int OC, int T, int K, int trans
     free(c.x), free(c.W), free(c.b), free(c.w), free(c.y), free(c.dx), free(c.dW), free(c.db);
 }
 
-static void test_conv(pg_rng *r)
+static void test_conv(nn_rng *r)
 {
     check_conv(r, 2, 3, 4, 7, 3, 0, 2e-6);
     check_conv(r, 2, 3, 2, 7, 7, 0, 2e-6);  /* kernel = window, as the PAE */
@@ -455,20 +455,20 @@ static void test_conv(pg_rng *r)
 }
 
 /* A ConvTranspose1d equals a Conv1d with flipped, transposed weights. */
-static void test_convt_is_flipped_conv(pg_rng *r)
+static void test_convt_is_flipped_conv(nn_rng *r)
 {
     int B = 3, IC = 5, OC = 4, T = 11, K = 3;
     size_t nx = (size_t)B * IC * T, ny = (size_t)B * OC * T, nW = (size_t)IC * OC * K;
     float *x = grad_falloc(nx), *W = grad_falloc(nW), *Wc = grad_falloc(nW), *b = grad_falloc(OC);
     float *y1 = grad_falloc(ny), *y2 = grad_falloc(ny);
-    pg_rng_fill_uniform(r, x, nx, -1, 1), pg_rng_fill_uniform(r, W, nW, -1, 1);
-    pg_rng_fill_uniform(r, b, OC, -1, 1);
+    nn_rng_fill_uniform(r, x, nx, -1, 1), nn_rng_fill_uniform(r, W, nW, -1, 1);
+    nn_rng_fill_uniform(r, b, OC, -1, 1);
     for (int i = 0; i < IC; i++)
         for (int o = 0; o < OC; o++)
             for (int k = 0; k < K; k++) Wc[(o * IC + i) * K + k] = W[(i * OC + o) * K + (K - 1 - k)];
-    float *scratch = grad_falloc(pg_conv1d_scratch_floats(IC, OC, T, K));
-    pg_convt1d_forward(y1, x, W, b, B, IC, OC, T, K, scratch);
-    pg_conv1d_forward(y2, x, Wc, b, B, IC, OC, T, K, scratch);
+    float *scratch = grad_falloc(nn_conv1d_scratch_floats(IC, OC, T, K));
+    nn_conv1d_transposed_forward(y1, x, W, b, B, IC, OC, T, K, scratch);
+    nn_conv1d_forward(y2, x, Wc, b, B, IC, OC, T, K, scratch);
     double md = 0;
     for (size_t i = 0; i < ny; i++) md = fmax(md, fabs(y1[i] - y2[i]));
     CHECK_MSG(md == 0.0, "convT1d vs conv1d with flipped weights: max diff %g", md);
@@ -494,7 +494,7 @@ static double ln_run(void *p, int backward)
     return grad_dot(c->w, c->y, n);
 }
 
-static void test_lnv2(pg_rng *r)
+static void test_lnv2(nn_rng *r)
 {
     ln_ctx c = {.R = 6, .T = 9};
     size_t n = (size_t)c.R * c.T;
@@ -511,8 +511,8 @@ static void test_lnv2(pg_rng *r)
     ln_run(&c, 1);
     float *fy = grad_falloc(n), *mean = grad_falloc(c.R), *rstd = grad_falloc(c.R),
           *fdx = grad_falloc(n), *fda = grad_falloc(c.T), *fdb = grad_falloc(c.T);
-    pg_lnv2_forward(fy, mean, rstd, fx, fa, fb, c.R, c.T, PG_LNV2_EPS);
-    pg_lnv2_backward(fdx, fda, fdb, fw, fx, mean, rstd, fa, c.R, c.T);
+    nn_lnv2_forward(fy, mean, rstd, fx, fa, fb, c.R, c.T, PG_LNV2_EPS);
+    nn_lnv2_backward(fdx, fda, fdb, fw, fx, mean, rstd, fa, c.R, c.T);
     GRAD_CMP_F("lnv2 out", fy, c.y, n, 1e-6);
     GRAD_CMP_F("lnv2 dx", fdx, c.dx, n, 1e-5);
     GRAD_CMP_F("lnv2 dalpha", fda, c.da, c.T, 1e-6);
@@ -572,7 +572,7 @@ static double act_run(void *p, int backward)
     return grad_dot(c->w, c->y, n);
 }
 
-static void test_activations(pg_rng *r)
+static void test_activations(nn_rng *r)
 {
     const char *names[4] = {"elu", "relu", "softmax", "mse"};
     for (int kind = 0; kind < 4; kind++) {
@@ -589,12 +589,12 @@ static void test_activations(pg_rng *r)
         double loss = act_run(&c, 1);
         float *fy = grad_falloc(n), *fdx = grad_falloc(n);
         char nm[64];
-        if (kind == 0) pg_elu_forward(fy, fx, n), pg_elu_backward(fdx, fw, fy, n);
-        if (kind == 1) pg_relu_forward(fy, fx, n), pg_relu_backward(fdx, fw, fy, n);
-        if (kind == 2) pg_softmax_forward(fy, fx, c.R, c.N), pg_softmax_backward(fdx, fw, fy, c.R, c.N);
+        if (kind == 0) nn_act_elu_forward(fy, fx, n), nn_act_elu_backward(fdx, fw, fy, n);
+        if (kind == 1) nn_act_relu_forward(fy, fx, n), nn_act_relu_backward(fdx, fw, fy, n);
+        if (kind == 2) nn_act_softmax_forward(fy, fx, c.R, c.N), nn_act_softmax_backward(fdx, fw, fy, c.R, c.N);
         if (kind == 3) {
-            float l = pg_mse_forward(fx, ft, n);
-            pg_mse_backward(fdx, fx, ft, n, 1.0f);
+            float l = nn_loss_mse_forward(fx, ft, n);
+            nn_loss_mse_backward(fdx, fx, ft, n, 1.0f);
             CHECK_NEAR(l, loss, 1e-6 * loss);
         } else {
             snprintf(nm, sizeof nm, "%s out", names[kind]), GRAD_CMP_F(nm, fy, c.y, n, 1e-6);
@@ -604,9 +604,9 @@ static void test_activations(pg_rng *r)
         if (kind < 3) {
             float *ip = grad_falloc(n);
             memcpy(ip, fx, sizeof(float) * n);
-            if (kind == 0) pg_elu_forward(ip, ip, n);
-            if (kind == 1) pg_relu_forward(ip, ip, n);
-            if (kind == 2) pg_softmax_forward(ip, ip, c.R, c.N);
+            if (kind == 0) nn_act_elu_forward(ip, ip, n);
+            if (kind == 1) nn_act_relu_forward(ip, ip, n);
+            if (kind == 2) nn_act_softmax_forward(ip, ip, c.R, c.N);
             CHECK(memcmp(ip, fy, sizeof(float) * n) == 0);
             free(ip);
         }
@@ -655,9 +655,9 @@ static double spec_run(void *p, int backward)
     return grad_dot(c->wy, c->y, nz);
 }
 
-static void check_spectral(pg_rng *r, int T, int mode)
+static void check_spectral(nn_rng *r, int T, int mode)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     spec_ctx c = {.s = {T, T / 2, 2.0}, .N = 6, .C = 3, .mode = mode};
     int N = c.N;
     size_t nz = (size_t)N * T, L = mode == PG_PHASE_PER_CHANNEL ? (size_t)c.C : 1;
@@ -690,8 +690,8 @@ static void check_spectral(pg_rng *r, int T, int mode)
     fd_check(what, spec_run, &c, t2, 4);
 
     /* The library against the reference. */
-    pg_spectral s;
-    CHECK(pg_spectral_init(&s, T, 2.0, &err) == 0);
+    nn_spectral s;
+    CHECK(nn_spectral_init(&s, T, 2.0, &err) == 0);
     float *fz = grad_to_float(c.z, nz), *fW = grad_to_float(c.W, nW),
           *fb = grad_to_float(c.b, L * 2);
     float *fwA = grad_to_float(c.wA, N), *fwF = grad_to_float(c.wF, N),
@@ -707,16 +707,16 @@ static void check_spectral(pg_rng *r, int T, int mode)
           *y = grad_falloc(nz);
     float *dA = grad_falloc(N), *dF = grad_falloc(N), *dS = grad_falloc(N), *dB = grad_falloc(N);
     c.part = 0, spec_run(&c, 1);
-    pg_spectral_forward(A, F, Bo, dft, fz, &s, N);
-    pg_spectral_backward(dz, ddft, fwA, fwF, fwB, dft, F, &s, N);
+    nn_spectral_forward(A, F, Bo, dft, fz, &s, N);
+    nn_spectral_backward(dz, ddft, fwA, fwF, fwB, dft, F, &s, N);
     snprintf(what, sizeof what, "spectral T%d A", T), GRAD_CMP_F(what, A, c.A, N, 1e-6);
     snprintf(what, sizeof what, "spectral T%d F", T), GRAD_CMP_F(what, F, c.F, N, 1e-6);
     snprintf(what, sizeof what, "spectral T%d B", T), GRAD_CMP_F(what, Bo, c.Bo, N, 1e-6);
     snprintf(what, sizeof what, "spectral T%d dz", T), GRAD_CMP_F(what, dz, c.dz, nz, 1e-5);
     c.part = 1, spec_run(&c, 1);
     memset(dz, 0, sizeof(float) * nz);
-    pg_phase_forward(S, v, fz, fW, fb, N, c.C, &s, mode);
-    pg_phase_backward(dz, dW, db, fwS, v, fz, fW, N, c.C, &s, mode);
+    nn_spectral_phase_forward(S, v, fz, fW, fb, N, c.C, &s, mode);
+    nn_spectral_phase_backward(dz, dW, db, fwS, v, fz, fW, N, c.C, &s, mode);
     snprintf(what, sizeof what, "phase T%d mode %d S", T, mode), GRAD_CMP_F(what, S, c.S, N, 1e-6);
     snprintf(what, sizeof what, "phase T%d mode %d dz", T, mode),
         GRAD_CMP_F(what, dz, c.dz, nz, 1e-5);
@@ -725,8 +725,8 @@ static void check_spectral(pg_rng *r, int T, int mode)
     snprintf(what, sizeof what, "phase T%d mode %d db", T, mode),
         GRAD_CMP_F(what, db, c.db, L * 2, 1e-5);
     c.part = 2, spec_run(&c, 1);
-    pg_sinusoid_forward(y, fpA, fpF, fpS, fpB, &s, N);
-    pg_sinusoid_backward(dA, dF, dS, dB, fwy, fpA, fpF, fpS, &s, N);
+    nn_spectral_sinusoid_forward(y, fpA, fpF, fpS, fpB, &s, N);
+    nn_spectral_sinusoid_backward(dA, dF, dS, dB, fwy, fpA, fpF, fpS, &s, N);
     snprintf(what, sizeof what, "sinusoid T%d y", T), GRAD_CMP_F(what, y, c.y, nz, 1e-5);
     snprintf(what, sizeof what, "sinusoid T%d dA", T), GRAD_CMP_F(what, dA, c.dpA, N, 1e-5);
     snprintf(what, sizeof what, "sinusoid T%d dF", T), GRAD_CMP_F(what, dF, c.dpF, N, 1e-5);
@@ -738,10 +738,10 @@ static void check_spectral(pg_rng *r, int T, int mode)
     for (size_t i = 0; i < sizeof fl / sizeof *fl; i++) free(fl[i]);
     for (size_t i = 0; i < sizeof bufs / sizeof *bufs; i++) free(*bufs[i]);
     free(c.z), free(c.dz), free(c.y), free(c.wy), free(c.W), free(c.dW), free(c.b), free(c.db);
-    pg_spectral_free(&s);
+    nn_spectral_free(&s);
 }
 
-static void test_spectral(pg_rng *r)
+static void test_spectral(nn_rng *r)
 {
     check_spectral(r, 9, PG_PHASE_SHARED);
     check_spectral(r, 8, PG_PHASE_PER_CHANNEL); /* even T: the Nyquist bin is in the power */
@@ -749,9 +749,9 @@ static void test_spectral(pg_rng *r)
 
     /* The reference's constants: f_k = k/2 Hz for 61 frames over 2 s,
      * τ from -1 to 1, K = 30 bins. */
-    pg_spectral s;
-    pg_err err = {{0}};
-    CHECK(pg_spectral_init(&s, 61, 2.0, &err) == 0);
+    nn_spectral s;
+    pg_err err = {0};
+    CHECK(nn_spectral_init(&s, 61, 2.0, &err) == 0);
     CHECK(s.K == 30);
     CHECK_NEAR(s.freq[0], 0.5, 1e-6);
     CHECK_NEAR(s.freq[29], 15.0, 1e-5);
@@ -759,23 +759,23 @@ static void test_spectral(pg_rng *r)
     /* A pure sinusoid of bin 4 (2 Hz): F = 2, A = its amplitude, B = offset. */
     float z[61], A, F, Bo, dft[62];
     for (int t = 0; t < 61; t++) z[t] = 0.7f * (float)cos(2 * M_PI * 4 * t / 61.0) + 0.25f;
-    pg_spectral_forward(&A, &F, &Bo, dft, z, &s, 1);
+    nn_spectral_forward(&A, &F, &Bo, dft, z, &s, 1);
     CHECK_NEAR(F, 2.0, 1e-5);
     CHECK_NEAR(A, 0.7, 1e-5);
     CHECK_NEAR(Bo, 0.25, 1e-6);
     /* All-zero curve: the reference's 0/0 becomes 0, and no NaN gradient. */
     float z0[61] = {0}, dz[61] = {0}, ddft[62], one = 1.0f;
-    pg_spectral_forward(&A, &F, &Bo, dft, z0, &s, 1);
+    nn_spectral_forward(&A, &F, &Bo, dft, z0, &s, 1);
     CHECK(F == 0.0f && A == 0.0f && Bo == 0.0f);
-    pg_spectral_backward(dz, ddft, &one, &one, &one, dft, &F, &s, 1);
+    nn_spectral_backward(dz, ddft, &one, &one, &one, dft, &F, &s, 1);
     int finite = 1;
     for (int t = 0; t < 61; t++) finite &= isfinite(dz[t]) != 0;
     CHECK(finite);
-    pg_spectral_free(&s);
+    nn_spectral_free(&s);
 
-    CHECK(pg_spectral_init(&s, 1, 2.0, &err) == -1);
+    CHECK(nn_spectral_init(&s, 1, 2.0, &err) == -1);
     CHECK(strstr(err.msg, "window of 1 frames (expected 2..100000)") != NULL);
-    CHECK(pg_spectral_init(&s, 61, 0.0, &err) == -1);
+    CHECK(nn_spectral_init(&s, 61, 0.0, &err) == -1);
     CHECK(strstr(err.msg, "window of 0 s (expected > 0)") != NULL);
 }
 
@@ -850,22 +850,22 @@ static double ref_pae_run(void *p, int backward)
     return loss;
 }
 
-static void check_pae(pg_rng *r, const pg_pae_config *cfg, int B, int fd, double tol)
+static void check_pae(nn_rng *r, const pg_pae_config *cfg, int B, int fd, double tol)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_pae m;
     CHECK(pg_pae_init(&m, cfg, B, &err) == 0);
     pg_pae_init_params(&m, r);
     /* Norm scales and shifts away from 1/0 so their gradients are exercised. */
     for (int t = 0; t < cfg->frames; t++) {
-        m.params.norm1_alpha[t] = (float)pg_rng_range(r, 0.5, 1.5);
-        m.params.denorm1_alpha[t] = (float)pg_rng_range(r, 0.5, 1.5);
-        m.params.norm1_beta[t] = (float)pg_rng_range(r, -0.3, 0.3);
-        m.params.denorm1_beta[t] = (float)pg_rng_range(r, -0.3, 0.3);
+        m.params.norm1_alpha[t] = (float)nn_rng_range(r, 0.5, 1.5);
+        m.params.denorm1_alpha[t] = (float)nn_rng_range(r, 0.5, 1.5);
+        m.params.norm1_beta[t] = (float)nn_rng_range(r, -0.3, 0.3);
+        m.params.denorm1_beta[t] = (float)nn_rng_range(r, -0.3, 0.3);
     }
     size_t nx = (size_t)B * cfg->in_channels * cfg->frames;
     float *x = grad_falloc(nx);
-    pg_rng_fill_uniform(r, x, nx, -1, 1);
+    nn_rng_fill_uniform(r, x, nx, -1, 1);
 
     ref_pae rp;
     memset(&rp, 0, sizeof rp);
@@ -933,7 +933,7 @@ static void check_pae(pg_rng *r, const pg_pae_config *cfg, int B, int fd, double
     pg_pae_free(&m);
 }
 
-static void test_pae(pg_rng *r)
+static void test_pae(nn_rng *r)
 {
     pg_pae_config c = {4, 3, 2, 9, 9, 2.0, PG_PHASE_SHARED};
     check_pae(r, &c, 3, 1, 1e-4); /* expanded convs */
@@ -948,7 +948,7 @@ static void test_pae(pg_rng *r)
 
 static void test_pae_errors(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_pae m;
     pg_pae_config c;
     struct {
@@ -992,40 +992,40 @@ static void test_pae_errors(void)
 
 static void test_optim(void)
 {
-    pg_err err = {{0}};
-    pg_adam a;
+    pg_err err = {0};
+    nn_optim_adam a;
     float p = 1.0f, g = 0.5f;
     /* AI4Animation AdamW, hand-computed (see the header's formula). */
-    CHECK(pg_adam_init(&a, 1, &err) == 0);
-    pg_adamw_step(&a, &p, &g, 0.1f, 0.01f);
+    CHECK(nn_optim_adam_init(&a, 1, &err) == 0);
+    nn_optim_adamw_step(&a, &p, &g, 0.1f, 0.01f);
     CHECK_NEAR(p, 0.8900000632455132, 1e-7);
     g = -0.25f;
-    pg_adamw_step(&a, &p, &g, 0.1f, 0.0f);
+    nn_optim_adamw_step(&a, &p, &g, 0.1f, 0.0f);
     CHECK_NEAR(p, 0.8633663743517929, 2e-7);
     CHECK(a.t == 2);
-    pg_adam_free(&a);
+    nn_optim_adam_free(&a);
     /* With wd only (zero gradient): p·(1 - wd) exactly, lr does not scale it. */
-    CHECK(pg_adam_init(&a, 1, &err) == 0);
+    CHECK(nn_optim_adam_init(&a, 1, &err) == 0);
     p = 2.0f, g = 0.0f;
-    pg_adamw_step(&a, &p, &g, 1e3f, 0.25f);
+    nn_optim_adamw_step(&a, &p, &g, 1e3f, 0.25f);
     CHECK(p == 1.5f);
-    pg_adam_free(&a);
+    nn_optim_adam_free(&a);
     /* torch.optim.Adam */
-    CHECK(pg_adam_init(&a, 1, &err) == 0);
+    CHECK(nn_optim_adam_init(&a, 1, &err) == 0);
     p = 1.0f, g = 0.5f;
-    pg_adam_step(&a, &p, &g, 0.1f);
+    nn_optim_adam_step(&a, &p, &g, 0.1f);
     CHECK_NEAR(p, 0.900000002, 1e-7);
     g = -0.25f;
-    pg_adam_step(&a, &p, &g, 0.1f);
+    nn_optim_adam_step(&a, &p, &g, 0.1f);
     CHECK_NEAR(p, 0.8733662987078463, 2e-7);
-    pg_adam_free(&a);
+    nn_optim_adam_free(&a);
 
     /* The schedule: 1000 samples, batch 100 → 10 batches per epoch, first
      * period 10 epochs, ×2; lr 1e-7..1e-4, wd 1e-4·η·√(100/(1000·T)).
      * Expected values from the formulas in double with the batch fraction
      * j/10 taken from float32 linspace, as the reference's torch.linspace. */
-    pg_cosine_wr s;
-    CHECK(pg_cosine_wr_init(&s, 1e-4, 1e-7, 1e-4, 100, 1000, 10, 2, &err) == 0);
+    nn_optim_cosine_wr s;
+    CHECK(nn_optim_cosine_wr_init(&s, 1e-4, 1e-7, 1e-4, 100, 1000, 10, 2, &err) == 0);
     CHECK(s.batches == 10);
     struct {
         int e, j;
@@ -1043,25 +1043,25 @@ static void test_optim(void)
     };
     for (size_t i = 0; i < sizeof want / sizeof *want; i++) {
         double lr, wd;
-        pg_cosine_wr_at(&s, want[i].e, want[i].j, &lr, &wd);
+        nn_optim_cosine_wr_at(&s, want[i].e, want[i].j, &lr, &wd);
         CHECK_MSG(fabs(lr - want[i].lr) <= 1e-9 * want[i].lr,
                   "epoch %d batch %d: lr %.12g want %.12g", want[i].e, want[i].j, lr, want[i].lr);
         CHECK_MSG(fabs(wd - want[i].wd) <= 1e-9 * want[i].wd + 1e-20,
                   "epoch %d batch %d: wd %.12g want %.12g", want[i].e, want[i].j, wd, want[i].wd);
     }
     /* 1050 samples: 11 batches, the last one short; fraction j/11. */
-    CHECK(pg_cosine_wr_init(&s, 1e-4, 1e-7, 1e-4, 100, 1050, 10, 2, &err) == 0);
+    CHECK(nn_optim_cosine_wr_init(&s, 1e-4, 1e-7, 1e-4, 100, 1050, 10, 2, &err) == 0);
     CHECK(s.batches == 11);
     double lr, wd;
-    pg_cosine_wr_at(&s, 1, 3, &lr, &wd);
+    nn_optim_cosine_wr_at(&s, 1, 3, &lr, &wd);
     CHECK(fabs(lr - 9.606012642343724e-05) <= 1e-9 * lr);
     CHECK(fabs(wd - 9.374123561239528e-06) <= 1e-9 * wd);
 
-    CHECK(pg_cosine_wr_init(&s, 1e-4, 1e-7, 1e-4, 0, 1000, 10, 2, &err) == -1);
+    CHECK(nn_optim_cosine_wr_init(&s, 1e-4, 1e-7, 1e-4, 0, 1000, 10, 2, &err) == -1);
     CHECK(strcmp(err.msg, "schedule: batch 0 and samples 1000 (expected both >= 1)") == 0);
-    CHECK(pg_cosine_wr_init(&s, 1e-4, 1e-7, 1e-4, 100, 1000, 0, 2, &err) == -1);
+    CHECK(nn_optim_cosine_wr_init(&s, 1e-4, 1e-7, 1e-4, 100, 1000, 0, 2, &err) == -1);
     CHECK(strcmp(err.msg, "schedule: restart period 0 x 2 (expected period >= 1, factor >= 1)") == 0);
-    CHECK(pg_cosine_wr_init(&s, 1e-8, 1e-7, 1e-4, 100, 1000, 10, 2, &err) == -1);
+    CHECK(nn_optim_cosine_wr_init(&s, 1e-8, 1e-7, 1e-4, 100, 1000, 10, 2, &err) == -1);
     CHECK(strcmp(err.msg, "schedule: lr 1e-07..1e-08, wd 0.0001 (expected 0 <= min <= max, wd >= 0)") == 0);
 }
 
@@ -1069,19 +1069,19 @@ static void test_optim(void)
 
 static void test_rng_dropout(void)
 {
-    pg_rng a, b;
-    pg_rng_seed(&a, 42), pg_rng_seed(&b, 42);
+    nn_rng a, b;
+    nn_rng_seed(&a, 42), nn_rng_seed(&b, 42);
     int same = 1;
-    for (int i = 0; i < 1000; i++) same &= pg_rng_u64(&a) == pg_rng_u64(&b);
+    for (int i = 0; i < 1000; i++) same &= nn_rng_u64(&a) == nn_rng_u64(&b);
     CHECK(same);
-    pg_rng_seed(&b, 43);
-    CHECK(pg_rng_u64(&a) != pg_rng_u64(&b));
+    nn_rng_seed(&b, 43);
+    CHECK(nn_rng_u64(&a) != nn_rng_u64(&b));
     /* uniform and normal moments, below's range, shuffle is a permutation */
     double s = 0, s2 = 0, n1 = 0, n2 = 0;
     int inrange = 1, N = 200000;
     for (int i = 0; i < N; i++) {
-        double u = pg_rng_uniform(&a), z = pg_rng_normal(&a);
-        inrange &= u >= 0.0 && u < 1.0 && pg_rng_below(&a, 7) < 7;
+        double u = nn_rng_uniform(&a), z = nn_rng_normal(&a);
+        inrange &= u >= 0.0 && u < 1.0 && nn_rng_below(&a, 7) < 7;
         s += u, s2 += u * u, n1 += z, n2 += z * z;
     }
     CHECK(inrange);
@@ -1091,7 +1091,7 @@ static void test_rng_dropout(void)
     CHECK_NEAR(n2 / N, 1.0, 0.01);
     int perm[100], seen[100] = {0};
     for (int i = 0; i < 100; i++) perm[i] = i;
-    pg_rng_shuffle_int(&a, perm, 100);
+    nn_rng_shuffle_int(&a, perm, 100);
     int ok = 1, moved = 0;
     for (int i = 0; i < 100; i++) seen[perm[i]]++, moved += perm[i] != i;
     for (int i = 0; i < 100; i++) ok &= seen[i] == 1;
@@ -1102,9 +1102,9 @@ static void test_rng_dropout(void)
     float *x = grad_falloc(n), *y1 = grad_falloc(n), *y2 = grad_falloc(n), *m1 = grad_falloc(n),
           *m2 = grad_falloc(n);
     for (size_t i = 0; i < n; i++) x[i] = 1.0f + (float)(i % 7);
-    pg_rng_seed(&a, 7), pg_rng_seed(&b, 7);
-    pg_dropout_forward(y1, m1, x, n, 0.3f, 1, &a);
-    pg_dropout_forward(y2, m2, x, n, 0.3f, 1, &b);
+    nn_rng_seed(&a, 7), nn_rng_seed(&b, 7);
+    nn_dropout_forward(y1, m1, x, n, 0.3f, 1, &a);
+    nn_dropout_forward(y2, m2, x, n, 0.3f, 1, &b);
     CHECK(memcmp(m1, m2, sizeof(float) * n) == 0 && memcmp(y1, y2, sizeof(float) * n) == 0);
     size_t kept = 0;
     int scaled = 1;
@@ -1114,17 +1114,17 @@ static void test_rng_dropout(void)
     }
     CHECK(scaled);
     CHECK_NEAR((double)kept / n, 0.7, 0.01);
-    pg_dropout_forward(y2, m2, x, n, 0.3f, 1, &b); /* the stream moved on: another mask */
+    nn_dropout_forward(y2, m2, x, n, 0.3f, 1, &b); /* the stream moved on: another mask */
     CHECK(memcmp(m1, m2, sizeof(float) * n) != 0);
     float *d = grad_falloc(n), *g = grad_falloc(n);
     for (size_t i = 0; i < n; i++) g[i] = 0.5f;
-    pg_dropout_backward(d, g, m1, n, 1);
+    nn_dropout_backward(d, g, m1, n, 1);
     int okb = 1;
     for (size_t i = 0; i < n; i++) okb &= d[i] == 0.5f * m1[i];
     CHECK(okb);
     /* inference: identity, rng untouched */
-    pg_rng before = a;
-    pg_dropout_forward(y1, m1, x, n, 0.3f, 0, &a);
+    nn_rng before = a;
+    nn_dropout_forward(y1, m1, x, n, 0.3f, 0, &a);
     CHECK(memcmp(y1, x, sizeof(float) * n) == 0);
     CHECK(memcmp(&before, &a, sizeof a) == 0);
     free(x), free(y1), free(y2), free(m1), free(m2), free(d), free(g);
@@ -1135,32 +1135,32 @@ static void test_rng_dropout(void)
 static void train_losses(int threads, float *losses, int steps)
 {
     openblas_set_num_threads(threads);
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_pae_config c;
     pg_pae_config_default(&c);
     int B = 16;
     pg_pae m;
-    pg_adam opt;
-    pg_cosine_wr sch;
-    pg_rng r;
-    pg_rng_seed(&r, 1234);
+    nn_optim_adam opt;
+    nn_optim_cosine_wr sch;
+    nn_rng r;
+    nn_rng_seed(&r, 1234);
     CHECK(pg_pae_init(&m, &c, B, &err) == 0);
-    CHECK(pg_adam_init(&opt, m.n_params, &err) == 0);
-    CHECK(pg_cosine_wr_init(&sch, 1e-4, 1e-7, 1e-4, B, B * steps, 10, 2, &err) == 0);
+    CHECK(nn_optim_adam_init(&opt, m.n_params, &err) == 0);
+    CHECK(nn_optim_cosine_wr_init(&sch, 1e-4, 1e-7, 1e-4, B, B * steps, 10, 2, &err) == 0);
     pg_pae_init_params(&m, &r);
     size_t nx = (size_t)B * c.in_channels * c.frames;
     float *x = grad_falloc(nx);
     for (int s = 0; s < steps; s++) {
-        pg_rng_fill_uniform(&r, x, nx, -1, 1);
+        nn_rng_fill_uniform(&r, x, nx, -1, 1);
         losses[s] = pg_pae_forward(&m, x, B);
         pg_pae_zero_grad(&m);
         pg_pae_backward(&m);
         double lr, wd;
-        pg_cosine_wr_at(&sch, 0, s, &lr, &wd);
-        pg_adamw_step(&opt, m.params_mem, m.grads_mem, (float)lr, (float)wd);
+        nn_optim_cosine_wr_at(&sch, 0, s, &lr, &wd);
+        nn_optim_adamw_step(&opt, m.params_mem, m.grads_mem, (float)lr, (float)wd);
     }
     free(x);
-    pg_adam_free(&opt);
+    nn_optim_adam_free(&opt);
     pg_pae_free(&m);
 }
 
@@ -1187,8 +1187,8 @@ int main(void)
 {
     verbose = grad_verbose();
     openblas_set_num_threads(1);
-    pg_rng r;
-    pg_rng_seed(&r, 20230801);
+    nn_rng r;
+    nn_rng_seed(&r, 20230801);
     test_linear(&r);
     test_conv(&r);
     test_convt_is_flipped_conv(&r);

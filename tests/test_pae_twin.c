@@ -27,7 +27,7 @@ enum { C = 12, H = 4, P = 3, T = 61, B = 8, STEPS = 10, BATCHES = 3 };
 static int load(pg_npy *a, const char *name, size_t rows, size_t cols)
 {
     char rel[128];
-    pg_err err = {{0}};
+    pg_err err = {0};
     snprintf(rel, sizeof rel, "twin/pae/%s.npy", name);
     if (pg_npy_read(a, check_data(rel), &err) != 0) {
         CHECK_MSG(0, "%s", err.msg);
@@ -82,7 +82,7 @@ static int load_weights(pg_pae *m)
 
 static void test_forward_backward(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_pae_config c = {C, H, P, T, T, 2.0, PG_PHASE_SHARED};
     pg_pae m;
     CHECK(pg_pae_init(&m, &c, B, &err) == 0);
@@ -142,17 +142,17 @@ static void test_forward_backward(void)
 
 static void test_training(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_pae_config c = {C, H, P, T, T, 2.0, PG_PHASE_SHARED};
     pg_pae m;
-    pg_adam opt;
-    pg_cosine_wr s;
+    nn_optim_adam opt;
+    nn_optim_cosine_wr s;
     CHECK(pg_pae_init(&m, &c, B, &err) == 0);
-    CHECK(pg_adam_init(&opt, m.n_params, &err) == 0);
-    CHECK(pg_cosine_wr_init(&s, 1e-4, 1e-7, 1e-4, B, BATCHES * B, 2, 2, &err) == 0);
+    CHECK(nn_optim_adam_init(&opt, m.n_params, &err) == 0);
+    CHECK(nn_optim_cosine_wr_init(&s, 1e-4, 1e-7, 1e-4, B, BATCHES * B, 2, 2, &err) == 0);
     pg_npy data, want, lrwd;
     if (load_weights(&m) != 0 || load(&data, "data", (size_t)BATCHES * B, (size_t)C * T) != 0) {
-        pg_adam_free(&opt);
+        nn_optim_adam_free(&opt);
         return pg_pae_free(&m);
     }
     if (load(&want, "train_losses", STEPS, 1) == 0 && load(&lrwd, "train_lrwd", STEPS, 2) == 0) {
@@ -162,13 +162,13 @@ static void test_training(void)
         for (int k = 0; k < STEPS; k++) {
             int j = k % BATCHES;
             double lr, wd;
-            pg_cosine_wr_at(&s, k / BATCHES, j, &lr, &wd);
+            nn_optim_cosine_wr_at(&s, k / BATCHES, j, &lr, &wd);
             sched_ok &= fabs(lr - lrwd.data[2 * k]) <= 1e-9 * lrwd.data[2 * k];
             sched_ok &= fabs(wd - lrwd.data[2 * k + 1]) <= 1e-9 * lrwd.data[2 * k + 1] + 1e-20;
             losses[k] = pg_pae_forward(&m, xf + (size_t)j * B * C * T, B);
             pg_pae_zero_grad(&m);
             pg_pae_backward(&m);
-            pg_adamw_step(&opt, m.params_mem, m.grads_mem, (float)lr, (float)wd);
+            nn_optim_adamw_step(&opt, m.params_mem, m.grads_mem, (float)lr, (float)wd);
         }
         CHECK_MSG(sched_ok, "lr/wd sequence differs from the twin's schedule");
         compare("train losses", losses, want.data, STEPS, 0.0, 0);
@@ -180,7 +180,7 @@ static void test_training(void)
         pg_npy_free(&lrwd);
     }
     pg_npy_free(&data);
-    pg_adam_free(&opt);
+    nn_optim_adam_free(&opt);
     pg_pae_free(&m);
 }
 

@@ -31,7 +31,7 @@ static void header_count_is_bounded(void)
 {
     const char *text = "100000000000 4\nthe 1 2 3 4\n";
     pg_vocab v;
-    pg_err e = {{0}};
+    pg_err e = {0};
     CHECK(pg_vocab_parse(&v, text, strlen(text), "w2v.txt", 0, &e) == 0);
     CHECK(v.n == 1 && v.dim == 4 && v.header_count == 100000000000ULL);
     CHECK(v.cap < 4096);
@@ -54,7 +54,7 @@ static void header_count_is_bounded(void)
 static void vectors_with_nul(void)
 {
     pg_vocab v;
-    pg_err e = {{0}};
+    pg_err e = {0};
     CHECK(pg_vocab_parse(&v, "the 1 2\nof 3 4\0\n", 16, "v.txt", 0, &e) == -1);
     CHECK_MSG(strstr(e.msg, "v.txt:2: NUL byte at offset 14: expected a text vector file, found binary data") != NULL,
               "got '%s'", e.msg);
@@ -67,7 +67,7 @@ static void vectors_with_nul(void)
 static void metadata_open_quote(void)
 {
     pg_metadata m;
-    pg_err e = {{0}};
+    pg_err e = {0};
     const char *t = "prefix,a\nok,1\n\"x,1\ny,2\n";
     CHECK(pg_metadata_parse(&m, t, strlen(t), "metadata.csv", &e) == -1);
     CHECK_MSG(strstr(e.msg, "metadata.csv:3: a quoted field runs to the end of the file") != NULL,
@@ -85,7 +85,7 @@ static void metadata_open_quote(void)
  * a regular file keeps being a symlink. */
 static void atomic_write_targets(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     struct stat st;
     if (stat("/dev/full", &st) == 0 && S_ISCHR(st.st_mode)) {
         CHECK(pg_file_write_atomic("/dev/full", "abc", 3, &e) == -1);
@@ -119,7 +119,7 @@ static void atomic_write_targets(void)
 static void store_open_messages(void)
 {
     pg_store st;
-    pg_err e = {{0}};
+    pg_err e = {0};
     char path[512];
     snprintf(path, sizeof path, "%s/no/such/folder/s.db", check_tmpdir());
     CHECK(pg_store_open(&st, path, 0, &e) == -1);
@@ -154,7 +154,7 @@ static void transcript_times_are_bounded(void)
     const char *want[] = {"t.tsv:1: end time 4e+105 s is beyond 86400 s (a day)",
                           "t.tsv:2: end time 1e+06 s is beyond 86400 s (a day)",
                           "t.tsv:1: start time 86400.5 s is beyond 86400 s (a day)"};
-    pg_err e = {{0}};
+    pg_err e = {0};
     for (int k = 0; k < 3; k++) {
         pg_tsv t;
         memset(&e, 0, sizeof e);
@@ -170,7 +170,7 @@ static void transcript_times_are_bounded(void)
     pg_glove g;
     CHECK(pg_glove_align(&t, &v, 30.0, "t.tsv", &g, &e) == 0);
     CHECK(g.frames.rows == 108000);
-    pg_glove_free(&g);
+    pg_glove_align_free(&g);
     pg_tsv_free(&t);
     pg_vocab_free(&v);
 }
@@ -182,15 +182,15 @@ static void transcript_times_are_bounded(void)
 static void jointsets_scale(void)
 {
     pg_jointset s;
-    pg_err e = {{0}};
+    pg_err e = {0};
     const char *dup[] = {"a", "b", "c", "b", "a"};
-    CHECK(pg_jointset_from_names(&s, dup, 5, &e) == -1);
+    CHECK(pg_motion_jointset_from_names(&s, dup, 5, &e) == -1);
     CHECK_MSG(strstr(e.msg, "joint 'b' is listed twice") != NULL, "got '%s'", e.msg);
     const char *dup2[] = {"x", "y", "y", "x", "x"};
-    CHECK(pg_jointset_from_names(&s, dup2, 5, &e) == -1);
+    CHECK(pg_motion_jointset_from_names(&s, dup2, 5, &e) == -1);
     CHECK_MSG(strstr(e.msg, "joint 'y' is listed twice") != NULL, "got '%s'", e.msg);
     const char *ok[] = {"c", "a", "b"};
-    CHECK(pg_jointset_from_names(&s, ok, 3, &e) == 0);
+    CHECK(pg_motion_jointset_from_names(&s, ok, 3, &e) == 0);
     CHECK(s.n == 3 && strcmp(s.names[0], "c") == 0 && strcmp(s.names[2], "b") == 0);
 
     /* names resolve to their joints in the set's order */
@@ -200,16 +200,16 @@ static void jointsets_scale(void)
     pg_bvh b;
     CHECK(pg_bvh_parse(&b, bvh, strlen(bvh), "dup.bvh", NULL, &e) == 0);
     size_t idx[3];
-    CHECK(pg_jointset_resolve(&s, &b, "dup.bvh", "positions", idx, &e) == 0);
+    CHECK(pg_motion_jointset_resolve(&s, &b, "dup.bvh", "positions", idx, &e) == 0);
     CHECK(idx[0] == 3 && idx[1] == 0 && idx[2] == 2);
     const char *missing[] = {"b", "zz"};
     pg_jointset s2;
-    CHECK(pg_jointset_from_names(&s2, missing, 2, &e) == 0);
-    CHECK(pg_jointset_resolve(&s2, &b, "dup.bvh", "vq", idx, &e) == -1);
+    CHECK(pg_motion_jointset_from_names(&s2, missing, 2, &e) == 0);
+    CHECK(pg_motion_jointset_resolve(&s2, &b, "dup.bvh", "vq", idx, &e) == -1);
     CHECK_MSG(strstr(e.msg, "dup.bvh: joint 'zz' of the vq joint set is not in the skeleton") != NULL,
               "got '%s'", e.msg);
-    pg_jointset_free(&s2);
-    pg_jointset_free(&s);
+    pg_motion_jointset_free(&s2);
+    pg_motion_jointset_free(&s);
     pg_bvh_free(&b);
 
     /* 65 536 joints (the parser's bound): "*" and resolve in well under a
@@ -223,14 +223,14 @@ static void jointsets_scale(void)
     CHECK_MSG(pg_bvh_parse(&b, text, len, "wide.bvh", NULL, &e) == 0, "%s", e.msg);
     free(text);
     double t0 = now_s();
-    CHECK(pg_jointset_all(&s, &b, &e) == 0);
+    CHECK(pg_motion_jointset_all(&s, &b, &e) == 0);
     size_t *all = malloc(s.n * sizeof *all);
-    CHECK(pg_jointset_resolve(&s, &b, "wide.bvh", "positions", all, &e) == 0);
+    CHECK(pg_motion_jointset_resolve(&s, &b, "wide.bvh", "positions", all, &e) == 0);
     double dt = now_s() - t0;
     CHECK_MSG(dt < 5.0, "65536-joint set took %.1f s", dt);
     CHECK(s.n == nj + 1 && all[nj] == nj);
     free(all);
-    pg_jointset_free(&s);
+    pg_motion_jointset_free(&s);
     pg_bvh_free(&b);
 }
 

@@ -94,7 +94,7 @@ static int replay_beats(void *ctx, const float *x, size_t n, double *tempo, int6
     (void)n;
     replay *r = ctx;
     if (r->next >= r->n)
-        return pg_fail(err, "replay: no more recorded pieces");
+        return pg_err_fail(err, "replay: no more recorded pieces");
     const split_info *s = &r->s[r->next++];
     *tempo = 0;
     *nf = (size_t)s->n_raw;
@@ -160,7 +160,7 @@ typedef struct parity_data {
 
 static int load_parity(parity_data *d)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     memset(d, 0, sizeof *d);
     pg_audio_opts ao;
     pg_audio_opts_default(&ao);
@@ -198,7 +198,7 @@ static int blocks_equal(const pg_segments *s, const pg_npy *ref)
 
 static void test_parity(int live)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     parity_data d;
     CHECK(load_parity(&d) == 0);
     split_info tr[MAX_SPLITS], inf[MAX_SPLITS];
@@ -220,7 +220,7 @@ static void test_parity(int live)
     /* Training pieces. */
     int64_t (*sp)[2];
     size_t nsp;
-    CHECK(pg_split_borders(d.ph, d.nph, d.sil.first, d.sil.last, d.sil.n, &o, &sp, &nsp, &e) == 0);
+    CHECK(pg_segment_split_borders(d.ph, d.nph, d.sil.first, d.sil.last, d.sil.n, &o, &sp, &nsp, &e) == 0);
     pg_npy ref;
     CHECK(pg_npy_read(&ref, check_data("parity-ref/split_borders.npy"), &e) == 0);
     int sp_ok = ref.rows == nsp && ref.cols == 2;
@@ -279,7 +279,7 @@ static void test_parity(int live)
 
 static void test_cuts(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_segment_opts o;
     pg_segment_opts_default(&o);
     o.sample_rate = 1000; /* 1 sample per ms keeps the numbers readable */
@@ -290,7 +290,7 @@ static void test_cuts(void)
     int64_t f[4] = {2000, 6000, 9000, 16000}, l[4] = {3000, 7000, 13000, 19000};
     int64_t (*sp)[2];
     size_t n;
-    CHECK(pg_split_borders(ph, 3, f, l, 4, &o, &sp, &n, &e) == 0);
+    CHECK(pg_segment_split_borders(ph, 3, f, l, 4, &o, &sp, &n, &e) == 0);
     /* Reference: every silence of phrase 0 adds its head and tail. */
     static const int64_t want_ref[][2] = {{0, 2000},      {3000, 10000},  {0, 6000}, {7000, 10000},
                                           {0, 9000},      {13000, 15000}, {20000, 21000}};
@@ -300,7 +300,7 @@ static void test_cuts(void)
     CHECK_MSG(ok, "reference cut: %zu pieces", n);
     free(sp);
     o.cut = PG_CUT_SPLIT;
-    CHECK(pg_split_borders(ph, 3, f, l, 4, &o, &sp, &n, &e) == 0);
+    CHECK(pg_segment_split_borders(ph, 3, f, l, 4, &o, &sp, &n, &e) == 0);
     static const int64_t want_split[][2] = {{0, 2000}, {3000, 6000}, {7000, 9000},
                                             {13000, 15000}, {20000, 21000}};
     ok = n == 5;
@@ -314,54 +314,54 @@ static void test_cuts(void)
     o.sample_rate = 44100;
     pg_phrase p2[2] = {{1.0, 2.0, 0, 0}, {3.0, 3.001, 1, 1}};
     int64_t f2[1] = {44150}, l2[1] = {88000};
-    CHECK(pg_split_borders(p2, 2, f2, l2, 1, &o, &sp, &n, &e) == 0);
+    CHECK(pg_segment_split_borders(p2, 2, f2, l2, 1, &o, &sp, &n, &e) == 0);
     CHECK(n == 2 && sp[0][0] == 88000 && sp[0][1] == 88200 && sp[1][0] == 132300 &&
           sp[1][1] == 132344);
     free(sp);
-    CHECK(pg_split_borders(NULL, 0, NULL, NULL, 0, &o, &sp, &n, &e) == 0 && n == 0 && !sp);
+    CHECK(pg_segment_split_borders(NULL, 0, NULL, NULL, 0, &o, &sp, &n, &e) == 0 && n == 0 && !sp);
 }
 
 static void test_beat_corrections(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_segment_opts o;
     pg_segment_opts_default(&o);
     int64_t *b;
     size_t n;
     int64_t from, to;
     /* none -> [0]; close beats dropped */
-    CHECK(pg_beats_correct_train(NULL, 0, &o, &b, &n, &from, &to, &e) == 0 && n == 1 && b[0] == 0);
+    CHECK(pg_segment_beats_correct_train(NULL, 0, &o, &b, &n, &from, &to, &e) == 0 && n == 1 && b[0] == 0);
     free(b);
     int64_t r1[] = {3, 11, 19, 27, 34, 42};
-    CHECK(pg_beats_correct_train(r1, 6, &o, &b, &n, &from, &to, &e) == 0);
+    CHECK(pg_segment_beats_correct_train(r1, 6, &o, &b, &n, &from, &to, &e) == 0);
     CHECK(n == 3 && b[0] == 3 && b[1] == 19 && b[2] == 34);
     free(b);
     /* a gap of 19 after the last kept beat */
     int64_t r2[] = {0, 10, 29};
-    CHECK(pg_beats_correct_train(r2, 3, &o, &b, &n, &from, &to, &e) == 1 && from == 10 && to == 29);
+    CHECK(pg_segment_beats_correct_train(r2, 3, &o, &b, &n, &from, &to, &e) == 1 && from == 10 && to == 29);
     free(b);
     /* a gap of exactly 18 is fine */
     int64_t r3[] = {0, 18};
-    CHECK(pg_beats_correct_train(r3, 2, &o, &b, &n, &from, &to, &e) == 0 && n == 2);
+    CHECK(pg_segment_beats_correct_train(r3, 2, &o, &b, &n, &from, &to, &e) == 0 && n == 2);
     free(b);
     /* inference: forced 0 and end, extra beats every 9 while > 18 */
-    CHECK(pg_beats_correct_infer(NULL, 0, 40, &o, &b, &n, &e) == 0);
+    CHECK(pg_segment_beats_correct_infer(NULL, 0, 40, &o, &b, &n, &e) == 0);
     CHECK(n == 5 && b[0] == 0 && b[1] == 9 && b[2] == 18 && b[3] == 27 && b[4] == 40);
     free(b);
-    CHECK(pg_beats_correct_infer(NULL, 0, 0, &o, &b, &n, &e) == 0 && n == 1 && b[0] == 0);
+    CHECK(pg_segment_beats_correct_infer(NULL, 0, 0, &o, &b, &n, &e) == 0 && n == 1 && b[0] == 0);
     free(b);
     int64_t r4[] = {0, 4};
-    CHECK(pg_beats_correct_infer(r4, 2, 5, &o, &b, &n, &e) == 0 && n == 2 && b[1] == 5);
+    CHECK(pg_segment_beats_correct_infer(r4, 2, 5, &o, &b, &n, &e) == 0 && n == 2 && b[1] == 5);
     free(b);
     int64_t r5[] = {10, 12};
-    CHECK(pg_beats_correct_infer(r5, 2, 12, &o, &b, &n, &e) == 0);
+    CHECK(pg_segment_beats_correct_infer(r5, 2, 12, &o, &b, &n, &e) == 0);
     CHECK(n == 3 && b[0] == 0 && b[1] == 10 && b[2] == 12); /* end kept though < 9 after */
     free(b);
 }
 
 static void test_skip_long_gap(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_segment_opts o;
     pg_segment_opts_default(&o);
     float *audio = calloc(44100 * 10, sizeof *audio);
@@ -424,7 +424,7 @@ static void check_cover(const pg_segments *s, int64_t frames, const char *what)
 
 static void test_infer(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_segment_opts o;
     pg_segment_opts_default(&o);
     parity_data d;

@@ -1,5 +1,6 @@
 /* Tests of the feature store: migration, clips, matrices, stage keys,
  * skip-if-unchanged, recompute-on-change, rollback. */
+#include "store/pg_store_sql.h"
 #include "check.h"
 #include "dataset/pg_clipname.h"
 #include "util/pg_json.h"
@@ -29,20 +30,20 @@ static int count(pg_store *s, const char *sql)
     return n;
 }
 
-static void make_mat(pg_mat *m, pg_labels *l, size_t rows, size_t cols, float base)
+static void make_mat(pg_mat *m, pg_mat_labels *l, size_t rows, size_t cols, float base)
 {
     pg_err e;
     pg_mat_init(m, rows, cols, &e);
     for (size_t i = 0; i < rows * cols; i++)
         m->data[i] = base + (float)i;
-    pg_labels_init(l, cols, &e);
+    pg_mat_labels_init(l, cols, &e);
     for (size_t c = 0; c < cols; c++)
-        pg_labels_setf(l, c, &e, "c%zu", c);
+        pg_mat_labels_setf(l, c, &e, "c%zu", c);
 }
 
 static void test_migrate_empty(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_store s;
     const char *p = db_path("empty.db");
     CHECK(pg_store_open(&s, p, 0, &e) == 0);
@@ -65,7 +66,7 @@ static void test_migrate_empty(void)
 
 static void test_refuse_newer_and_foreign(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_store s;
     const char *p = db_path("newer.db");
     CHECK(pg_store_open(&s, p, 0, &e) == 0);
@@ -90,7 +91,7 @@ static void test_refuse_newer_and_foreign(void)
 
 static void test_clips_and_matrices(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_store s;
     CHECK(pg_store_open(&s, db_path("m.db"), 0, &e) == 0);
     int64_t a, b, again;
@@ -117,16 +118,16 @@ static void test_clips_and_matrices(void)
     CHECK(pg_store_source_get(&s, a, "wav", path, sizeof path, hash, &e) == 1);
 
     pg_mat m, r;
-    pg_labels l, rl;
+    pg_mat_labels l, rl;
     make_mat(&m, &l, 5, 3, 1.5f);
-    pg_labels_setf(&l, 1, &e, "quote\"and\\slash");
+    pg_mat_labels_setf(&l, 1, &e, "quote\"and\\slash");
     pg_feature_meta meta = {"motion", "{\"a\":1}", "motion/1", "feedfacefeedface"};
     CHECK(pg_store_put_matrix(&s, a, "positions", &m, &l, &meta, &e) == 0);
     CHECK(pg_store_get_matrix(&s, a, "positions", &r, &rl, &e) == 0);
     CHECK(r.rows == 5 && r.cols == 3 && memcmp(r.data, m.data, 15 * sizeof(float)) == 0);
     CHECK(rl.n == 3 && strcmp(rl.names[1], "quote\"and\\slash") == 0 && strcmp(rl.names[2], "c2") == 0);
     pg_mat_free(&r);
-    pg_labels_free(&rl);
+    pg_mat_labels_free(&rl);
     CHECK(pg_store_get_matrix(&s, a, "velocities", &r, NULL, &e) == 1);
     CHECK(strstr(e.msg, "no feature 'velocities'") != NULL);
 
@@ -141,7 +142,7 @@ static void test_clips_and_matrices(void)
     CHECK(pg_store_put_matrix(&s, a, "empty", &empty, &l, &meta, &e) == 0);
     CHECK(pg_store_get_matrix(&s, a, "empty", &r, NULL, &e) == 0 && r.rows == 0 && r.cols == 3);
     pg_mat_free(&m);
-    pg_labels_free(&l);
+    pg_mat_labels_free(&l);
 
     /* A damaged BLOB is reported, not trusted. */
     pg_store_exec(&s, "UPDATE feature SET rows = 1000 WHERE name = 'positions'", &e);
@@ -164,7 +165,7 @@ static int run_stage(pg_store *s, int64_t clip, const char *input_hash, const ch
         return 0;
     }
     pg_mat m;
-    pg_labels l;
+    pg_mat_labels l;
     make_mat(&m, &l, 4, 2, (float)strlen(params));
     pg_feature_meta meta = pg_stage_meta(&st);
     int rc = -1;
@@ -173,7 +174,7 @@ static int run_stage(pg_store *s, int64_t clip, const char *input_hash, const ch
     if (pg_store_put_matrix(s, clip, "toy_a", &m, &l, &meta, e) != 0)
         goto abort;
     if (fail_midway) {
-        pg_fail(e, "injected failure");
+        pg_err_fail(e, "injected failure");
         goto abort;
     }
     if (pg_store_put_matrix(s, clip, "toy_b", &m, &l, &meta, e) != 0)
@@ -184,14 +185,14 @@ abort:
     pg_stage_abort(&st, 1, e->msg);
 out:
     pg_mat_free(&m);
-    pg_labels_free(&l);
+    pg_mat_labels_free(&l);
     pg_stage_free(&st);
     return rc;
 }
 
 static void test_stage_bookkeeping(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_store s;
     CHECK(pg_store_open(&s, db_path("stage.db"), 0, &e) == 0);
     int64_t c;
@@ -266,11 +267,11 @@ static void test_json(void)
     CHECK(pg_json_get(j.buf, "order", v, sizeof v) == 0 && strcmp(v, "ZXY") == 0);
     CHECK(pg_json_get(j.buf, "zz", v, sizeof v) == 1);
     pg_json_free(&j);
-    pg_labels l;
+    pg_mat_labels l;
     CHECK(pg_json_to_labels("[1,2]", &l, &e) == -1);
     CHECK(pg_json_to_labels("{}", &l, &e) == -1);
     CHECK(pg_json_to_labels("[]", &l, &e) == 0 && l.n == 0);
-    pg_labels_free(&l);
+    pg_mat_labels_free(&l);
 }
 
 int main(void)

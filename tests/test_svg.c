@@ -19,7 +19,7 @@ static size_t count(const char *s, const char *needle)
 
 int main(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_svg g;
     pg_svg_init(&g, 300, 200);
     pg_svg_text(&g, 10, 20, "a<b & \"c\" 'd'\x01", 12, "start", NULL, 0);

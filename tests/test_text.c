@@ -1,6 +1,7 @@
 /* Text features: transcript reading, tokens, word vectors, GloVe frame
  * alignment and phrases, against the reference fixtures (parity-ref) and
  * one test per error message. */
+#include "store/pg_store_sql.h"
 #include "check.h"
 #include "util/pg_file.h"
 #include "text/pg_glove_align.h"
@@ -27,7 +28,7 @@ static int parse_str(pg_tsv *t, const char *text, pg_err *e)
 }
 
 /* The JSON array of strings after "key": in summary.json. */
-static int summary_strings(const char *key, pg_labels *out)
+static int summary_strings(const char *key, pg_mat_labels *out)
 {
     pg_err e;
     pg_file f;
@@ -61,12 +62,12 @@ static void test_tokens(void)
                   t ? t : "(null)", cases[i][1]);
         free(t);
     }
-    CHECK(pg_lower_cp('Q') == 'q');
-    CHECK(pg_lower_cp(0x0178) == 0x00FF); /* Ÿ -> ÿ */
-    CHECK(pg_lower_cp(0x1E9E) == 0x00DF); /* ẞ -> ß */
-    CHECK(pg_lower_cp(0x2C2F) == 0x2C5F); /* Glagolitic, new in Unicode 14 */
-    CHECK(pg_lower_cp(0x0131) == 0x0131); /* dotless i has no lowercase mapping */
-    CHECK(pg_lower_cp(0x10400) == 0x10428); /* Deseret */
+    CHECK(pg_token_lower_cp('Q') == 'q');
+    CHECK(pg_token_lower_cp(0x0178) == 0x00FF); /* Ÿ -> ÿ */
+    CHECK(pg_token_lower_cp(0x1E9E) == 0x00DF); /* ẞ -> ß */
+    CHECK(pg_token_lower_cp(0x2C2F) == 0x2C5F); /* Glagolitic, new in Unicode 14 */
+    CHECK(pg_token_lower_cp(0x0131) == 0x0131); /* dotless i has no lowercase mapping */
+    CHECK(pg_token_lower_cp(0x10400) == 0x10428); /* Deseret */
     /* An invalid byte passes through unchanged. */
     char *t = pg_token_new("A\xff", 2, &e);
     CHECK(t && strcmp(t, "a\xff") == 0);
@@ -75,11 +76,11 @@ static void test_tokens(void)
 
 static void test_parity(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_tsv t;
     CHECK(pg_tsv_read(&t, check_data("parity-inputs/parity_clip.tsv"), &e) == 0);
     CHECK(t.n == 34);
-    pg_labels words = {0}, tokens = {0};
+    pg_mat_labels words = {0}, tokens = {0};
     CHECK(summary_strings("words_as_read_by_pandas", &words) == 0);
     CHECK(summary_strings("tokens", &tokens) == 0);
     CHECK(words.n == t.n && tokens.n == t.n);
@@ -154,16 +155,16 @@ static void test_parity(void)
     pg_npy_free(&pb);
     free(ph);
 
-    pg_glove_free(&g);
+    pg_glove_align_free(&g);
     pg_vocab_free(&v);
-    pg_labels_free(&words);
-    pg_labels_free(&tokens);
+    pg_mat_labels_free(&words);
+    pg_mat_labels_free(&tokens);
     pg_tsv_free(&t);
 }
 
 static void test_tsv_forms(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_tsv t;
     /* Empty file: zero rows, zero frames, no phrases. */
     CHECK(parse_str(&t, "", &e) == 0 && t.n == 0);
@@ -172,7 +173,7 @@ static void test_tsv_forms(void)
     pg_glove g;
     CHECK(pg_glove_align(&t, &v, 30, "t.tsv", &g, &e) == 0);
     CHECK(g.frames.rows == 0 && g.n == 0);
-    pg_glove_free(&g);
+    pg_glove_align_free(&g);
     pg_phrase *ph;
     size_t nph;
     CHECK(pg_phrases(&t, 0.5, &ph, &nph, &e) == 0 && nph == 0 && ph == NULL);
@@ -200,10 +201,10 @@ static void test_tsv_forms(void)
         CHECK(t.rows[0].missing && t.rows[1].missing && t.rows[2].missing && t.rows[3].missing);
         CHECK(t.rows[4].missing && !t.rows[5].missing && t.rows[6].missing);
         char **tk;
-        CHECK(pg_glove_tokens(&t, &tk, &e) == 0);
+        CHECK(pg_glove_align_tokens(&t, &tk, &e) == 0);
         CHECK(strcmp(tk[0], "nan") == 0 && strcmp(tk[3], "nan") == 0 && strcmp(tk[4], "nan") == 0);
         CHECK(strcmp(tk[5], "none") == 0);
-        pg_glove_tokens_free(tk, t.n);
+        pg_glove_align_tokens_free(tk, t.n);
     }
     pg_tsv_free(&t);
     CHECK(pg_tsv_is_na("NaN") && pg_tsv_is_na("") && !pg_tsv_is_na("na") && !pg_tsv_is_na(" NA"));
@@ -216,7 +217,7 @@ static void test_tsv_forms(void)
     CHECK(g.rows[2].vocab_idx == (int64_t)v.index[pg_vocab_find(&v, "was", 3)]);
     CHECK(g.rows[3].vocab_idx == (int64_t)v.index[pg_vocab_find(&v, "'s", 2)]);
     CHECK(g.known == 4);
-    pg_glove_free(&g);
+    pg_glove_align_free(&g);
     pg_tsv_free(&t);
     pg_vocab_free(&v);
 }
@@ -243,7 +244,7 @@ static void test_tsv_errors(void)
         {"0\t1\tok\n1\t2\t\"open\n2\t3\tx\n", "t.tsv:2: a quoted word runs past the end of its line"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        pg_err e = {{0}};
+        pg_err e = {0};
         pg_tsv t;
         size_t len = strlen(cases[i][0]);
         if (strstr(cases[i][1], "NUL"))
@@ -254,7 +255,7 @@ static void test_tsv_errors(void)
         CHECK(t.n == 0 && t.rows == NULL);
     }
     /* Binary garbage from a real binary file. */
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_tsv t;
     CHECK(pg_tsv_read(&t, check_data("parity-inputs/parity_clip.wav"), &e) == -1);
     CHECK(strstr(e.msg, "parity_clip.wav:1:") != NULL);
@@ -263,7 +264,7 @@ static void test_tsv_errors(void)
 
 static void test_past_end(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_vocab v;
     CHECK(pg_vocab_load(&v, check_data("parity-inputs/glove50.txt"), 0, &e) == 0);
     pg_tsv t;
@@ -277,19 +278,19 @@ static void test_past_end(void)
         CHECK(g.frames.data[100 * 50] == pg_vocab_vec(&v, (size_t)of)[0]);  /* frame 100: of */
         CHECK(g.frames.data[50 * 50] == pg_vocab_vec(&v, (size_t)and)[0]);  /* frame 50: and overwrote */
     }
-    pg_glove_free(&g);
+    pg_glove_align_free(&g);
     pg_tsv_free(&t);
     /* A one-frame row past the end does not fail in numpy: it is dropped. */
     CHECK(parse_str(&t, "0\t1\tthe\n3\t3.02\tof\n1.5\t2\tand\n", &e) == 0);
     CHECK(pg_glove_align(&t, &v, 30, "t.tsv", &g, &e) == 0);
     CHECK(g.past_end == 0 && g.frames.rows == 60);
-    pg_glove_free(&g);
+    pg_glove_align_free(&g);
     pg_tsv_free(&t);
     /* A zero-length row past the end neither. */
     CHECK(parse_str(&t, "0\t1\tthe\n3\t3\tof\n1.5\t2\tand\n", &e) == 0);
     CHECK(pg_glove_align(&t, &v, 30, "t.tsv", &g, &e) == 0);
     CHECK(g.past_end == 0 && g.frames.rows == 60);
-    pg_glove_free(&g);
+    pg_glove_align_free(&g);
     pg_tsv_free(&t);
     /* The real sample transcripts read cleanly. */
     CHECK(pg_tsv_read(&t, check_data("samples/tsv/trn_2023_v0_095_main-agent.tsv"), &e) == 0);
@@ -305,7 +306,7 @@ static int parse_vocab(pg_vocab *v, const char *text, size_t dim, pg_err *e)
 
 static void test_vocab(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_vocab v;
     /* word2vec header, dimension from the header. */
     CHECK(parse_vocab(&v, "3 2\nhello 1 2\nworld -0.5 1e-3\nna\xc3\xafve 3 4\n", 0, &e) == 0);
@@ -406,7 +407,7 @@ static int count_rows(pg_store *s, const char *sql)
 
 static void test_vocab_store(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     char db[512], copy[512], vec[512];
     snprintf(db, sizeof db, "%s/vocab.db", check_tmpdir());
     snprintf(copy, sizeof copy, "%s/glove_copy.txt", check_tmpdir());
@@ -437,11 +438,11 @@ static void test_vocab_store(void)
     pg_tsv t;
     CHECK(pg_tsv_read(&t, check_data("parity-inputs/parity_clip.tsv"), &e) == 0);
     char **tk;
-    CHECK(pg_glove_tokens(&t, &tk, &e) == 0);
+    CHECK(pg_glove_align_tokens(&t, &tk, &e) == 0);
     pg_vocab sub, full;
     CHECK(pg_vocab_store_subset(&s, &r, tk, t.n, &sub, &e) == 0);
     CHECK(sub.n == 10); /* distinct known tokens of the clip */
-    pg_glove_tokens_free(tk, t.n);
+    pg_glove_align_tokens_free(tk, t.n);
     CHECK(pg_vocab_store_load(&s, &r, &full, &e) == 0 && full.n == 50);
     CHECK(full.index[0] == 2 && strcmp(pg_vocab_word(&full, 0), "the") == 0);
     pg_glove a, b;
@@ -454,8 +455,8 @@ static void test_vocab_store(void)
         if (a.rows[i].vocab_idx != b.rows[i].vocab_idx)
             idx_same = 0;
     CHECK(idx_same);
-    pg_glove_free(&a);
-    pg_glove_free(&b);
+    pg_glove_align_free(&a);
+    pg_glove_align_free(&b);
     pg_vocab_free(&sub);
     pg_vocab_free(&full);
     pg_tsv_free(&t);

@@ -41,7 +41,7 @@ static void test_hash(void)
 
 static void test_npy_roundtrip(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     float v[6] = {1, -2.5f, 3, 4, 5e-8f, 6};
     char path[512];
     snprintf(path, sizeof path, "%s/a.npy", check_tmpdir());
@@ -75,7 +75,7 @@ static void test_npy_roundtrip(void)
 
 static void test_file_limits(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_file f;
     CHECK(pg_file_read(&f, "/nonexistent/x", 100, &err) == -1);
     CHECK(strstr(err.msg, "/nonexistent/x: cannot open") != NULL);
@@ -87,18 +87,18 @@ static void test_file_limits(void)
 
 static void test_mat(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_mat m;
     CHECK(pg_mat_init(&m, 3, 4, &err) == 0);
     CHECK(m.data && m.data[11] == 0.0f);
     pg_mat_free(&m);
     CHECK(pg_mat_init(&m, (size_t)1 << 40, (size_t)1 << 40, &err) == -1);
-    pg_labels l;
-    CHECK(pg_labels_init(&l, 2, &err) == 0);
-    CHECK(pg_labels_setf(&l, 0, &err, "x_%d", 1) == 0);
-    CHECK(pg_labels_setf(&l, 1, &err, "y") == 0);
-    CHECK(pg_labels_find(&l, "y") == 1 && pg_labels_find(&l, "x_1") == 0 && pg_labels_find(&l, "z") == -1);
-    pg_labels_free(&l);
+    pg_mat_labels l;
+    CHECK(pg_mat_labels_init(&l, 2, &err) == 0);
+    CHECK(pg_mat_labels_setf(&l, 0, &err, "x_%d", 1) == 0);
+    CHECK(pg_mat_labels_setf(&l, 1, &err, "y") == 0);
+    CHECK(pg_mat_labels_find(&l, "y") == 1 && pg_mat_labels_find(&l, "x_1") == 0 && pg_mat_labels_find(&l, "z") == -1);
+    pg_mat_labels_free(&l);
 }
 
 int main(void)

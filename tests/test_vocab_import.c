@@ -7,6 +7,7 @@
  * import sorts words by an 8-byte prefix and keeps the vectors in
  * page-sized rows; a stored vocabulary must give back exactly what was
  * parsed, by lookup and by loading it whole. */
+#include "store/pg_store_sql.h"
 #include "check.h"
 #include "store/pg_store.h"
 #include "text/pg_vocab.h"
@@ -79,7 +80,7 @@ static void test_values(void)
             len += (size_t)snprintf(text + len, cap - len, "%s", next() % 8 ? "\n" : "\r\n");
     }
     pg_vocab v;
-    pg_err e = {{0}};
+    pg_err e = {0};
     CHECK_MSG(pg_vocab_parse(&v, text, len, "r.txt", 0, &e) == 0, "%s", e.msg);
     CHECK(v.n == LINES && v.dim == DIM);
     size_t bad = 0, first = 0;
@@ -146,7 +147,7 @@ static void test_store_roundtrip(void)
     fclose(f);
 
     pg_vocab v;
-    pg_err e = {{0}};
+    pg_err e = {0};
     CHECK(pg_vocab_load(&v, path, 0, &e) == 0 && v.n == N && v.duplicates == 1);
     pg_store s;
     CHECK(pg_store_open(&s, db, 0, &e) == 0);

@@ -246,16 +246,16 @@ static void fd_check(ref_vq *m)
 
 /* ------------------------------------------------------------ gradients */
 
-static void check_model(pg_rng *r, const pg_vqvae_config *cfg, int B, double code_scale, int fd)
+static void check_model(nn_rng *r, const pg_vqvae_config *cfg, int B, double code_scale, int fd)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_vqvae m;
     CHECK(pg_vqvae_init(&m, cfg, B, &err) == 0);
     pg_vqvae_init_params(&m, r);
     size_t N = (size_t)cfg->codes, D = (size_t)cfg->dim;
     /* codes spread like the encoder's outputs, so the choice has clear margins */
     if (code_scale > 0) {
-        pg_rng_fill_uniform(r, m.params.codebook, N * D, (float)-code_scale, (float)code_scale);
+        nn_rng_fill_uniform(r, m.params.codebook, N * D, (float)-code_scale, (float)code_scale);
         pg_vqvae_ema_from_codebook(&m);
     }
     size_t nx = (size_t)B * cfg->in_channels * cfg->frames;
@@ -276,7 +276,7 @@ static void check_model(pg_rng *r, const pg_vqvae_config *cfg, int B, double cod
     /* inputs whose ReLUs all stay clear of the kink under the perturbations
      * (a perturbation of FD_H moves a pre-activation by about that much) */
     for (int attempt = 0; attempt < (fd ? 50 : 1); attempt++) {
-        pg_rng_fill_uniform(r, x, nx, -1, 1);
+        nn_rng_fill_uniform(r, x, nx, -1, 1);
         for (size_t i = 0; i < nx; i++) dx[i] = x[i];
         rv.freeze = 0;
         ref_vq_run(&rv, 0);
@@ -342,7 +342,7 @@ static pg_vqvae_config small_config(int C, int T, int H, int K, int N, int D)
     return c;
 }
 
-static void test_gradients(pg_rng *r)
+static void test_gradients(nn_rng *r)
 {
     pg_vqvae_config c = small_config(3, 5, 4, 3, 6, 3);
     check_model(r, &c, 4, 0.3, 1);
@@ -359,18 +359,18 @@ static void test_gradients(pg_rng *r)
 
 /* ------------------------------------------------------- nearest code */
 
-static void test_nearest(pg_rng *r)
+static void test_nearest(nn_rng *r)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_vqvae_config c = small_config(2, 3, 2, 1, 64, 8);
     enum { B = 50 };
     pg_vqvae m;
     CHECK(pg_vqvae_init(&m, &c, B, &err) == 0);
-    pg_rng_fill_uniform(r, m.params.codebook, 64 * 8, -1, 1);
+    nn_rng_fill_uniform(r, m.params.codebook, 64 * 8, -1, 1);
     for (int j = 0; j < 8; j++) m.params.codebook[20 * 8 + j] = m.params.codebook[7 * 8 + j];
     for (int k = 40; k < 64; k += 3) m.disabled[k] = 1;
     float z[B * 8];
-    pg_rng_fill_uniform(r, z, sizeof z / sizeof *z, -1, 1);
+    nn_rng_fill_uniform(r, z, sizeof z / sizeof *z, -1, 1);
     for (int j = 0; j < 8; j++) z[3 * 8 + j] = m.params.codebook[7 * 8 + j]; /* a tie: 7 and 20 */
     for (int j = 0; j < 8; j++) z[4 * 8 + j] = m.params.codebook[43 * 8 + j]; /* a disabled code */
     int idx[B];
@@ -404,7 +404,7 @@ static void test_nearest(pg_rng *r)
 
 static void test_ema(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_vqvae_config c = small_config(1, 1, 1, 1, 2, 1);
     c.decay = 0.5, c.epsilon = 0.1;
     pg_vqvae m;
@@ -442,14 +442,14 @@ static void test_ema(void)
      * then the codes are counted and the EMA applied; an evaluation
      * forward changes nothing. */
     c = small_config(2, 3, 3, 3, 4, 2);
-    pg_rng r;
-    pg_rng_seed(&r, 7);
+    nn_rng r;
+    nn_rng_seed(&r, 7);
     CHECK(pg_vqvae_init(&m, &c, 5, &err) == 0);
     pg_vqvae_init_params(&m, &r);
-    pg_rng_fill_uniform(&r, m.params.codebook, 8, -0.5f, 0.5f);
+    nn_rng_fill_uniform(&r, m.params.codebook, 8, -0.5f, 0.5f);
     pg_vqvae_ema_from_codebook(&m);
     float x[5 * 6], before[8];
-    pg_rng_fill_uniform(&r, x, 30, -1, 1);
+    nn_rng_fill_uniform(&r, x, 30, -1, 1);
     memcpy(before, m.params.codebook, sizeof before);
     float l0 = pg_vqvae_forward(&m, x, 5, 0);
     CHECK(memcmp(before, m.params.codebook, sizeof before) == 0 && pg_vqvae_used(&m) == 0);
@@ -476,9 +476,9 @@ static void test_ema(void)
 
 static void test_reset(void)
 {
-    pg_err err = {{0}};
-    pg_rng r;
-    pg_rng_seed(&r, 11);
+    pg_err err = {0};
+    nn_rng r;
+    nn_rng_seed(&r, 11);
     for (int stats = 1; stats >= 0; stats--) {
         pg_vqvae_config c = small_config(2, 3, 3, 3, 8, 2);
         c.reset_stats = stats;
@@ -486,10 +486,10 @@ static void test_reset(void)
         pg_vqvae m;
         CHECK(pg_vqvae_init(&m, &c, 4, &err) == 0);
         pg_vqvae_init_params(&m, &r);
-        pg_rng_fill_uniform(&r, m.params.codebook, 16, -0.5f, 0.5f);
+        nn_rng_fill_uniform(&r, m.params.codebook, 16, -0.5f, 0.5f);
         pg_vqvae_ema_from_codebook(&m);
         float x[4 * 6];
-        pg_rng_fill_uniform(&r, x, 24, -1, 1);
+        nn_rng_fill_uniform(&r, x, 24, -1, 1);
         pg_vqvae_forward(&m, x, 4, 1);
         int used = pg_vqvae_used(&m);
         CHECK(used >= 1 && used <= 4);
@@ -560,9 +560,9 @@ static void test_reset(void)
 
 static void test_init_and_errors(void)
 {
-    pg_err err = {{0}};
-    pg_rng r;
-    pg_rng_seed(&r, 3);
+    pg_err err = {0};
+    nn_rng r;
+    nn_rng_seed(&r, 3);
     pg_vqvae_config c = small_config(5, 6, 7, 3, 16, 4);
     pg_vqvae m;
     CHECK(pg_vqvae_init(&m, &c, 2, &err) == 0);
@@ -629,16 +629,16 @@ static void test_init_and_errors(void)
 static void train_steps(int codebook_adam, float *losses, int steps, float *book_out,
                         float *book_ema)
 {
-    pg_err err = {{0}};
-    pg_rng r;
-    pg_rng_seed(&r, 99);
+    pg_err err = {0};
+    nn_rng r;
+    nn_rng_seed(&r, 99);
     pg_vqvae_config c = small_config(6, 8, 16, 3, 32, 8);
     c.codebook_adam = codebook_adam;
     enum { B = 16 };
     pg_vqvae m;
-    pg_adam opt;
+    nn_optim_adam opt;
     CHECK(pg_vqvae_init(&m, &c, B, &err) == 0);
-    CHECK(pg_adam_init(&opt, m.n_params, &err) == 0);
+    CHECK(nn_optim_adam_init(&opt, m.n_params, &err) == 0);
     pg_vqvae_init_params(&m, &r);
     float x[B * 48];
     for (int b = 0; b < B; b++) /* smooth curves, a learnable signal */
@@ -650,13 +650,13 @@ static void train_steps(int codebook_adam, float *losses, int steps, float *book
         memcpy(book_ema, m.params.codebook, sizeof(float) * 32 * 8);
         pg_vqvae_zero_grad(&m);
         pg_vqvae_backward(&m);
-        pg_adam a = opt;
+        nn_optim_adam a = opt;
         a.n = pg_vqvae_optim_params(&m);
-        pg_adam_step(&a, m.params_mem, m.grads_mem, 1e-3f);
+        nn_optim_adam_step(&a, m.params_mem, m.grads_mem, 1e-3f);
         opt.t = a.t;
     }
     memcpy(book_out, m.params.codebook, sizeof(float) * 32 * 8);
-    pg_adam_free(&opt);
+    nn_optim_adam_free(&opt);
     pg_vqvae_free(&m);
 }
 
@@ -679,8 +679,8 @@ int main(void)
 {
     verbose = grad_verbose();
     openblas_set_num_threads(1);
-    pg_rng r;
-    pg_rng_seed(&r, 20230802);
+    nn_rng r;
+    nn_rng_seed(&r, 20230802);
     test_gradients(&r);
     test_nearest(&r);
     test_ema();

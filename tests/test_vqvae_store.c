@@ -6,6 +6,7 @@
  * pg_vqvae_ckpt: tensor names and shapes, a checkpoint round trip, the
  * trainer-state blob and the configuration JSON (and their errors), the
  * extraction hash. */
+#include "store/pg_store_sql.h"
 #include "check.h"
 #include "models/vqvae/pg_vqvae.h"
 #include "store/pg_ckpt.h"
@@ -24,7 +25,7 @@ enum { ROWS = 10, COLS = 3, FRAMES = 6 };
 static int64_t clip(pg_store *s, const char *name, const char *session, const char *split,
                     const char *role)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     int64_t id = 0;
     CHECK(pg_store_clip_ensure(s, name, session, split, role, &id, &e) == 0);
     return id;
@@ -33,25 +34,25 @@ static int64_t clip(pg_store *s, const char *name, const char *session, const ch
 /* feature value of clip k, row r, column c: 1000k + 10r + c */
 static void put_feature(pg_store *s, int64_t id, int k, size_t rows, size_t cols, float shift)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_mat m;
-    pg_labels l;
+    pg_mat_labels l;
     CHECK(pg_mat_init(&m, rows, cols, &e) == 0);
-    CHECK(pg_labels_init(&l, cols, &e) == 0);
+    CHECK(pg_mat_labels_init(&l, cols, &e) == 0);
     for (size_t r = 0; r < rows; r++)
         for (size_t c = 0; c < cols; c++) m.data[r * cols + c] = 1000.0f * k + 10.0f * r + c + shift;
-    for (size_t c = 0; c < cols; c++) pg_labels_setf(&l, c, &e, "j.r%zu", c);
+    for (size_t c = 0; c < cols; c++) pg_mat_labels_setf(&l, c, &e, "j.r%zu", c);
     pg_feature_meta meta = {"motion", "{}", "motion/1", "0000000000000000"};
     CHECK(pg_store_put_matrix(s, id, "vq_rotvec", &m, &l, &meta, &e) == 0);
     pg_mat_free(&m);
-    pg_labels_free(&l);
+    pg_mat_labels_free(&l);
 }
 
 static void block(pg_store *s, int64_t id, const char *kind, int64_t src, int idx, int start,
                   int end)
 {
     char sql[256];
-    pg_err e = {{0}};
+    pg_err e = {0};
     snprintf(sql, sizeof sql,
              "INSERT OR REPLACE INTO block(clip_id, kind, source_clip_id, idx, piece, beat_start, "
              "beat_end, start_frame, end_frame) VALUES (%lld, '%s', %lld, %d, 0, 0, %d, %d, %d)",
@@ -61,7 +62,7 @@ static void block(pg_store *s, int64_t id, const char *kind, int64_t src, int id
 
 static void exec(pg_store *s, const char *sql)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     CHECK_MSG(pg_store_exec(s, sql, &e) == 0, "%s", e.msg);
 }
 
@@ -73,7 +74,7 @@ static void expect_err(int rc, int want, const pg_err *e, const char *msg)
 
 static void test_data(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_store s;
     char path[512];
     snprintf(path, sizeof path, "%s/vq.db", check_tmpdir());
@@ -217,11 +218,11 @@ static pg_vqvae_config tiny(void)
 
 static void test_ckpt(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_vqvae_config c = tiny();
     pg_vqvae m, m2;
-    pg_rng r;
-    pg_rng_seed(&r, 5);
+    nn_rng r;
+    nn_rng_seed(&r, 5);
     CHECK(pg_vqvae_init(&m, &c, 2, &e) == 0);
     CHECK(pg_vqvae_init(&m2, &c, 2, &e) == 0);
     pg_vqvae_init_params(&m, &r);
@@ -230,10 +231,10 @@ static void test_ckpt(void)
     pg_vqvae_tensors tt, t2;
     memset(&tt, 0, sizeof tt);
     memset(&t2, 0, sizeof t2);
-    pg_vqvae_tensors_add(&tt, &m, "param/", m.params_mem);
-    pg_vqvae_tensors_add_state(&tt, &m, usage);
-    pg_vqvae_tensors_add(&t2, &m2, "param/", m2.params_mem);
-    pg_vqvae_tensors_add_state(&t2, &m2, usage2);
+    pg_vqvae_ckpt_tensors_add(&tt, &m, "param/", m.params_mem);
+    pg_vqvae_ckpt_tensors_add_state(&tt, &m, usage);
+    pg_vqvae_ckpt_tensors_add(&t2, &m2, "param/", m2.params_mem);
+    pg_vqvae_ckpt_tensors_add_state(&t2, &m2, usage2);
     CHECK(tt.n == PG_VQVAE_NPARAMS + 3);
     struct { int i; const char *name; int ndim; size_t s0, s1, s2; } shapes[] = {
         {0, "param/encoder.conv1.weight", 3, 5, 3, 3}, {2, "param/encoder.conv2.weight", 3, 5, 5, 3},
@@ -256,16 +257,16 @@ static void test_ckpt(void)
     int64_t id;
     CHECK(pg_model_create(&s, "vq", "vqvae", "{}", 0, &id, &e) == 0);
     pg_vqvae_train_state st = {{{0}}, 0, NAN, 0, 0, 0}, st2;
-    pg_rng_seed(&st.rng, 42);
+    nn_rng_seed(&st.rng, 42);
     st.adam_t = 123, st.best_val = 0.25, st.best_epoch = 4, st.bad_epochs = 2, st.stopped = 1;
     unsigned char blob[PG_VQVAE_STATE_BYTES], blob2[PG_VQVAE_STATE_BYTES];
-    pg_vqvae_state_encode(&st, blob);
+    pg_vqvae_ckpt_state_encode(&st, blob);
     CHECK(pg_ckpt_save(&s, id, 3, "done", tt.t, tt.n, blob, sizeof blob, NULL, &e) == 0);
     CHECK(pg_ckpt_load(&s, id, t2.t, t2.n, blob2, sizeof blob2, &e) == 0);
     CHECK(memcmp(m.params_mem, m2.params_mem, sizeof(float) * m.n_params) == 0);
     CHECK(memcmp(usage, usage2, sizeof usage) == 0 && m2.ema_size[3] == 1.5f);
     CHECK(memcmp(m.ema_w, m2.ema_w, sizeof(float) * 14) == 0);
-    CHECK(pg_vqvae_state_decode(&st2, blob2, &e) == 0);
+    CHECK(pg_vqvae_ckpt_state_decode(&st2, blob2, &e) == 0);
     CHECK(memcmp(&st2.rng, &st.rng, sizeof st.rng) == 0 && st2.adam_t == 123 &&
           st2.best_val == 0.25 && st2.best_epoch == 4 && st2.bad_epochs == 2 && st2.stopped == 1);
     pg_store_close(&s);
@@ -274,14 +275,14 @@ static void test_ckpt(void)
     unsigned char bad[PG_VQVAE_STATE_BYTES];
     memcpy(bad, blob, sizeof bad);
     bad[0] = 'X';
-    expect_err(pg_vqvae_state_decode(&st2, bad, &e), -1, &e, "not a VQ-VAE trainer's");
+    expect_err(pg_vqvae_ckpt_state_decode(&st2, bad, &e), -1, &e, "not a VQ-VAE trainer's");
     memcpy(bad, blob, sizeof bad);
     bad[7] = 9;
-    expect_err(pg_vqvae_state_decode(&st2, bad, &e), -1, &e,
+    expect_err(pg_vqvae_ckpt_state_decode(&st2, bad, &e), -1, &e,
                "trainer state version 9 (this build reads 1)");
     memcpy(bad, blob, sizeof bad);
     memset(bad + 8, 0, 32);
-    expect_err(pg_vqvae_state_decode(&st2, bad, &e), -1, &e, "the trainer state is damaged");
+    expect_err(pg_vqvae_ckpt_state_decode(&st2, bad, &e), -1, &e, "the trainer state is damaged");
 
     /* configuration JSON round trip and errors */
     pg_vqvae_config a = tiny(), b;
@@ -290,10 +291,10 @@ static void test_ckpt(void)
     pg_json j;
     pg_json_init(&j);
     pg_json_begin_object(&j);
-    pg_vqvae_config_json(&a, &j);
+    pg_vqvae_ckpt_config_json(&a, &j);
     pg_json_end_object(&j);
     CHECK(pg_json_finish(&j, &e) == 0);
-    CHECK_MSG(pg_vqvae_config_parse(&b, j.buf, &e) == 0, "%s", e.msg);
+    CHECK_MSG(pg_vqvae_ckpt_config_parse(&b, j.buf, &e) == 0, "%s", e.msg);
     CHECK(a.in_channels == b.in_channels && a.frames == b.frames && a.hidden == b.hidden &&
           a.kernel == b.kernel && a.codes == b.codes && a.dim == b.dim && a.beta == b.beta &&
           a.decay == b.decay && a.epsilon == b.epsilon && a.reset_stats == b.reset_stats &&
@@ -311,17 +312,17 @@ static void test_ckpt(void)
         if (!p) continue;
         snprintf(buf, sizeof buf, "%.*s%s%s", (int)(p - j.buf), j.buf, edits[k].to,
                  p + strlen(edits[k].from));
-        expect_err(pg_vqvae_config_parse(&b, buf, &e), -1, &e, edits[k].msg);
+        expect_err(pg_vqvae_ckpt_config_parse(&b, buf, &e), -1, &e, edits[k].msg);
     }
     pg_json_free(&j);
 
     /* the extraction hash follows the weights and the disabled codes */
-    uint64_t h0 = pg_vqvae_extract_hash(&m);
+    uint64_t h0 = pg_vqvae_ckpt_extract_hash(&m);
     m.disabled[2] = 1;
-    uint64_t h1 = pg_vqvae_extract_hash(&m);
+    uint64_t h1 = pg_vqvae_ckpt_extract_hash(&m);
     m.disabled[2] = 0;
     m.params.codebook[0] += 1;
-    uint64_t h2 = pg_vqvae_extract_hash(&m);
+    uint64_t h2 = pg_vqvae_ckpt_extract_hash(&m);
     CHECK(h0 != h1 && h0 != h2 && h1 != h2);
     pg_vqvae_free(&m);
     pg_vqvae_free(&m2);

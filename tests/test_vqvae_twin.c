@@ -30,7 +30,7 @@ enum { C = 5, T = 6, H = 8, K = 3, D = 4, N = 16, B = 12, BATCHES = 3, STEPS = 1
 static int load(pg_npy *a, const char *name, size_t n)
 {
     char rel[128];
-    pg_err err = {{0}};
+    pg_err err = {0};
     snprintf(rel, sizeof rel, "twin/vqvae/%s.npy", name);
     if (pg_npy_read(a, check_data(rel), &err) != 0) {
         CHECK_MSG(0, "%s", err.msg);
@@ -106,7 +106,7 @@ static pg_vqvae_config twin_config(void)
 
 static void test_forward_backward(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_vqvae_config c = twin_config();
     pg_vqvae m;
     CHECK(pg_vqvae_init(&m, &c, B, &err) == 0);
@@ -162,12 +162,12 @@ static void test_forward_backward(void)
 
 static void test_training(void)
 {
-    pg_err err = {{0}};
+    pg_err err = {0};
     pg_vqvae_config c = twin_config();
     pg_vqvae m;
-    pg_adam opt;
+    nn_optim_adam opt;
     CHECK(pg_vqvae_init(&m, &c, B, &err) == 0);
-    CHECK(pg_adam_init(&opt, m.n_params, &err) == 0);
+    CHECK(nn_optim_adam_init(&opt, m.n_params, &err) == 0);
     enum { EPOCHS = (STEPS + BATCHES - 1) / BATCHES };
     size_t nx = (size_t)BATCHES * B * C * T;
     float *data = malloc(sizeof(float) * nx), *fresh = malloc(sizeof(float) * EPOCHS * N * D);
@@ -175,7 +175,7 @@ static void test_training(void)
     if (load_weights(&m) != 0 || load_floats("data", data, nx) != 0 ||
         load_floats("fresh", fresh, (size_t)EPOCHS * N * D) != 0 ||
         load(&want, "train_losses", STEPS) != 0) {
-        free(data), free(fresh), pg_adam_free(&opt);
+        free(data), free(fresh), nn_optim_adam_free(&opt);
         return pg_vqvae_free(&m);
     }
     float losses[STEPS];
@@ -185,7 +185,7 @@ static void test_training(void)
         losses[s] = pg_vqvae_forward(&m, data + (size_t)j * B * C * T, B, 1);
         pg_vqvae_zero_grad(&m);
         pg_vqvae_backward(&m);
-        pg_adam_step(&opt, m.params_mem, m.grads_mem, 1e-3f);
+        nn_optim_adam_step(&opt, m.params_mem, m.grads_mem, 1e-3f);
         if (j == BATCHES - 1) {
             used[e] = pg_vqvae_used(&m);
             reset[e] = pg_vqvae_reset_unused(&m, fresh + (size_t)e * N * D);
@@ -216,7 +216,7 @@ static void test_training(void)
     compare_file("final EMA sums", "final_ema_w", m.ema_w, (size_t)N * D, 0);
     pg_npy_free(&want);
     free(data), free(fresh);
-    pg_adam_free(&opt);
+    nn_optim_adam_free(&opt);
     pg_vqvae_free(&m);
 }
 

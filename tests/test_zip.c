@@ -10,9 +10,9 @@
 
 int main(void)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     /* CRC-32 of "123456789" is the standard check value. */
-    CHECK(pg_crc32("123456789", 9) == 0xcbf43926u);
+    CHECK(pg_zip_crc32("123456789", 9) == 0xcbf43926u);
 
     float a[4] = {1, 2, 3, 4};
     void *npy;

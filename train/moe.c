@@ -11,6 +11,8 @@
  * into the store after every epoch, so --resume continues bit for bit;
  * --init-from starts from an earlier model (incremental retraining);
  * --update trains only when needed (pipelines). */
+#include "store/pg_store_sql.h"
+#include "cli/pg_cli.h"
 #include "models/moe/pg_moe.h"
 #include "nn/nn_optim.h"
 #include "nn/nn_rng.h"
@@ -167,7 +169,7 @@ static int train_own(void *opts, int c, const char *arg, const char **bad, pg_er
 static int parse_train(int argc, char **argv, void *opts, const char **store)
 {
     train_opts *o = opts;
-    return pg_train_parse(argc, argv, prog, train_lopts, &o->c, store, train_own, o, usage);
+    return pg_train_opts_parse(argc, argv, prog, train_lopts, &o->c, store, train_own, o, usage);
 }
 
 /* The options that shape the weights (the training key hashes them with
@@ -221,7 +223,7 @@ static int config_json(const train_opts *o, const pg_moe_config *mc, const data_
     pg_json j;
     pg_json_init(&j);
     pg_json_begin_object(&j);
-    pg_moe_config_json(mc, &j);
+    pg_moe_ckpt_config_json(mc, &j);
     key_json(o, &j);
     pg_json_kv_int(&j, "epochs", o->c.epochs);
     pg_json_kv_int(&j, "threads", o->c.threads);
@@ -251,20 +253,20 @@ static int opts_from_json(void *opts, const char *json, pg_err *e)
         {"control_features", o->control, sizeof o->control},
         {"phase_feature", o->phase, sizeof o->phase},
         {"init_from", o->c.init_from, sizeof o->c.init_from}};
-    if (pg_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
+    if (pg_train_opts_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
         return -1;
     const pg_config_int ints[] = {
         {"batch", &o->c.batch}, {"hidden_opt", &o->hidden}, {"experts_opt", &o->experts},
         {"gating_hidden_opt", &o->gating_hidden}, {"enc_width_opt", &o->enc_width},
         {"include_last", &o->include_last}, {"max_batches", &o->c.max_batches},
         {"epochs", &o->c.epochs}, {"threads", &o->c.threads}};
-    if (pg_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
+    if (pg_train_opts_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
         return -1;
     const pg_config_num nums[] = {
         {"lr", &o->c.lr}, {"dropout_opt", &o->dropout}, {"enc_dropout_opt", &o->enc_dropout}};
-    if (pg_config_get_nums(json, nums, sizeof nums / sizeof nums[0], 1e9, e) != 0)
+    if (pg_train_opts_config_get_nums(json, nums, sizeof nums / sizeof nums[0], 1e9, e) != 0)
         return -1;
-    return pg_config_get_seed(json, &o->c.seed, e);
+    return pg_train_opts_config_get_seed(json, &o->c.seed, e);
 }
 
 /* -------------------------------------------------------------- data */
@@ -281,7 +283,7 @@ static int load_split(pg_store *s, const train_opts *o, const pg_moe_features *f
                       const char *split, split_data *d, pg_err *e)
 {
     memset(d, 0, sizeof *d);
-    pg_moe_set_init(&d->set, o->include_last);
+    pg_moe_data_set_init(&d->set, o->include_last);
     sqlite3_stmt *st;
     if (pg_store_prepare(s, &st,
                          "SELECT c.id, c.name, EXISTS (SELECT 1 FROM feature f WHERE f.clip_id = c.id "
@@ -303,7 +305,7 @@ static int load_split(pg_store *s, const train_opts *o, const pg_moe_features *f
             cap = cap ? 2 * cap : 32;
             int64_t *ni = realloc(ids, cap * sizeof *ni);
             if (!ni) {
-                rc = pg_fail(e, "out of memory");
+                rc = pg_err_fail(e, "out of memory");
                 break;
             }
             ids = ni;
@@ -315,14 +317,14 @@ static int load_split(pg_store *s, const train_opts *o, const pg_moe_features *f
     sqlite3_finalize(st);
     for (size_t i = 0; i < n && rc == 0; i++) {
         pg_moe_clip c;
-        if (pg_moe_clip_load(&c, s, ids[i], f, 1, e) != 0) {
+        if (pg_moe_data_clip_load(&c, s, ids[i], f, 1, e) != 0) {
             rc = -1;
             break;
         }
         key = pg_hash64(c.name, strlen(c.name) + 1, key);
         key = pg_hash64(&c.key, sizeof c.key, key);
-        if (pg_moe_set_add(&d->set, &c, e) != 0) {
-            pg_moe_clip_free(&c);
+        if (pg_moe_data_set_add(&d->set, &c, e) != 0) {
+            pg_moe_data_clip_free(&c);
             rc = -1;
         }
     }
@@ -354,7 +356,7 @@ static int data_info_get(pg_store *s, const pg_moe_features *f, int64_t clip, da
             sqlite3_finalize(st);
             return pg_store_fail(s, e, "cannot read a feature's labels");
         }
-        pg_labels l;
+        pg_mat_labels l;
         int rc = pg_json_to_labels((const char *)sqlite3_column_text(st, 0), &l, e);
         char conv[32] = "";
         const char *params = (const char *)sqlite3_column_text(st, 1);
@@ -377,14 +379,14 @@ static int data_info_get(pg_store *s, const pg_moe_features *f, int64_t clip, da
                 cap = need * 2;
                 char *nb = realloc(di->labels, cap);
                 if (!nb) {
-                    pg_labels_free(&l);
-                    return pg_fail(e, "out of memory");
+                    pg_mat_labels_free(&l);
+                    return pg_err_fail(e, "out of memory");
                 }
                 di->labels = nb;
             }
             len += (size_t)sprintf(di->labels + len, "%s%s", len ? "," : "", l.names[i]);
         }
-        pg_labels_free(&l);
+        pg_mat_labels_free(&l);
     }
     return 0;
 }
@@ -393,7 +395,7 @@ static int data_info_get(pg_store *s, const pg_moe_features *f, int64_t clip, da
 
 typedef struct trainer {
     pg_moe m;
-    pg_adam opt;
+    nn_optim_adam opt;
     pg_moe_norm norm;
     pg_moe_train_state st;
     pg_moe_tensors tt;     /* what a checkpoint holds */
@@ -410,8 +412,8 @@ typedef struct trainer {
 static void trainer_free(trainer *t)
 {
     pg_moe_free(&t->m);
-    pg_adam_free(&t->opt);
-    pg_moe_norm_free(&t->norm);
+    nn_optim_adam_free(&t->opt);
+    pg_moe_data_norm_free(&t->norm);
     free(t->state), free(t->control), free(t->phase), free(t->target), free(t->perm);
     memset(t, 0, sizeof *t);
 }
@@ -436,8 +438,8 @@ static int trainer_init(trainer *t, const pg_moe_config *c, int batch, size_t ns
 {
     memset(t, 0, sizeof *t);
     int P = (c->output - c->state) / (2 * PG_MOE_FUTURES);
-    if (pg_moe_init(&t->m, c, batch, e) != 0 || pg_adam_init(&t->opt, t->m.n_params, e) != 0 ||
-        pg_moe_norm_init(&t->norm, c->state, P, e) != 0)
+    if (pg_moe_init(&t->m, c, batch, e) != 0 || nn_optim_adam_init(&t->opt, t->m.n_params, e) != 0 ||
+        pg_moe_data_norm_init(&t->norm, c->state, P, e) != 0)
         return -1;
     size_t B = (size_t)batch;
     t->state = malloc(B * (size_t)c->state * sizeof(float));
@@ -446,12 +448,12 @@ static int trainer_init(trainer *t, const pg_moe_config *c, int batch, size_t ns
     t->target = malloc(B * (size_t)c->output * sizeof(float));
     t->perm = malloc((nsamples ? nsamples : 1) * sizeof *t->perm);
     if (!t->state || !t->control || !t->phase || !t->target || !t->perm)
-        return pg_fail(e, "out of memory for training buffers");
-    pg_moe_tensors_add_params(&t->tt, &t->m, "param/", t->m.params_mem);
-    pg_moe_tensors_add_params(&t->tt, &t->m, "adam_m/", t->opt.m);
-    pg_moe_tensors_add_params(&t->tt, &t->m, "adam_v/", t->opt.v);
-    pg_moe_tensors_add_stats(&t->tt, &t->m);
-    pg_moe_tensors_add_norm(&t->tt, &t->norm);
+        return pg_err_fail(e, "out of memory for training buffers");
+    pg_moe_ckpt_tensors_add_params(&t->tt, &t->m, "param/", t->m.params_mem);
+    pg_moe_ckpt_tensors_add_params(&t->tt, &t->m, "adam_m/", t->opt.m);
+    pg_moe_ckpt_tensors_add_params(&t->tt, &t->m, "adam_v/", t->opt.v);
+    pg_moe_ckpt_tensors_add_stats(&t->tt, &t->m);
+    pg_moe_ckpt_tensors_add_norm(&t->tt, &t->norm);
     t->st.best_val = NAN;
     return 0;
 }
@@ -468,7 +470,7 @@ static double validate(trainer *t, const pg_moe_set *d, int batch)
         size_t B = n - i < (size_t)batch ? n - i : (size_t)batch;
         for (size_t b = 0; b < B; b++)
             idx[b] = i + b;
-        pg_moe_set_batch(d, idx, B, t->state, t->control, t->phase, t->target);
+        pg_moe_data_set_batch(d, idx, B, t->state, t->control, t->phase, t->target);
         sum += (double)pg_moe_forward(&t->m, t->state, t->control, t->phase, t->target, (int)B, 0,
                                       NULL) * (double)B;
     }
@@ -481,9 +483,9 @@ static int load_parent(pg_store *s, int64_t id, trainer *t, pg_err *e)
 {
     pg_moe_tensors tt;
     memset(&tt, 0, sizeof tt);
-    pg_moe_tensors_add_params(&tt, &t->m, "param/", t->m.params_mem);
-    pg_moe_tensors_add_stats(&tt, &t->m);
-    pg_moe_tensors_add_norm(&tt, &t->norm);
+    pg_moe_ckpt_tensors_add_params(&tt, &t->m, "param/", t->m.params_mem);
+    pg_moe_ckpt_tensors_add_stats(&tt, &t->m);
+    pg_moe_ckpt_tensors_add_norm(&tt, &t->norm);
     if (pg_ckpt_load_prefix(s, id, tt.t, tt.n, "param/", e) != 0 ||
         pg_ckpt_load_prefix(s, id, tt.t, tt.n, "stats/", e) != 0 ||
         pg_ckpt_load_prefix(s, id, tt.t, tt.n, "norm/", e) != 0)
@@ -496,16 +498,16 @@ static int load_parent(pg_store *s, int64_t id, trainer *t, pg_err *e)
 static int cb_fresh(void *p, pg_err *e)
 {
     trainer *t = p;
-    pg_rng_seed(&t->st.rng, (uint64_t)t->o->c.seed);
+    nn_rng_seed(&t->st.rng, (uint64_t)t->o->c.seed);
     pg_moe_init_params(&t->m, &t->st.rng);
     if (t->parent_id > 0) {
         if (load_parent(t->s, t->parent_id, t, e) != 0)
             return -1;
-        if (pg_moe_params_hash(&t->m) != t->parent_hash)
-            return pg_fail(e, "the parent model's weights changed since this run started; start "
+        if (pg_moe_ckpt_params_hash(&t->m) != t->parent_hash)
+            return pg_err_fail(e, "the parent model's weights changed since this run started; start "
                               "again with --replace");
     } else {
-        pg_moe_norm_compute(&t->norm, t->trn->set.clips, t->trn->set.nclips);
+        pg_moe_data_norm_compute(&t->norm, t->trn->set.clips, t->trn->set.nclips);
     }
     return 0;
 }
@@ -515,7 +517,7 @@ static int cb_restore(void *p, int64_t id, pg_err *e)
     trainer *t = p;
     unsigned char blob[PG_MOE_STATE_BYTES];
     if (pg_ckpt_load(t->s, id, t->tt.t, t->tt.n, blob, sizeof blob, e) != 0 ||
-        pg_moe_state_decode(&t->st, blob, e) != 0)
+        pg_moe_ckpt_state_decode(&t->st, blob, e) != 0)
         return -1;
     t->opt.t = (long)t->st.adam_t;
     return 0;
@@ -525,14 +527,14 @@ static float cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
 {
     trainer *t = p;
     (void)ep, (void)j;
-    pg_moe_set_batch(&t->trn->set, idx, B, t->state, t->control, t->phase, t->target);
+    pg_moe_data_set_batch(&t->trn->set, idx, B, t->state, t->control, t->phase, t->target);
     float loss = pg_moe_forward(&t->m, t->state, t->control, t->phase, t->target, (int)B, 1,
                                 &t->st.rng);
     if (!isfinite(loss))
         return loss;
     pg_moe_zero_grad(&t->m);
     pg_moe_backward(&t->m);
-    pg_adam_step(&t->opt, t->m.params_mem, t->m.grads_mem, (float)t->o->c.lr);
+    nn_optim_adam_step(&t->opt, t->m.params_mem, t->m.grads_mem, (float)t->o->c.lr);
     return loss;
 }
 
@@ -547,7 +549,7 @@ static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
     trainer *t = p;
     t->st.adam_t = t->opt.t;
     unsigned char blob[PG_MOE_STATE_BYTES];
-    pg_moe_state_encode(&t->st, blob);
+    pg_moe_ckpt_state_encode(&t->st, blob);
     char extra[256];
     snprintf(extra, sizeof extra,
              "{\"seconds\":%.3f,\"samples_per_s\":%.1f,\"batches\":%d,\"samples\":%zu}",
@@ -594,9 +596,9 @@ static int train_run(pg_store *s, const train_opts *o, const pg_moe_config *mc,
                         e) != 0)
         goto done;
     for (size_t i = 0; i < trn->set.nclips; i++)
-        pg_moe_norm_apply(&t.norm, &trn->set.clips[i]);
+        pg_moe_data_norm_apply(&t.norm, &trn->set.clips[i]);
     for (size_t i = 0; val && i < val->set.nclips; i++)
-        pg_moe_norm_apply(&t.norm, &val->set.clips[i]);
+        pg_moe_data_norm_apply(&t.norm, &val->set.clips[i]);
     fprintf(stderr, "%s: model %s: %zu training samples from %zu clips (%zu per epoch, %d batches "
                     "of %d), %zu validation samples; state %d, control %d x %d, phases %d; "
                     "%zu parameters, %d threads\n",
@@ -622,7 +624,7 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: train needs --store STORE and --name NAME (see --help)\n", prog);
         return 2;
     }
-    pg_err e = {{0}};
+    pg_err e = pg_cli_err();
     if (pg_trainer_check_modes(o.c.resume, o.c.update, o.c.replace, o.c.print_key, o.c.init_from, o.c.name,
                                &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
@@ -630,8 +632,8 @@ static int cmd_train(int argc, char **argv)
     }
     pg_moe_features feats;
     memset(&feats, 0, sizeof feats);
-    if (pg_moe_parse_list(feats.state, &feats.nstate, o.state, "--state", &e) != 0 ||
-        pg_moe_parse_list(feats.control, &feats.ncontrol, o.control, "--control", &e) != 0) {
+    if (pg_moe_data_parse_list(feats.state, &feats.nstate, o.state, "--state", &e) != 0 ||
+        pg_moe_data_parse_list(feats.control, &feats.ncontrol, o.control, "--control", &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 2;
     }
@@ -671,8 +673,8 @@ static int cmd_train(int argc, char **argv)
         o = merged;
         o.c.resume = 1;
         memset(&feats, 0, sizeof feats);
-        if (pg_moe_parse_list(feats.state, &feats.nstate, o.state, "--state", &e) != 0 ||
-            pg_moe_parse_list(feats.control, &feats.ncontrol, o.control, "--control", &e) != 0)
+        if (pg_moe_data_parse_list(feats.state, &feats.nstate, o.state, "--state", &e) != 0 ||
+            pg_moe_data_parse_list(feats.control, &feats.ncontrol, o.control, "--control", &e) != 0)
             goto fail;
         char ph[32] = "";
         pg_json_get(info.config_json, "parent_hash", ph, sizeof ph);
@@ -686,7 +688,7 @@ static int cmd_train(int argc, char **argv)
     if (load_split(&s, &o, &feats, o.c.split, &trn, &e) != 0)
         goto fail;
     if (pg_moe_set_count(&trn.set) == 0) {
-        pg_fail(&e, "%s: no main-agent clip of split %s has feature '%s' (run the motion stage "
+        pg_err_fail(&e, "%s: no main-agent clip of split %s has feature '%s' (run the motion stage "
                     "first)", store, o.c.split, feats.state[0]);
         goto fail;
     }
@@ -697,13 +699,13 @@ static int cmd_train(int argc, char **argv)
         if (load_split(&s, &o, &feats, o.c.val_split, &val, &e) != 0)
             goto fail;
         if (pg_moe_set_count(&val.set) == 0) {
-            pg_fail(&e, "%s: no main-agent clip of validation split %s has feature '%s' (run the "
+            pg_err_fail(&e, "%s: no main-agent clip of validation split %s has feature '%s' (run the "
                         "motion stage first, or pass --val-split none)", store, o.c.val_split,
                     feats.state[0]);
             goto fail;
         }
         if (val.set.S != trn.set.S || val.set.Cc != trn.set.Cc || val.set.P != trn.set.P) {
-            pg_fail(&e, "split %s has %d state, %d control and %d phase columns; split %s has "
+            pg_err_fail(&e, "split %s has %d state, %d control and %d phase columns; split %s has "
                         "%d, %d and %d", o.c.val_split, val.set.S, val.set.Cc, val.set.P, o.c.split,
                     trn.set.S, trn.set.Cc, trn.set.P);
             goto fail;
@@ -715,12 +717,12 @@ static int cmd_train(int argc, char **argv)
         goto fail;
     if (resume) {
         pg_moe_config sc;
-        if (pg_moe_config_parse(&sc, info.config_json, &e) != 0) {
+        if (pg_moe_ckpt_config_parse(&sc, info.config_json, &e) != 0) {
             pg_err_prefix(&e, "model '%s'", o.c.name);
             goto fail;
         }
         if (sc.state != mc.state || sc.control != mc.control || sc.output != mc.output) {
-            pg_fail(&e, "model '%s': the data now has %d state, %d control and %d output "
+            pg_err_fail(&e, "model '%s': the data now has %d state, %d control and %d output "
                         "columns, the run started with %d, %d and %d", o.c.name, mc.state,
                     mc.control, mc.output, sc.state, sc.control, sc.output);
             goto fail;
@@ -737,7 +739,7 @@ static int cmd_train(int argc, char **argv)
             pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.c.init_from);
             goto fail;
         }
-        parent_hash = pg_moe_params_hash(&tmp.m);
+        parent_hash = pg_moe_ckpt_params_hash(&tmp.m);
         parent_id = parent.id;
         trainer_free(&tmp);
     }
@@ -755,7 +757,7 @@ static int cmd_train(int argc, char **argv)
 
     if (resume) {
         if (strcmp(stored_key, keyhex) != 0) {
-            pg_fail(&e, "model '%s': its training data changed since the run started (the "
+            pg_err_fail(&e, "model '%s': its training data changed since the run started (the "
                         "main-agent clips of %s/%s or their features); start again with "
                         "--replace or --update", o.c.name, o.c.split, validate_on ? o.c.val_split : "-");
             goto fail;
@@ -784,8 +786,8 @@ fail:
     rc = 1;
 out:
     free(di.labels);
-    pg_moe_set_free(&trn.set);
-    pg_moe_set_free(&val.set);
+    pg_moe_data_set_free(&trn.set);
+    pg_moe_data_set_free(&val.set);
     pg_model_info_free(&info);
     pg_model_info_free(&parent);
     pg_store_close(&s);

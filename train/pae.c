@@ -10,6 +10,8 @@
  *
  * Windows are gathered per batch from the clips' matrices (pg_pae_windows);
  * inputs are raw velocities, as in the reference (no normalisation). */
+#include "store/pg_store_sql.h"
+#include "cli/pg_cli.h"
 #include "nn/nn_optim.h"
 #include "models/pae/pg_pae.h"
 #include "nn/nn_rng.h"
@@ -199,7 +201,7 @@ static int train_own(void *opts, int c, const char *arg, const char **bad, pg_er
 static int parse_train(int argc, char **argv, void *opts, const char **store)
 {
     train_opts *o = opts;
-    return pg_train_parse(argc, argv, prog, train_lopts, &o->c, store, train_own, o, usage);
+    return pg_train_opts_parse(argc, argv, prog, train_lopts, &o->c, store, train_own, o, usage);
 }
 
 /* The options that shape the weights, as canonical JSON (the training key
@@ -210,7 +212,7 @@ static void key_json(const void *opts, pg_json *j)
 {
     const train_opts *o = opts;
     pg_pae_config c = {o->in_channels, o->hidden, o->phases, o->frames, o->kernel, o->window, o->phase_mode};
-    pg_pae_config_json(&c, j);
+    pg_pae_ckpt_config_json(&c, j);
     pg_json_kv_num(j, "fps", o->fps);
     pg_json_kv_str(j, "feature", o->c.feature);
     pg_json_kv_str(j, "split", o->c.split);
@@ -265,7 +267,7 @@ static int opts_from_json(void *opts, const char *json, pg_err *e)
 {
     train_opts *o = opts;
     pg_pae_config c;
-    if (pg_pae_config_parse(&c, json, e) != 0)
+    if (pg_pae_ckpt_config_parse(&c, json, e) != 0)
         return -1;
     o->in_channels = c.in_channels;
     o->hidden = c.hidden_channels;
@@ -278,20 +280,20 @@ static int opts_from_json(void *opts, const char *json, pg_err *e)
         {"feature", o->c.feature, sizeof o->c.feature}, {"split", o->c.split, sizeof o->c.split},
         {"val_split", o->c.val_split, sizeof o->c.val_split}, {"role", o->c.role, sizeof o->c.role},
         {"init_from", o->c.init_from, sizeof o->c.init_from}};
-    if (pg_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
+    if (pg_train_opts_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
         return -1;
     const pg_config_int ints[] = {
         {"batch", &o->c.batch}, {"restart_period", &o->restart_period},
         {"early_stopping", &o->c.early_stopping}, {"max_batches", &o->c.max_batches},
         {"epochs", &o->c.epochs}, {"threads", &o->c.threads}};
-    if (pg_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
+    if (pg_train_opts_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
         return -1;
     const pg_config_num nums[] = {
         {"fps", &o->fps}, {"lr", &o->c.lr}, {"lr_min", &o->lr_min}, {"wd", &o->wd},
         {"restart_mult", &o->restart_mult}};
-    if (pg_config_get_nums(json, nums, sizeof nums / sizeof nums[0], 1e9, e) != 0)
+    if (pg_train_opts_config_get_nums(json, nums, sizeof nums / sizeof nums[0], 1e9, e) != 0)
         return -1;
-    return pg_config_get_seed(json, &o->c.seed, e);
+    return pg_train_opts_config_get_seed(json, &o->c.seed, e);
 }
 
 /* -------------------------------------------------------------- data */
@@ -328,7 +330,7 @@ static int load_split(pg_store *s, const train_opts *o, const char *split, split
         key = pg_hash64(name, strlen(name) + 1, key);
         key = pg_hash64(h ? h : "", h ? strlen(h) : 0, key);
         if (fps > 0 && fabs(fps - o->fps) > 1e-3) {
-            rc = pg_fail(e, "clip %s is at %g fps, the model's window is %d frames at %g fps "
+            rc = pg_err_fail(e, "clip %s is at %g fps, the model's window is %d frames at %g fps "
                             "(pass --fps, or resample the motion)", name, fps, o->frames, o->fps);
             break;
         }
@@ -368,7 +370,7 @@ static void split_free(split_data *d) { pg_pae_windows_free(&d->w); }
 
 typedef struct trainer {
     pg_pae m;
-    pg_adam opt;
+    nn_optim_adam opt;
     float *best;           /* [n_params] parameters of the best validation epoch */
     pg_pae_train_state st;
     pg_pae_tensors tt;     /* what a checkpoint holds */
@@ -378,7 +380,7 @@ typedef struct trainer {
     pg_store *s;
     const train_opts *o;
     const split_data *trn, *val;
-    pg_cosine_wr sched;
+    nn_optim_cosine_wr sched;
     double lr, lr0, wd0;   /* the last batch's rate; the epoch's first rate and decay */
     int64_t parent_id;
     uint64_t parent_hash;
@@ -387,7 +389,7 @@ typedef struct trainer {
 static void trainer_free(trainer *t)
 {
     pg_pae_free(&t->m);
-    pg_adam_free(&t->opt);
+    nn_optim_adam_free(&t->opt);
     free(t->best);
     free(t->x);
     free(t->perm);
@@ -399,18 +401,18 @@ static int trainer_init(trainer *t, const train_opts *o, size_t nsamples, int va
     memset(t, 0, sizeof *t);
     pg_pae_config c = {o->in_channels, o->hidden, o->phases, o->frames, o->kernel, o->window,
                        o->phase_mode};
-    if (pg_pae_init(&t->m, &c, o->c.batch, e) != 0 || pg_adam_init(&t->opt, t->m.n_params, e) != 0)
+    if (pg_pae_init(&t->m, &c, o->c.batch, e) != 0 || nn_optim_adam_init(&t->opt, t->m.n_params, e) != 0)
         return -1;
     t->best = calloc(t->m.n_params, sizeof *t->best);
     t->x = malloc((size_t)o->c.batch * (size_t)c.in_channels * (size_t)c.frames * sizeof *t->x);
     t->perm = malloc((nsamples ? nsamples : 1) * sizeof *t->perm);
     if (!t->best || !t->x || !t->perm)
-        return pg_fail(e, "out of memory for training buffers");
-    pg_pae_tensors_add(&t->tt, &t->m, "param/", t->m.params_mem);
-    pg_pae_tensors_add(&t->tt, &t->m, "adam_m/", t->opt.m);
-    pg_pae_tensors_add(&t->tt, &t->m, "adam_v/", t->opt.v);
+        return pg_err_fail(e, "out of memory for training buffers");
+    pg_pae_ckpt_tensors_add(&t->tt, &t->m, "param/", t->m.params_mem);
+    pg_pae_ckpt_tensors_add(&t->tt, &t->m, "adam_m/", t->opt.m);
+    pg_pae_ckpt_tensors_add(&t->tt, &t->m, "adam_v/", t->opt.v);
     if (validate)
-        pg_pae_tensors_add(&t->tt, &t->m, "best/", t->best);
+        pg_pae_ckpt_tensors_add(&t->tt, &t->m, "best/", t->best);
     t->st.best_val = NAN;
     return 0;
 }
@@ -439,7 +441,7 @@ static int load_params(pg_store *s, int64_t id, pg_pae *m, const char *prefix, p
 {
     pg_pae_tensors tt;
     memset(&tt, 0, sizeof tt);
-    pg_pae_tensors_add(&tt, m, prefix, m->params_mem);
+    pg_pae_ckpt_tensors_add(&tt, m, prefix, m->params_mem);
     return pg_ckpt_load_prefix(s, id, tt.t, tt.n, prefix, e);
 }
 
@@ -448,13 +450,13 @@ static int load_params(pg_store *s, int64_t id, pg_pae *m, const char *prefix, p
 static int cb_fresh(void *p, pg_err *e)
 {
     trainer *t = p;
-    pg_rng_seed(&t->st.rng, (uint64_t)t->o->c.seed);
+    nn_rng_seed(&t->st.rng, (uint64_t)t->o->c.seed);
     pg_pae_init_params(&t->m, &t->st.rng);
     if (t->parent_id > 0) {
         if (load_params(t->s, t->parent_id, &t->m, "param/", e) != 0)
             return -1;
-        if (pg_pae_params_hash(&t->m) != t->parent_hash)
-            return pg_fail(e, "the parent model's weights changed since this run started; start "
+        if (pg_pae_ckpt_params_hash(&t->m) != t->parent_hash)
+            return pg_err_fail(e, "the parent model's weights changed since this run started; start "
                               "again with --replace");
     }
     memcpy(t->best, t->m.params_mem, t->m.n_params * sizeof(float));
@@ -466,7 +468,7 @@ static int cb_restore(void *p, int64_t id, pg_err *e)
     trainer *t = p;
     unsigned char blob[PG_PAE_STATE_BYTES];
     if (pg_ckpt_load(t->s, id, t->tt.t, t->tt.n, blob, sizeof blob, e) != 0 ||
-        pg_pae_state_decode(&t->st, blob, e) != 0)
+        pg_pae_ckpt_state_decode(&t->st, blob, e) != 0)
         return -1;
     t->opt.t = (long)t->st.adam_t;
     return 0;
@@ -477,7 +479,7 @@ static float cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
     trainer *t = p;
     double wd = 0;
     pg_pae_windows_batch(&t->trn->w, idx, B, t->x);
-    pg_cosine_wr_at(&t->sched, ep, j, &t->lr, &wd);
+    nn_optim_cosine_wr_at(&t->sched, ep, j, &t->lr, &wd);
     if (j == 0)
         t->lr0 = t->lr, t->wd0 = wd;
     float loss = pg_pae_forward(&t->m, t->x, (int)B);
@@ -485,7 +487,7 @@ static float cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
         return loss;
     pg_pae_zero_grad(&t->m);
     pg_pae_backward(&t->m);
-    pg_adamw_step(&t->opt, t->m.params_mem, t->m.grads_mem, (float)t->lr, (float)wd);
+    nn_optim_adamw_step(&t->opt, t->m.params_mem, t->m.grads_mem, (float)t->lr, (float)wd);
     return loss;
 }
 
@@ -507,7 +509,7 @@ static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
     t->st.adam_t = t->opt.t;
     t->st.stopped = ep->stopped;
     unsigned char blob[PG_PAE_STATE_BYTES];
-    pg_pae_state_encode(&t->st, blob);
+    pg_pae_ckpt_state_encode(&t->st, blob);
     char extra[256];
     snprintf(extra, sizeof extra,
              "{\"wd\":%.9g,\"lr_last\":%.9g,\"seconds\":%.3f,\"samples_per_s\":%.1f,"
@@ -539,10 +541,10 @@ static int train_run(pg_store *s, const train_opts *o, const pg_model_info *info
     if (o->c.max_batches > 0 && (size_t)o->c.max_batches * (size_t)o->c.batch < n)
         per_epoch = (size_t)o->c.max_batches * (size_t)o->c.batch;
     if (per_epoch > (size_t)0x7fffffff)
-        return pg_fail(e, "%zu training samples per epoch (at most %d; use --max-batches)",
+        return pg_err_fail(e, "%zu training samples per epoch (at most %d; use --max-batches)",
                        per_epoch, 0x7fffffff);
-    pg_cosine_wr sched;
-    if (pg_cosine_wr_init(&sched, o->c.lr, o->lr_min, o->wd, o->c.batch, (int)per_epoch,
+    nn_optim_cosine_wr sched;
+    if (nn_optim_cosine_wr_init(&sched, o->c.lr, o->lr_min, o->wd, o->c.batch, (int)per_epoch,
                           o->restart_period, o->restart_mult, e) != 0)
         return -1;
     if (trainer_init(&t, o, n, val != NULL, e) != 0) {
@@ -588,7 +590,7 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: train needs --store STORE and --name NAME (see --help)\n", prog);
         return 2;
     }
-    pg_err e = {{0}};
+    pg_err e = pg_cli_err();
     if (pg_trainer_check_modes(o.c.resume, o.c.update, o.c.replace, 0, o.c.init_from, o.c.name, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 2;
@@ -650,7 +652,7 @@ static int cmd_train(int argc, char **argv)
     if (load_split(&s, &o, o.c.split, &trn, &e) != 0)
         goto fail;
     if (pg_pae_windows_count(&trn.w) == 0) {
-        pg_fail(&e, "%s: no clip of split %s%s%s has feature '%s' (run the motion stage first)",
+        pg_err_fail(&e, "%s: no clip of split %s%s%s has feature '%s' (run the motion stage first)",
                 store, o.c.split, o.c.role[0] ? " and role " : "", o.c.role, o.c.feature);
         goto fail;
     }
@@ -661,12 +663,12 @@ static int cmd_train(int argc, char **argv)
         if (load_split(&s, &o, o.c.val_split, &val, &e) != 0)
             goto fail;
         if (pg_pae_windows_count(&val.w) == 0) {
-            pg_fail(&e, "%s: no clip of validation split %s has feature '%s' (run the motion "
+            pg_err_fail(&e, "%s: no clip of validation split %s has feature '%s' (run the motion "
                         "stage first, or pass --val-split none)", store, o.c.val_split, o.c.feature);
             goto fail;
         }
         if ((int)val.w.cols != (int)trn.w.cols) {
-            pg_fail(&e, "'%s' has %zu columns in split %s but %zu in %s", o.c.feature, val.w.cols,
+            pg_err_fail(&e, "'%s' has %zu columns in split %s but %zu in %s", o.c.feature, val.w.cols,
                     o.c.val_split, trn.w.cols, o.c.split);
             goto fail;
         }
@@ -684,7 +686,7 @@ static int cmd_train(int argc, char **argv)
             goto out;
         }
     } else if ((int)trn.w.cols != o.in_channels) {
-        pg_fail(&e, "model '%s': '%s' now has %zu columns, the run started with %d", o.c.name,
+        pg_err_fail(&e, "model '%s': '%s' now has %zu columns, the run started with %d", o.c.name,
                 o.c.feature, trn.w.cols, o.in_channels);
         goto fail;
     }
@@ -703,7 +705,7 @@ static int cmd_train(int argc, char **argv)
             pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.c.init_from);
             goto fail;
         }
-        parent_hash = pg_pae_params_hash(&tmp);
+        parent_hash = pg_pae_ckpt_params_hash(&tmp);
         parent_id = parent.id;
         pg_pae_free(&tmp);
     }
@@ -717,7 +719,7 @@ static int cmd_train(int argc, char **argv)
     /* an existing model: resume, skip, replace or refuse */
     if (resume) {
         if (strcmp(stored_key, keyhex) != 0) {
-            pg_fail(&e, "model '%s': its training data changed since the run started (the clips "
+            pg_err_fail(&e, "model '%s': its training data changed since the run started (the clips "
                         "of %s/%s or their '%s'); start again with --replace or --update",
                     o.c.name, o.c.split, validate_on ? o.c.val_split : "-", o.c.feature);
             goto fail;
@@ -789,12 +791,12 @@ static int load_model(pg_store *s, const char *name, const char *weights, int ba
         return -1;
     }
     if (strcmp(lm->info.kind, "pae") != 0)
-        return pg_fail(e, "model '%s' is a %s model, not a pae", name, lm->info.kind);
+        return pg_err_fail(e, "model '%s' is a %s model, not a pae", name, lm->info.kind);
     if (lm->info.epoch == 0)
-        return pg_fail(e, "model '%s' has no checkpoint yet (its training has not finished an "
+        return pg_err_fail(e, "model '%s' has no checkpoint yet (its training has not finished an "
                           "epoch)", name);
     pg_pae_config c;
-    if (pg_pae_config_parse(&c, lm->info.config_json, e) != 0)
+    if (pg_pae_ckpt_config_parse(&c, lm->info.config_json, e) != 0)
         return pg_err_prefix(e, "model '%s'", name);
     char buf[64];
     if (pg_json_get(lm->info.config_json, "feature", lm->feature, sizeof lm->feature) != 0)
@@ -805,14 +807,14 @@ static int load_model(pg_store *s, const char *name, const char *weights, int ba
     const char *prefix = !strcmp(weights, "best") ? "best/" : "param/";
     if (load_params(s, lm->info.id, &lm->m, prefix, e) != 0) {
         if (!strcmp(weights, "best") && strstr(e->msg, "has no tensor"))
-            return pg_fail(e, "model '%s' has no best weights (it was trained without "
+            return pg_err_fail(e, "model '%s' has no best weights (it was trained without "
                               "validation); use --weights final", name);
         return -1;
     }
     if (strcmp(lm->info.status, "done") != 0)
-        pg_warn("%s: model %s is still training (epoch %d); its latest checkpoint is used", prog,
+        pg_cli_warn("%s: model %s is still training (epoch %d); its latest checkpoint is used", prog,
                 name, lm->info.epoch);
-    pg_hash_hex(pg_pae_params_hash(&lm->m), lm->hash);
+    pg_hash_hex(pg_pae_ckpt_params_hash(&lm->m), lm->hash);
     return 0;
 }
 
@@ -884,7 +886,7 @@ static int phases_clip(pg_store *s, const phase_opts *o, loaded_model *lm, const
     int r = feature_hash(s, clip, lm->feature, vh, e);
     if (r != 0) {
         if (r == 1)
-            pg_fail(e, "clip %s has no feature '%s' (run the motion stage first)", ci.name,
+            pg_err_fail(e, "clip %s has no feature '%s' (run the motion stage first)", ci.name,
                     lm->feature);
         return -1;
     }
@@ -906,7 +908,7 @@ static int phases_clip(pg_store *s, const phase_opts *o, loaded_model *lm, const
     pg_butter bw;
     memset(&ph, 0, sizeof ph);
     if (ci.fps > 0 && fabs(ci.fps - lm->fps) > 1e-3) {
-        pg_fail(e, "clip %s is at %g fps, model %s was trained at %g fps", ci.name, ci.fps,
+        pg_err_fail(e, "clip %s is at %g fps, model %s was trained at %g fps", ci.name, ci.fps,
                 lm->info.name, lm->fps);
         goto fail;
     }
@@ -914,7 +916,7 @@ static int phases_clip(pg_store *s, const phase_opts *o, loaded_model *lm, const
         goto fail;
     if (pg_store_get_matrix(s, clip, lm->feature, &vel, NULL, e) != 0)
         goto fail;
-    r = pg_pae_clip_phases(&lm->m, &vel, &bw, &ph, e);
+    r = pg_pae_phase_clip(&lm->m, &vel, &bw, &ph, e);
     pg_mat_free(&vel);
     if (r != 0) {
         pg_err_prefix(e, "clip %s", ci.name);
@@ -964,7 +966,7 @@ static int list_clips(pg_store *s, const char *split, const char *role, const ch
             int64_t *ni = realloc(*ids, cap * sizeof *ni);
             if (!ni) {
                 sqlite3_finalize(st);
-                return pg_fail(e, "out of memory");
+                return pg_err_fail(e, "out of memory");
             }
             *ids = ni;
         }
@@ -1037,7 +1039,7 @@ static int cmd_phases(int argc, char **argv)
         goto out_opts;
     }
     openblas_set_num_threads(o.threads);
-    pg_err e = {{0}};
+    pg_err e = pg_cli_err();
     pg_store s;
     if (pg_store_open(&s, o.store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
@@ -1057,7 +1059,7 @@ static int cmd_phases(int argc, char **argv)
     if (o.nclips) {
         ids = calloc(o.nclips, sizeof *ids);
         if (!ids) {
-            pg_fail(&e, "out of memory");
+            pg_err_fail(&e, "out of memory");
             goto fail;
         }
         for (size_t i = 0; i < o.nclips; i++) {
@@ -1065,7 +1067,7 @@ static int cmd_phases(int argc, char **argv)
             if (r < 0)
                 goto fail;
             if (r == 1) {
-                pg_fail(&e, "%s: no clip named '%s'", o.store, o.clips[i]);
+                pg_err_fail(&e, "%s: no clip named '%s'", o.store, o.clips[i]);
                 goto fail;
             }
         }
@@ -1074,14 +1076,14 @@ static int cmd_phases(int argc, char **argv)
         if (list_clips(&s, o.split, o.role, lm.feature, &ids, &n, &e) != 0)
             goto fail;
         if (n == 0) {
-            pg_fail(&e, "%s: no clip%s%s%s%s has feature '%s' (run the motion stage first)", o.store,
+            pg_err_fail(&e, "%s: no clip%s%s%s%s has feature '%s' (run the motion stage first)", o.store,
                     o.split ? " of split " : "", o.split ? o.split : "",
                     o.role ? " and role " : "", o.role ? o.role : "", lm.feature);
             goto fail;
         }
     }
     for (size_t i = 0; i < n; i++) {
-        memset(&e, 0, sizeof e);
+        e = pg_cli_err();
         int r = phases_clip(&s, &o, &lm, params, defaults, ids[i], &e);
         if (r < 0) {
             fprintf(stderr, "%s: %s\n", prog, e.msg);
@@ -1125,12 +1127,12 @@ static int plot_loss(pg_store *s, const pg_model_info *info, const char *out, pg
         return -1;
     if (n == 0) {
         free(rows);
-        return pg_fail(e, "model '%s' has no training log yet", info->name);
+        return pg_err_fail(e, "model '%s' has no training log yet", info->name);
     }
     double *x = malloc(n * sizeof *x), *yt = malloc(n * sizeof *yt), *yv = malloc(n * sizeof *yv);
     if (!x || !yt || !yv) {
         free(x), free(yt), free(yv), free(rows);
-        return pg_fail(e, "out of memory");
+        return pg_err_fail(e, "out of memory");
     }
     double lo = INFINITY, hi = -INFINITY;
     int has_val = 0;
@@ -1185,20 +1187,20 @@ static int plot_phases(pg_store *s, loaded_model *lm, const char *clip, double s
     int64_t id;
     int r = pg_store_clip_find(s, clip, &id, e);
     if (r != 0)
-        return r < 0 ? -1 : pg_fail(e, "%s: no clip named '%s'", s->path, clip);
+        return r < 0 ? -1 : pg_err_fail(e, "%s: no clip named '%s'", s->path, clip);
     pg_clip_info ci;
     if (pg_store_clip_get(s, id, &ci, e) != 0)
         return -1;
     pg_mat vel;
     r = pg_store_get_matrix(s, id, lm->feature, &vel, NULL, e);
     if (r != 0)
-        return r < 0 ? -1 : pg_fail(e, "clip %s has no feature '%s' (run the motion stage first)",
+        return r < 0 ? -1 : pg_err_fail(e, "clip %s has no feature '%s' (run the motion stage first)",
                                     clip, lm->feature);
     pg_butter bw;
     pg_pae_phases ph;
     memset(&ph, 0, sizeof ph);
     if (clip_filter(&ci, PG_BUTTER_FC, &bw, e) != 0 ||
-        pg_pae_clip_phases(&lm->m, &vel, &bw, &ph, e) != 0) {
+        pg_pae_phase_clip(&lm->m, &vel, &bw, &ph, e) != 0) {
         pg_mat_free(&vel);
         return -1;
     }
@@ -1207,7 +1209,7 @@ static int plot_phases(pg_store *s, loaded_model *lm, const char *clip, double s
     size_t T = ph.params.rows, f0 = (size_t)floor(start * fps), f1 = f0 + (size_t)ceil(seconds * fps);
     if (f0 >= T) {
         pg_pae_phases_free(&ph);
-        return pg_fail(e, "--start %g s is past the end of clip %s (%.2f s)", start, clip,
+        return pg_err_fail(e, "--start %g s is past the end of clip %s (%.2f s)", start, clip,
                        (double)T / fps);
     }
     if (f1 > T)
@@ -1218,7 +1220,7 @@ static int plot_phases(pg_store *s, loaded_model *lm, const char *clip, double s
     if (!tx || !ys || !ya) {
         free(tx), free(ys), free(ya);
         pg_pae_phases_free(&ph);
-        return pg_fail(e, "out of memory");
+        return pg_err_fail(e, "out of memory");
     }
     double amax = 0;
     for (size_t f = f0; f < f1; f++)
@@ -1321,7 +1323,7 @@ static int cmd_plot(int argc, char **argv)
         return 2;
     }
     openblas_set_num_threads(threads);
-    pg_err e = {{0}};
+    pg_err e = pg_cli_err();
     pg_store s;
     if (pg_store_open(&s, store, PG_STORE_READONLY, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
@@ -1333,7 +1335,7 @@ static int cmd_plot(int argc, char **argv)
         memset(&info, 0, sizeof info);
         int r = pg_model_find(&s, model, &info, &e);
         if (r == 0 && strcmp(info.kind, "pae") != 0)
-            r = pg_fail(&e, "model '%s' is a %s model, not a pae", model, info.kind);
+            r = pg_err_fail(&e, "model '%s' is a %s model, not a pae", model, info.kind);
         rc = r == 0 ? plot_loss(&s, &info, out, &e) : -1;
         pg_model_info_free(&info);
     } else {

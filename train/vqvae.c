@@ -14,6 +14,8 @@
  *           the block's frames (T x 256), and the code indices (T x 1).
  *
  * Batches are gathered on the fly from the clips' matrices (pg_vqdata). */
+#include "store/pg_store_sql.h"
+#include "cli/pg_cli.h"
 #include "nn/nn_optim.h"
 #include "nn/nn_rng.h"
 #include "models/vqvae/pg_vqvae.h"
@@ -194,7 +196,7 @@ static int train_own(void *opts, int c, const char *arg, const char **bad, pg_er
  * code 2. */
 static int parse_train(int argc, char **argv, train_opts *o, const char **store)
 {
-    return pg_train_parse(argc, argv, prog, train_lopts, &o->c, store, train_own, o, usage);
+    return pg_train_opts_parse(argc, argv, prog, train_lopts, &o->c, store, train_own, o, usage);
 }
 
 /* The options that shape the weights, as canonical JSON (the training key is
@@ -204,7 +206,7 @@ static int parse_train(int argc, char **argv, train_opts *o, const char **store)
 static void key_json(const void *opts, pg_json *j)
 {
     const train_opts *o = opts;
-    pg_vqvae_config_json(&o->arch, j);
+    pg_vqvae_ckpt_config_json(&o->arch, j);
     pg_json_kv_str(j, "feature", o->c.feature);
     pg_json_kv_str(j, "split", o->c.split);
     pg_json_kv_str(j, "val_split", o->c.val_split);
@@ -241,29 +243,29 @@ static int config_json(const train_opts *o, const char *train_key, const char *d
 /* A stored configuration back into options. */
 static int opts_from_json(train_opts *o, const char *json, pg_err *e)
 {
-    if (pg_vqvae_config_parse(&o->arch, json, e) != 0) return -1;
+    if (pg_vqvae_ckpt_config_parse(&o->arch, json, e) != 0) return -1;
     const pg_config_str strs[] = {
         {"feature", o->c.feature, sizeof o->c.feature}, {"split", o->c.split, sizeof o->c.split},
         {"val_split", o->c.val_split, sizeof o->c.val_split}, {"role", o->c.role, sizeof o->c.role},
         {"init_from", o->c.init_from, sizeof o->c.init_from}};
-    if (pg_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
+    if (pg_train_opts_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
         return -1;
     const pg_config_int ints[] = {
         {"batch", &o->c.batch}, {"early_stopping", &o->c.early_stopping},
         {"max_batches", &o->c.max_batches}, {"epochs", &o->c.epochs}, {"threads", &o->c.threads}};
-    if (pg_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
+    if (pg_train_opts_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
         return -1;
     const pg_config_num nums[] = {{"lr", &o->c.lr}};
-    if (pg_config_get_nums(json, nums, 1, 10, e) != 0)
+    if (pg_train_opts_config_get_nums(json, nums, 1, 10, e) != 0)
         return -1;
-    return pg_config_get_seed(json, &o->c.seed, e);
+    return pg_train_opts_config_get_seed(json, &o->c.seed, e);
 }
 
 /* -------------------------------------------------------------- training */
 
 typedef struct trainer {
     pg_vqvae m;
-    pg_adam opt;
+    nn_optim_adam opt;
     float *usage;           /* [N] samples per code over the training blocks (final) */
     pg_vqvae_train_state st;
     pg_vqvae_tensors tt;    /* what a checkpoint holds */
@@ -275,7 +277,7 @@ typedef struct trainer {
 static void trainer_free(trainer *t)
 {
     pg_vqvae_free(&t->m);
-    pg_adam_free(&t->opt);
+    nn_optim_adam_free(&t->opt);
     free(t->usage);
     free(t->x);
     free(t->fresh);
@@ -287,7 +289,7 @@ static int trainer_init(trainer *t, const train_opts *o, size_t nsamples, pg_err
 {
     memset(t, 0, sizeof *t);
     if (pg_vqvae_init(&t->m, &o->arch, o->c.batch, e) != 0 ||
-        pg_adam_init(&t->opt, t->m.n_params, e) != 0)
+        nn_optim_adam_init(&t->opt, t->m.n_params, e) != 0)
         return -1;
     size_t N = (size_t)o->arch.codes, D = (size_t)o->arch.dim;
     t->usage = calloc(N, sizeof *t->usage);
@@ -296,11 +298,11 @@ static int trainer_init(trainer *t, const train_opts *o, size_t nsamples, pg_err
     t->fresh = malloc(N * D * sizeof *t->fresh);
     t->perm = malloc((nsamples ? nsamples : 1) * sizeof *t->perm);
     if (!t->usage || !t->x || !t->fresh || !t->perm)
-        return pg_fail(e, "out of memory for training buffers");
-    pg_vqvae_tensors_add(&t->tt, &t->m, "param/", t->m.params_mem);
-    pg_vqvae_tensors_add(&t->tt, &t->m, "adam_m/", t->opt.m);
-    pg_vqvae_tensors_add(&t->tt, &t->m, "adam_v/", t->opt.v);
-    pg_vqvae_tensors_add_state(&t->tt, &t->m, t->usage);
+        return pg_err_fail(e, "out of memory for training buffers");
+    pg_vqvae_ckpt_tensors_add(&t->tt, &t->m, "param/", t->m.params_mem);
+    pg_vqvae_ckpt_tensors_add(&t->tt, &t->m, "adam_m/", t->opt.m);
+    pg_vqvae_ckpt_tensors_add(&t->tt, &t->m, "adam_v/", t->opt.v);
+    pg_vqvae_ckpt_tensors_add_state(&t->tt, &t->m, t->usage);
     t->st.best_val = NAN;
     return 0;
 }
@@ -362,7 +364,7 @@ static int find_vqvae(pg_store *s, const char *name, pg_model_info *info, pg_err
     int rc = pg_model_find(s, name, info, e);
     if (rc != 0) return rc;
     if (strcmp(info->kind, "vqvae") != 0) {
-        pg_fail(e, "%s: model '%s' is a %s model, not a VQ-VAE", s->path, name, info->kind);
+        pg_err_fail(e, "%s: model '%s' is a %s model, not a VQ-VAE", s->path, name, info->kind);
         pg_model_info_free(info);
         return -1;
     }
@@ -415,7 +417,7 @@ static int cmd_train(int argc, char **argv)
                 prog);
         return 2;
     }
-    pg_err e = {{0}};
+    pg_err e = pg_cli_err();
     pg_store s;
     if (pg_store_open(&s, store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
@@ -438,7 +440,7 @@ static int cmd_train(int argc, char **argv)
     e.msg[0] = '\0';
     if (o.c.resume) {
         if (found == 1) {
-            pg_fail(&e, "--resume: %s", not_found);
+            pg_err_fail(&e, "--resume: %s", not_found);
             goto fail;
         }
         train_opts stored = o;
@@ -449,7 +451,7 @@ static int cmd_train(int argc, char **argv)
         stored.c.resume = 1;
         o = stored;
     } else if (found == 0 && !o.c.update && !o.c.replace && !o.c.print_key) {
-        pg_fail(&e, "%s: a model named '%s' exists already (use --resume, --update or "
+        pg_err_fail(&e, "%s: a model named '%s' exists already (use --resume, --update or "
                     "--replace, or another --name)", store, o.c.name);
         goto fail;
     }
@@ -461,7 +463,7 @@ static int cmd_train(int argc, char **argv)
                                   o.arch.frames, dflags, &e);
     if (dr != 0) goto fail;
     if (o.c.resume && o.arch.in_channels != train.channels) {
-        pg_fail(&e, "model '%s' takes %d channels, feature '%s' has %d", o.c.name,
+        pg_err_fail(&e, "model '%s' takes %d channels, feature '%s' has %d", o.c.name,
                 o.arch.in_channels, o.c.feature, train.channels);
         goto fail;
     }
@@ -475,7 +477,7 @@ static int cmd_train(int argc, char **argv)
             fprintf(stderr, "%s: no validation blocks (split %s): no validation%s\n", prog,
                     o.c.val_split, o.c.early_stopping ? ", no early stopping" : "");
         else if (val.channels != train.channels) {
-            pg_fail(&e, "feature '%s' has %d columns in split %s and %d in split %s", o.c.feature,
+            pg_err_fail(&e, "feature '%s' has %d columns in split %s and %d in split %s", o.c.feature,
                     train.channels, o.c.split, val.channels, o.c.val_split);
             goto fail;
         }
@@ -492,16 +494,16 @@ static int cmd_train(int argc, char **argv)
         }
         have_parent = 1;
         pg_vqvae_config pc;
-        if (pg_vqvae_config_parse(&pc, parent.config_json, &e) != 0) goto fail;
+        if (pg_vqvae_ckpt_config_parse(&pc, parent.config_json, &e) != 0) goto fail;
         pg_json a, b;
         pg_json_init(&a), pg_json_init(&b);
         pg_json_begin_object(&a), pg_json_begin_object(&b);
-        pg_vqvae_config_json(&pc, &a), pg_vqvae_config_json(&o.arch, &b);
+        pg_vqvae_ckpt_config_json(&pc, &a), pg_vqvae_ckpt_config_json(&o.arch, &b);
         pg_json_end_object(&a), pg_json_end_object(&b);
         int same = pg_json_finish(&a, &e) == 0 && pg_json_finish(&b, &e) == 0 &&
                    strcmp(a.buf, b.buf) == 0;
         if (!same && !e.msg[0])
-            pg_fail(&e, "--init-from %s: its architecture %s differs from this one's %s",
+            pg_err_fail(&e, "--init-from %s: its architecture %s differs from this one's %s",
                     o.c.init_from, a.buf, b.buf);
         pg_json_free(&a), pg_json_free(&b);
         if (!same) goto fail;
@@ -529,7 +531,7 @@ static int cmd_train(int argc, char **argv)
         int same = strcmp(stored_key, key) == 0;
         if (o.c.resume) {
             if (!same) {
-                pg_fail(&e, "--resume: the training data or the options differ from model "
+                pg_err_fail(&e, "--resume: the training data or the options differ from model "
                             "'%s' (use --update to train it again, or another --name)", o.c.name);
                 goto fail;
             }
@@ -547,7 +549,7 @@ static int cmd_train(int argc, char **argv)
                 if (sqlite3_step(q) == SQLITE_ROW &&
                     sqlite3_column_bytes(q, 0) == PG_VQVAE_STATE_BYTES) {
                     memcpy(blob, sqlite3_column_blob(q, 0), sizeof blob);
-                    stopped = pg_vqvae_state_decode(&ts, blob, &e) == 0 && ts.stopped;
+                    stopped = pg_vqvae_ckpt_state_decode(&ts, blob, &e) == 0 && ts.stopped;
                 }
                 sqlite3_finalize(q);
                 if (stopped || info.epoch >= o.c.epochs) {
@@ -573,7 +575,7 @@ static int cmd_train(int argc, char **argv)
         id = info.id;
         unsigned char blob[PG_VQVAE_STATE_BYTES];
         if (pg_ckpt_load(&s, id, t.tt.t, t.tt.n, blob, sizeof blob, &e) != 0 ||
-            pg_vqvae_state_decode(&t.st, blob, &e) != 0) {
+            pg_vqvae_ckpt_state_decode(&t.st, blob, &e) != 0) {
             pg_err_prefix(&e, "model %s", o.c.name);
             goto fail;
         }
@@ -587,14 +589,14 @@ static int cmd_train(int argc, char **argv)
         if (config_json(&o, key, train.key, parent_hash, &cfg, &e) != 0 ||
             pg_model_create(&s, o.c.name, "vqvae", cfg, have_parent ? parent.id : 0, &id, &e) != 0)
             goto fail;
-        pg_rng_seed(&t.st.rng, (uint64_t)o.c.seed);
+        nn_rng_seed(&t.st.rng, (uint64_t)o.c.seed);
         pg_vqvae_init_params(&t.m, &t.st.rng);
         if (have_parent) {
             /* the parent's weights and EMA statistics, not its optimiser */
             pg_vqvae_tensors pt;
             memset(&pt, 0, sizeof pt);
-            pg_vqvae_tensors_add(&pt, &t.m, "param/", t.m.params_mem);
-            pg_vqvae_tensors_add_state(&pt, &t.m, t.usage);
+            pg_vqvae_ckpt_tensors_add(&pt, &t.m, "param/", t.m.params_mem);
+            pg_vqvae_ckpt_tensors_add_state(&pt, &t.m, t.usage);
             if (pg_ckpt_load_prefix(&s, parent.id, pt.t, pt.n, "param/", &e) != 0 ||
                 pg_ckpt_load_prefix(&s, parent.id, pt.t, pt.n, "ema/", &e) != 0) {
                 pg_err_prefix(&e, "--init-from %s", o.c.init_from);
@@ -614,9 +616,9 @@ static int cmd_train(int argc, char **argv)
     int epoch = info.epoch;
     int N = o.arch.codes;
     while (epoch < o.c.epochs && !t.st.stopped) {
-        double t0 = pg_now(), last_log = t0;
+        double t0 = pg_progress_now(), last_log = t0;
         for (size_t i = 0; i < n; i++) t.perm[i] = i;
-        pg_rng_shuffle_size(&t.st.rng, t.perm, n);
+        nn_rng_shuffle_size(&t.st.rng, t.perm, n);
         eval_sums sum = {0, 0, 0};
         size_t seen = 0;
         pg_progress pr;
@@ -628,21 +630,21 @@ static int cmd_train(int argc, char **argv)
             double l = pg_vqvae_forward(&t.m, t.x, (int)B, 1);
             pg_vqvae_zero_grad(&t.m);
             pg_vqvae_backward(&t.m);
-            pg_adam sub = t.opt;
+            nn_optim_adam sub = t.opt;
             sub.n = pg_vqvae_optim_params(&t.m);
-            pg_adam_step(&sub, t.m.params_mem, t.m.grads_mem, (float)o.c.lr);
+            nn_optim_adam_step(&sub, t.m.params_mem, t.m.grads_mem, (float)o.c.lr);
             t.opt.t = sub.t;
             sum.loss += l * (double)B;
             sum.recon += (double)t.m.recon * (double)B;
             sum.qloss += (double)t.m.qloss * (double)B;
             seen += B;
             if (!isfinite(l)) {
-                pg_fail(&e, "epoch %d, batch %zu: the loss is %g (training diverged; try a "
+                pg_err_fail(&e, "epoch %d, batch %zu: the loss is %g (training diverged; try a "
                             "lower --lr)", epoch + 1, j + 1, l);
                 goto fail;
             }
             pg_progress_update(&pr, j + 1, "batches");
-            double now = pg_now();
+            double now = pg_progress_now();
             if (o.c.log_every > 0 && now - last_log >= o.c.log_every && j + 1 < nb) {
                 fprintf(stderr, "%s: epoch %d: batch %zu/%zu, loss %.6g\n", prog, epoch + 1,
                         j + 1, nb, sum.loss / (double)seen);
@@ -650,7 +652,7 @@ static int cmd_train(int argc, char **argv)
             }
         }
         pg_progress_done(&pr);
-        double secs = pg_now() - t0;
+        double secs = pg_progress_now() - t0;
         int used = pg_vqvae_used(&t.m);
         eval_sums v = {NAN, NAN, NAN};
         if (validate) {
@@ -674,7 +676,7 @@ static int cmd_train(int argc, char **argv)
         if (last) {
             train_used = count_usage(&t, &train, o.c.batch);
             if (train_used < 0) {
-                pg_fail(&e, "out of memory counting the codes");
+                pg_err_fail(&e, "out of memory counting the codes");
                 goto fail;
             }
         }
@@ -699,7 +701,7 @@ static int cmd_train(int argc, char **argv)
         }
         pg_train_log log = {epoch, sum.loss / (double)seen, v.loss, o.c.lr, x.buf};
         unsigned char blob[PG_VQVAE_STATE_BYTES];
-        pg_vqvae_state_encode(&t.st, blob);
+        pg_vqvae_ckpt_state_encode(&t.st, blob);
         int saved = pg_ckpt_save(&s, id, epoch, last ? "done" : "training", t.tt.t, t.tt.n, blob,
                                  sizeof blob, &log, &e);
         pg_json_free(&x);
@@ -759,26 +761,26 @@ static int extractor_init(extractor *x, pg_store *s, const codes_opts *o, pg_err
     int ret = -1;
     float *usage = NULL;
     if (strcmp(info.status, "done") != 0) {
-        pg_fail(e, "model '%s' has not finished training (epoch %d; pg-vqvae train --resume "
+        pg_err_fail(e, "model '%s' has not finished training (epoch %d; pg-vqvae train --resume "
                    "--name %s)", o->model, info.epoch, o->model);
         goto out;
     }
-    if (pg_vqvae_config_parse(&c, info.config_json, e) != 0 ||
+    if (pg_vqvae_ckpt_config_parse(&c, info.config_json, e) != 0 ||
         pg_json_get(info.config_json, "feature", x->feature, sizeof x->feature) != 0) {
-        if (!e->msg[0]) pg_fail(e, "model configuration: no 'feature'");
+        if (!e->msg[0]) pg_err_fail(e, "model configuration: no 'feature'");
         pg_err_prefix(e, "model %s", o->model);
         goto out;
     }
     if (pg_vqvae_init(&x->m, &c, o->batch, e) != 0) goto out;
     usage = calloc((size_t)c.codes, sizeof *usage);
     if (!usage) {
-        pg_fail(e, "out of memory");
+        pg_err_fail(e, "out of memory");
         goto out;
     }
     pg_vqvae_tensors tt;
     memset(&tt, 0, sizeof tt);
-    pg_vqvae_tensors_add(&tt, &x->m, "param/", x->m.params_mem);
-    pg_vqvae_tensors_add_state(&tt, &x->m, usage);
+    pg_vqvae_ckpt_tensors_add(&tt, &x->m, "param/", x->m.params_mem);
+    pg_vqvae_ckpt_tensors_add_state(&tt, &x->m, usage);
     if (pg_ckpt_load_prefix(s, info.id, tt.t, tt.n, "param/", e) != 0 ||
         pg_ckpt_load_prefix(s, info.id, tt.t, tt.n, "usage/", e) != 0) {
         pg_err_prefix(e, "model %s", o->model);
@@ -790,11 +792,11 @@ static int extractor_init(extractor *x, pg_store *s, const codes_opts *o, pg_err
         x->enabled += !x->m.disabled[k];
     }
     if (x->enabled == 0) {
-        pg_fail(e, "model %s: no code was used over its training blocks (usage/train is all "
+        pg_err_fail(e, "model %s: no code was used over its training blocks (usage/train is all "
                    "zero)", o->model);
         goto out;
     }
-    pg_hash_hex(pg_vqvae_extract_hash(&x->m), x->model_hash);
+    pg_hash_hex(pg_vqvae_ckpt_extract_hash(&x->m), x->model_hash);
     snprintf(x->params, sizeof x->params, "{\"model\":\"%s\",\"feature\":\"%s\"}", o->model,
              x->feature);
     ret = 0;
@@ -807,14 +809,14 @@ out:
 static int put_feature(pg_store *s, int64_t clip, const char *name, const pg_mat *m,
                        const char *label_prefix, const pg_feature_meta *meta, pg_err *e)
 {
-    pg_labels l;
-    if (pg_labels_init(&l, m->cols, e) != 0) return -1;
+    pg_mat_labels l;
+    if (pg_mat_labels_init(&l, m->cols, e) != 0) return -1;
     int rc = 0;
     for (size_t i = 0; i < m->cols && rc == 0; i++)
-        rc = m->cols == 1 ? pg_labels_setf(&l, i, e, "%s", label_prefix)
-                          : pg_labels_setf(&l, i, e, "%s%zu", label_prefix, i);
+        rc = m->cols == 1 ? pg_mat_labels_setf(&l, i, e, "%s", label_prefix)
+                          : pg_mat_labels_setf(&l, i, e, "%s%zu", label_prefix, i);
     if (rc == 0) rc = pg_store_put_matrix(s, clip, name, m, &l, meta, e);
-    pg_labels_free(&l);
+    pg_mat_labels_free(&l);
     return rc;
 }
 
@@ -847,7 +849,7 @@ static int codes_clip(pg_store *s, const codes_opts *o, extractor *x, int64_t cl
         return -1;
     }
     if (d.channels != x->m.cfg.in_channels) {
-        pg_fail(e, "clip %s: feature '%s' of the interlocutor has %d columns, the model takes %d",
+        pg_err_fail(e, "clip %s: feature '%s' of the interlocutor has %d columns, the model takes %d",
                 ci.name, x->feature, d.channels, x->m.cfg.in_channels);
         goto out;
     }
@@ -869,7 +871,7 @@ static int codes_clip(pg_store *s, const codes_opts *o, extractor *x, int64_t cl
     unsigned char *seen = calloc((size_t)x->m.cfg.codes, 1);
     if (!which || !idx || !xb || !seen) {
         free(xb), free(seen);
-        pg_fail(e, "out of memory");
+        pg_err_fail(e, "out of memory");
         goto abort;
     }
     int distinct = 0;
@@ -937,7 +939,7 @@ static int main_agent_clips(pg_store *s, const char *split, int64_t **ids, size_
             int64_t *p = realloc(*ids, cap * sizeof *p);
             if (!p) {
                 sqlite3_finalize(st);
-                return pg_fail(e, "out of memory");
+                return pg_err_fail(e, "out of memory");
             }
             *ids = p;
         }
@@ -1006,7 +1008,7 @@ static int cmd_codes(int argc, char **argv)
         return 2;
     }
     openblas_set_num_threads(o.threads);
-    pg_err e = {{0}};
+    pg_err e = pg_cli_err();
     pg_store s;
     if (pg_store_open(&s, o.store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
@@ -1021,26 +1023,26 @@ static int cmd_codes(int argc, char **argv)
     if (nclips) {
         ids = calloc(nclips, sizeof *ids);
         if (!ids) {
-            pg_fail(&e, "out of memory");
+            pg_err_fail(&e, "out of memory");
             goto fail;
         }
         for (size_t i = 0; i < nclips; i++) {
             int r = pg_store_clip_find(&s, clips[i], &ids[i], &e);
-            if (r == 1) pg_fail(&e, "%s: no clip named '%s'", o.store, clips[i]);
+            if (r == 1) pg_err_fail(&e, "%s: no clip named '%s'", o.store, clips[i]);
             if (r != 0) goto fail;
         }
         n = nclips;
     } else {
         if (main_agent_clips(&s, split, &ids, &n, &e) != 0) goto fail;
         if (n == 0) {
-            pg_fail(&e, "%s: no main-agent clips%s%s", o.store, split ? " in split " : "",
+            pg_err_fail(&e, "%s: no main-agent clips%s%s", o.store, split ? " in split " : "",
                     split ? split : "");
             goto fail;
         }
     }
     if (extractor_init(&x, &s, &o, &e) != 0) goto fail;
     for (size_t i = 0; i < n; i++) {
-        pg_err ce = {{0}};
+        pg_err ce = pg_cli_err();
         if (codes_clip(&s, &o, &x, ids[i], &ce) < 0) {
             fprintf(stderr, "%s: %s\n", prog, ce.msg);
             failed++;

@@ -85,7 +85,7 @@ static void describe(SNDFILE *sf, int format, char *out, size_t cap)
 /* libsndfile quietly shortens a WAV whose data chunk runs past the end of
  * the file (as soundfile does, so the reference reads it the same way);
  * its log says "data : N (should be M)". Say so. */
-static void warn_if_truncated(SNDFILE *sf, const char *name, size_t frames)
+static void warn_if_truncated(SNDFILE *sf, const char *name, size_t frames, pg_err *err)
 {
     char log[4096];
     log[0] = '\0';
@@ -94,7 +94,7 @@ static void warn_if_truncated(SNDFILE *sf, const char *name, size_t frames)
     long long said, should;
     if (d && sscanf(d, "\ndata : %lld (should be %lld)", &said, &should) == 2 && said > should &&
         said != 0xFFFFFFFFLL)
-        pg_warn("%s: the header declares %lld data bytes but the file holds %lld "
+        pg_err_warn(err, "%s: the header declares %lld data bytes but the file holds %lld "
                 "(truncated?); using the %zu frames present",
                 name, said, should, frames);
 }
@@ -116,31 +116,31 @@ static int read_all(pg_audio *a, SNDFILE *sf, const SF_INFO *info, const char *n
     /* libsndfile sniffs the content, not the name: an MP3 renamed .wav
      * would decode, with the encoder's delay shifting every feature. */
     if (major == SF_FORMAT_MPEG && strcasecmp(ext, "mp3") != 0) {
-        pg_fail(err, "%s: contains MP3 (MPEG) data, not %s audio; decode it to WAV "
+        pg_err_fail(err, "%s: contains MP3 (MPEG) data, not %s audio; decode it to WAV "
                      "explicitly if that is intended",
                 name, *ext ? ext : "WAV");
         goto out;
     }
     if (info->channels < 1 || info->channels > 256) {
-        pg_fail(err, "%s: %d channels (expected 1 to 256)", name, info->channels);
+        pg_err_fail(err, "%s: %d channels (expected 1 to 256)", name, info->channels);
         goto out;
     }
     if (info->samplerate <= 0) {
-        pg_fail(err, "%s: invalid sample rate %d", name, info->samplerate);
+        pg_err_fail(err, "%s: invalid sample rate %d", name, info->samplerate);
         goto out;
     }
     if (o->expected_rate > 0 && info->samplerate != o->expected_rate) {
-        pg_fail(err, "%s: sample rate %d Hz, expected %d Hz (the reference resamples; "
+        pg_err_fail(err, "%s: sample rate %d Hz, expected %d Hz (the reference resamples; "
                      "resample the file to %d Hz first)",
                 name, info->samplerate, o->expected_rate, o->expected_rate);
         goto out;
     }
     if (info->frames <= 0) {
-        pg_fail(err, "%s: contains no audio samples", name);
+        pg_err_fail(err, "%s: contains no audio samples", name);
         goto out;
     }
     if (info->frames != SF_COUNT_MAX && info->frames > (sf_count_t)PG_AUDIO_MAX_FRAMES) {
-        pg_fail(err, "%s: %lld frames is more than the supported %zu", name,
+        pg_err_fail(err, "%s: %lld frames is more than the supported %zu", name,
                 (long long)info->frames, PG_AUDIO_MAX_FRAMES);
         goto out;
     }
@@ -148,7 +148,7 @@ static int read_all(pg_audio *a, SNDFILE *sf, const SF_INFO *info, const char *n
     size_t ch_max = PG_AUDIO_MAX_SAMPLES / (size_t)info->channels;
     if (declared > ch_max) {
         if (info->frames != SF_COUNT_MAX) {
-            pg_fail(err, "%s: %zu frames of %d channels is more than the supported %zu samples",
+            pg_err_fail(err, "%s: %zu frames of %d channels is more than the supported %zu samples",
                     name, declared, info->channels, PG_AUDIO_MAX_SAMPLES);
             goto out;
         }
@@ -162,7 +162,7 @@ static int read_all(pg_audio *a, SNDFILE *sf, const SF_INFO *info, const char *n
     size_t got = 0;
     buf = malloc(cap * ch * sizeof *buf);
     if (!buf) {
-        pg_fail(err, "%s: out of memory for %zu frames", name, cap);
+        pg_err_fail(err, "%s: out of memory for %zu frames", name, cap);
         goto out;
     }
     for (;;) {
@@ -172,7 +172,7 @@ static int read_all(pg_audio *a, SNDFILE *sf, const SF_INFO *info, const char *n
             size_t nc = cap * 2 > declared ? declared : cap * 2;
             float *nb = realloc(buf, nc * ch * sizeof *nb);
             if (!nb) {
-                pg_fail(err, "%s: out of memory for %zu frames", name, nc);
+                pg_err_fail(err, "%s: out of memory for %zu frames", name, nc);
                 goto out;
             }
             buf = nb;
@@ -184,24 +184,24 @@ static int read_all(pg_audio *a, SNDFILE *sf, const SF_INFO *info, const char *n
         got += (size_t)r;
     }
     if (sf_error(sf) != SF_ERR_NO_ERROR) {
-        pg_fail(err, "%s: decoding failed after %zu of %zu frames: %s", name, got, declared,
+        pg_err_fail(err, "%s: decoding failed after %zu of %zu frames: %s", name, got, declared,
                 sf_strerror(sf));
         goto out;
     }
     if (info->frames != SF_COUNT_MAX && got < declared) {
-        pg_fail(err, "%s: truncated or corrupt: the header declares %zu frames, only %zu "
+        pg_err_fail(err, "%s: truncated or corrupt: the header declares %zu frames, only %zu "
                      "could be decoded",
                 name, declared, got);
         goto out;
     }
     if (got == 0) {
-        pg_fail(err, "%s: contains no audio samples", name);
+        pg_err_fail(err, "%s: contains no audio samples", name);
         goto out;
     }
-    warn_if_truncated(sf, name, got);
+    warn_if_truncated(sf, name, got, err);
     for (size_t i = 0; i < got * ch; i++)
         if (!isfinite(buf[i])) {
-            pg_fail(err, "%s: sample %zu of channel %zu is %s (expected finite audio)", name,
+            pg_err_fail(err, "%s: sample %zu of channel %zu is %s (expected finite audio)", name,
                     i / ch, i % ch, isnan(buf[i]) ? "NaN" : "infinite");
             goto out;
         }
@@ -216,7 +216,7 @@ static int read_all(pg_audio *a, SNDFILE *sf, const SF_INFO *info, const char *n
     } else {
         mono = malloc(got * sizeof *mono);
         if (!mono) {
-            pg_fail(err, "%s: out of memory", name);
+            pg_err_fail(err, "%s: out of memory", name);
             goto out;
         }
         /* numpy's float32 mean over channels: sum in float32, divide. */
@@ -245,7 +245,7 @@ out:
 
 static int open_failed(const char *name, pg_err *err)
 {
-    return pg_fail(err, "%s: not an audio file libsndfile can read (%s)", name,
+    return pg_err_fail(err, "%s: not an audio file libsndfile can read (%s)", name,
                    sf_strerror(NULL));
 }
 
@@ -254,11 +254,11 @@ int pg_audio_load(pg_audio *a, const char *path, const pg_audio_opts *o, pg_err 
     memset(a, 0, sizeof *a);
     struct stat st;
     if (stat(path, &st) != 0)
-        return pg_fail(err, "%s: cannot open: %s", path, strerror(errno));
+        return pg_err_fail(err, "%s: cannot open: %s", path, strerror(errno));
     if (S_ISDIR(st.st_mode))
-        return pg_fail(err, "%s: is a directory, expected an audio file", path);
+        return pg_err_fail(err, "%s: is a directory, expected an audio file", path);
     if (S_ISREG(st.st_mode) && st.st_size == 0)
-        return pg_fail(err, "%s: empty file (0 bytes), expected audio", path);
+        return pg_err_fail(err, "%s: empty file (0 bytes), expected audio", path);
     SF_INFO info;
     memset(&info, 0, sizeof info);
     SNDFILE *sf = sf_open(path, SFM_READ, &info);
@@ -272,7 +272,7 @@ int pg_audio_load_mem(pg_audio *a, const void *buf, size_t len, const char *name
 {
     memset(a, 0, sizeof *a);
     if (len == 0)
-        return pg_fail(err, "%s: empty file (0 bytes), expected audio", name);
+        return pg_err_fail(err, "%s: empty file (0 bytes), expected audio", name);
     mem_io m = {.buf = buf, .len = (sf_count_t)len, .pos = 0};
     SF_VIRTUAL_IO vio = {
         .get_filelen = mem_len, .seek = mem_seek, .read = mem_read, .write = mem_write,

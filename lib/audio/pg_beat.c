@@ -35,12 +35,12 @@ void pg_beat_result_free(pg_beat_result *r)
 static int check_opts(const pg_beat_opts *o, pg_err *err)
 {
     if (!(o->sample_rate > 0) || o->hop < 1)
-        return pg_fail(err, "beats: sample rate and hop must be positive (got %g, %d)",
+        return pg_err_fail(err, "beats: sample rate and hop must be positive (got %g, %d)",
                        o->sample_rate, o->hop);
     if (!(o->start_bpm > 0))
-        return pg_fail(err, "beats: start_bpm must be strictly positive, got %g", o->start_bpm);
+        return pg_err_fail(err, "beats: start_bpm must be strictly positive, got %g", o->start_bpm);
     if (!(o->tightness > 0))
-        return pg_fail(err, "beats: tightness must be strictly positive, got %g", o->tightness);
+        return pg_err_fail(err, "beats: tightness must be strictly positive, got %g", o->tightness);
     return 0;
 }
 
@@ -59,7 +59,7 @@ static long tempo_win(const pg_beat_opts *o)
     return samples / o->hop;
 }
 
-int pg_tempo_of_envelope(const float *env, size_t n, const pg_beat_opts *opts, double *bpm,
+int pg_beat_tempo_of_envelope(const float *env, size_t n, const pg_beat_opts *opts, double *bpm,
                          pg_err *err)
 {
     *bpm = 0;
@@ -69,10 +69,10 @@ int pg_tempo_of_envelope(const float *env, size_t n, const pg_beat_opts *opts, d
         return 0;
     long win = tempo_win(opts);
     if (win < 2 || win > 100000)
-        return pg_fail(err, "tempo: autocorrelation window of %ld frames is out of range", win);
+        return pg_err_fail(err, "tempo: autocorrelation window of %ld frames is out of range", win);
     size_t W = (size_t)win, pad = W / 2;
     if (n > ((size_t)1 << 32))
-        return pg_fail(err, "tempo: envelope of %zu frames is too long", n);
+        return pg_err_fail(err, "tempo: envelope of %zu frames is too long", n);
 
     /* np.pad(mode="linear_ramp", end_values=0): ramps from 0 up to the edge
      * value (endpoint excluded), computed in double, stored as float32. */
@@ -88,7 +88,7 @@ int pg_tempo_of_envelope(const float *env, size_t n, const pg_beat_opts *opts, d
         free(x);
         free(ac);
         free(mean);
-        return pg_fail(err, "tempo: out of memory");
+        return pg_err_fail(err, "tempo: out of memory");
     }
     double sl = (double)env[0] / (double)pad, sr_ = (double)env[n - 1] / (double)pad;
     for (size_t k = 0; k < pad; k++) {
@@ -150,7 +150,7 @@ int pg_tempo_of_envelope(const float *env, size_t n, const pg_beat_opts *opts, d
     free(ac);
     free(mean);
     if (!have)
-        return pg_fail(err, "tempo: no lag of the %zu-frame window is below %g bpm", W,
+        return pg_err_fail(err, "tempo: no lag of the %zu-frame window is below %g bpm", W,
                        MAX_TEMPO);
     *bpm = 60.0 * opts->sample_rate / ((double)opts->hop * (double)best);
     return 0;
@@ -185,13 +185,13 @@ int pg_beats_track(const float *env, size_t n, double bpm, const pg_beat_opts *o
     if (check_opts(opts, err) != 0)
         return -1;
     if (!(bpm > 0) || !isfinite(bpm))
-        return pg_fail(err, "beats: bpm must be strictly positive, got %g", bpm);
+        return pg_err_fail(err, "beats: bpm must be strictly positive, got %g", bpm);
     if (n == 0)
         return 0;
     double fft_res = opts->sample_rate / (double)opts->hop;
     double pf = nearbyint(60.0 * fft_res / bpm); /* Python round(): half to even */
     if (!(pf >= 1) || pf > 1e6)
-        return pg_fail(err, "beats: a beat period of %g frames (tempo %g bpm) is out of range",
+        return pg_err_fail(err, "beats: a beat period of %g frames (tempo %g bpm) is out of range",
                        pf, bpm);
     long p = (long)pf;
 
@@ -208,7 +208,7 @@ int pg_beats_track(const float *env, size_t n, double bpm, const pg_beat_opts *o
     unsigned char *lm = malloc(n);
     int rc = -1;
     if (!ls || !cs || !back || !ons || !gw || !txwt || !maxv || !lm) {
-        pg_fail(err, "beats: out of memory");
+        pg_err_fail(err, "beats: out of memory");
         goto out;
     }
 
@@ -303,7 +303,7 @@ int pg_beats_track(const float *env, size_t n, double bpm, const pg_beat_opts *o
     for (long b = last;; b = back[b]) {
         if (push(&beats, &nb, &cap, b) != 0) {
             free(beats);
-            pg_fail(err, "beats: out of memory");
+            pg_err_fail(err, "beats: out of memory");
             goto out;
         }
         if (back[b] < 0)
@@ -320,7 +320,7 @@ int pg_beats_track(const float *env, size_t n, double bpm, const pg_beat_opts *o
     double *sm = malloc(nb * sizeof *sm);
     if (!sm) {
         free(beats);
-        pg_fail(err, "beats: out of memory");
+        pg_err_fail(err, "beats: out of memory");
         goto out;
     }
     double sq = 0;
@@ -370,7 +370,7 @@ int pg_beats_of_envelope(const float *env, size_t n, const pg_beat_opts *opts,
     if (n == 0 || all_zero(env, n))
         return 0;
     double bpm;
-    if (pg_tempo_of_envelope(env, n, opts, &bpm, err) != 0)
+    if (pg_beat_tempo_of_envelope(env, n, opts, &bpm, err) != 0)
         return -1;
     return pg_beats_track(env, n, bpm, opts, out, err);
 }
@@ -394,7 +394,7 @@ int pg_beats_of_audio(const float *samples, size_t n, const pg_beat_opts *opts,
     float *env = malloc(T * sizeof *env);
     if (!env) {
         pg_onset_free(&oc);
-        return pg_fail(err, "beats: out of memory for %zu envelope frames", T);
+        return pg_err_fail(err, "beats: out of memory for %zu envelope frames", T);
     }
     int rc = pg_onset_envelope(&oc, samples, n, env, err);
     pg_onset_free(&oc);

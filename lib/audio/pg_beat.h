@@ -50,7 +50,7 @@ int pg_beats_of_audio(const float *samples, size_t n, const pg_beat_opts *opts,
                       pg_beat_result *out, pg_err *err);
 
 /* Tempo estimate (bpm) of an onset envelope; 0 for an all-zero one. */
-int pg_tempo_of_envelope(const float *env, size_t n, const pg_beat_opts *opts, double *bpm,
+int pg_beat_tempo_of_envelope(const float *env, size_t n, const pg_beat_opts *opts, double *bpm,
                          pg_err *err);
 
 /* Beats of an envelope for a given tempo (bpm > 0). */

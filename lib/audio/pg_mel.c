@@ -8,7 +8,7 @@
 #define F_SP (200.0 / 3)    /* Hz per mel below 1 kHz */
 #define MIN_LOG_HZ 1000.0
 
-double pg_hz_to_mel(double hz)
+double pg_mel_from_hz(double hz)
 {
     double min_log_mel = MIN_LOG_HZ / F_SP;
     double logstep = log(6.4) / 27.0;
@@ -40,12 +40,12 @@ int pg_mel_init(pg_mel *m, double sr, int n_fft, int n_mels, double f_lo, double
 {
     memset(m, 0, sizeof *m);
     if (!(sr > 0) || n_fft < 2 || n_mels < 1 || n_mels > 4096)
-        return pg_fail(err, "mel: invalid filterbank (sr %g, n_fft %d, n_mels %d)", sr, n_fft,
+        return pg_err_fail(err, "mel: invalid filterbank (sr %g, n_fft %d, n_mels %d)", sr, n_fft,
                        n_mels);
     if (f_hi <= 0)
         f_hi = sr / 2;
     if (!(f_lo >= 0 && f_lo < f_hi))
-        return pg_fail(err, "mel: need 0 <= fmin < fmax, got %g, %g", f_lo, f_hi);
+        return pg_err_fail(err, "mel: need 0 <= fmin < fmax, got %g, %g", f_lo, f_hi);
     int nb = n_fft / 2 + 1;
     m->n_mels = n_mels;
     m->n_bins = nb;
@@ -61,14 +61,14 @@ int pg_mel_init(pg_mel *m, double sr, int n_fft, int n_mels, double f_lo, double
         free(mel_f);
         free(row);
         pg_mel_free(m);
-        return pg_fail(err, "mel: out of memory");
+        return pg_err_fail(err, "mel: out of memory");
     }
     /* np.fft.rfftfreq(n_fft, 1/sr): k * (1 / (n * d)). */
     double val = 1.0 / (n_fft * (1.0 / sr));
     for (int k = 0; k < nb; k++)
         fft_f[k] = k * val;
     /* n_mels + 2 points evenly spaced in mel (np.linspace, endpoint exact). */
-    double lo = pg_hz_to_mel(f_lo), hi = pg_hz_to_mel(f_hi);
+    double lo = pg_mel_from_hz(f_lo), hi = pg_mel_from_hz(f_hi);
     double step = (hi - lo) / (n_mels + 1);
     for (int i = 0; i < n_mels + 2; i++)
         mel_f[i] = pg_mel_to_hz(i * step + lo);
@@ -125,7 +125,7 @@ void pg_mel_apply(const pg_mel *m, const double *pow, double *mel)
     }
 }
 
-void pg_power_to_db(double *x, size_t n, double top_db)
+void pg_mel_power_to_db(double *x, size_t n, double top_db)
 {
     const double amin = (double)1e-10f; /* numpy compares in float32 */
     double mx = -INFINITY;

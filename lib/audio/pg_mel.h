@@ -30,11 +30,11 @@ void pg_mel_free(pg_mel *m);
 void pg_mel_apply(const pg_mel *m, const double *pow, double *mel);
 
 /* Slaney mel scale. */
-double pg_hz_to_mel(double hz);
+double pg_mel_from_hz(double hz);
 double pg_mel_to_hz(double mel);
 
 /* In place: x = 10*log10(max(amin, x)) with amin = float32(1e-10), then, when
  * top_db >= 0, x = max(x, max(x) - top_db) over all n values. */
-void pg_power_to_db(double *x, size_t n, double top_db);
+void pg_mel_power_to_db(double *x, size_t n, double top_db);
 
 #endif

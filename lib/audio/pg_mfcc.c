@@ -22,7 +22,7 @@ int pg_mfcc_init(pg_mfcc *c, const pg_mfcc_opts *o, pg_err *err)
     memset(c, 0, sizeof *c);
     c->o = *o;
     if (o->n_mfcc < 1 || o->n_mfcc > o->n_mels)
-        return pg_fail(err, "mfcc: n_mfcc must be in [1, n_mels = %d], got %d", o->n_mels,
+        return pg_err_fail(err, "mfcc: n_mfcc must be in [1, n_mels = %d], got %d", o->n_mels,
                        o->n_mfcc);
     if (pg_stft_init(&c->stft, o->n_fft, o->hop, 0, err) != 0)
         return -1;
@@ -34,7 +34,7 @@ int pg_mfcc_init(pg_mfcc *c, const pg_mfcc_opts *o, pg_err *err)
     c->dct = malloc((size_t)o->n_mfcc * nm * sizeof *c->dct);
     if (!c->dct) {
         pg_mfcc_free(c);
-        return pg_fail(err, "mfcc: out of memory");
+        return pg_err_fail(err, "mfcc: out of memory");
     }
     /* scipy.fftpack.dct(type=2, norm='ortho'): sqrt(1/N) for k = 0,
      * sqrt(2/N) otherwise, times cos(pi k (2n+1) / 2N). */
@@ -54,7 +54,7 @@ void pg_mfcc_free(pg_mfcc *c)
     memset(c, 0, sizeof *c);
 }
 
-int pg_logmel(pg_stft *stft, const pg_mel *mel, const float *x, size_t n, double top_db,
+int pg_mfcc_logmel(pg_stft *stft, const pg_mel *mel, const float *x, size_t n, double top_db,
               double **out, size_t *frames, pg_err *err)
 {
     *out = NULL;
@@ -62,20 +62,20 @@ int pg_logmel(pg_stft *stft, const pg_mel *mel, const float *x, size_t n, double
     size_t T = pg_stft_frames(stft, n);
     size_t nm = (size_t)mel->n_mels;
     if (T > ((size_t)1 << 40) / nm)
-        return pg_fail(err, "mel spectrogram: %zu frames is too many", T);
+        return pg_err_fail(err, "mel spectrogram: %zu frames is too many", T);
     double *S = malloc(T * nm * sizeof *S);
     double *pow = malloc((size_t)stft->n_bins * sizeof *pow);
     if (!S || !pow) {
         free(S);
         free(pow);
-        return pg_fail(err, "mel spectrogram: out of memory for %zu frames", T);
+        return pg_err_fail(err, "mel spectrogram: out of memory for %zu frames", T);
     }
     for (size_t t = 0; t < T; t++) {
         pg_stft_power_frame(stft, x, n, t, pow);
         pg_mel_apply(mel, pow, S + t * nm);
     }
     free(pow);
-    pg_power_to_db(S, T * nm, top_db);
+    pg_mel_power_to_db(S, T * nm, top_db);
     *out = S;
     *frames = T;
     return 0;
@@ -86,7 +86,7 @@ int pg_mfcc_compute(pg_mfcc *c, const float *x, size_t n, pg_mat *out, pg_err *e
     memset(out, 0, sizeof *out);
     double *S;
     size_t T;
-    if (pg_logmel(&c->stft, &c->mel, x, n, c->o.top_db, &S, &T, err) != 0)
+    if (pg_mfcc_logmel(&c->stft, &c->mel, x, n, c->o.top_db, &S, &T, err) != 0)
         return -1;
     size_t nm = (size_t)c->o.n_mels, nc = (size_t)c->o.n_mfcc;
     if (pg_mat_init(out, T, nc, err) != 0) {
@@ -108,13 +108,13 @@ int pg_mfcc_compute(pg_mfcc *c, const float *x, size_t n, pg_mat *out, pg_err *e
     return 0;
 }
 
-int pg_mfcc_labels(pg_labels *l, int n_mfcc, pg_err *err)
+int pg_mfcc_labels(pg_mat_labels *l, int n_mfcc, pg_err *err)
 {
-    if (pg_labels_init(l, (size_t)n_mfcc, err) != 0)
+    if (pg_mat_labels_init(l, (size_t)n_mfcc, err) != 0)
         return -1;
     for (int k = 0; k < n_mfcc; k++)
-        if (pg_labels_setf(l, (size_t)k, err, "mfcc%d", k) != 0) {
-            pg_labels_free(l);
+        if (pg_mat_labels_setf(l, (size_t)k, err, "mfcc%d", k) != 0) {
+            pg_mat_labels_free(l);
             return -1;
         }
     return 0;

@@ -43,11 +43,11 @@ void pg_mfcc_free(pg_mfcc *c);
 int pg_mfcc_compute(pg_mfcc *c, const float *x, size_t n, pg_mat *out, pg_err *err);
 
 /* Column labels mfcc0 .. mfcc<n-1>. */
-int pg_mfcc_labels(pg_labels *l, int n_mfcc, pg_err *err);
+int pg_mfcc_labels(pg_mat_labels *l, int n_mfcc, pg_err *err);
 
 /* Log-mel spectrogram (dB, clipped as above) of x: frames x n_mels, the
  * stage before the DCT (shared with the onset envelope). */
-int pg_logmel(pg_stft *stft, const pg_mel *mel, const float *x, size_t n, double top_db,
+int pg_mfcc_logmel(pg_stft *stft, const pg_mel *mel, const float *x, size_t n, double top_db,
               double **out, size_t *frames, pg_err *err);
 
 #endif

@@ -45,7 +45,7 @@ int pg_onset_envelope(pg_onset *c, const float *x, size_t n, float *env, pg_err 
 {
     double *S;
     size_t T;
-    if (pg_logmel(&c->stft, &c->mel, x, n, c->o.top_db, &S, &T, err) != 0)
+    if (pg_mfcc_logmel(&c->stft, &c->mel, x, n, c->o.top_db, &S, &T, err) != 0)
         return -1;
     size_t nm = (size_t)c->mel.n_mels;
     env[0] = 0.0f;

@@ -15,7 +15,7 @@ int pg_silence_find(const float *x, size_t n, size_t min_run, pg_silence *out, p
 {
     memset(out, 0, sizeof *out);
     if (min_run < 1)
-        return pg_fail(err, "silence: the minimum run must be at least 1 sample");
+        return pg_err_fail(err, "silence: the minimum run must be at least 1 sample");
     size_t cap = 0;
     size_t i = 0;
     while (i < n) {
@@ -35,7 +35,7 @@ int pg_silence_find(const float *x, size_t n, size_t min_run, pg_silence *out, p
                 int64_t *l = f ? realloc(out->last, nc * sizeof *l) : NULL;
                 if (!f || !l) {
                     pg_silence_free(out);
-                    return pg_fail(err, "silence: out of memory");
+                    return pg_err_fail(err, "silence: out of memory");
                 }
                 out->last = l;
                 cap = nc;

@@ -10,9 +10,9 @@ int pg_stft_init(pg_stft *s, int n_fft, int hop, int measure, pg_err *err)
 {
     memset(s, 0, sizeof *s);
     if (n_fft < 2 || n_fft % 2 != 0 || n_fft > (1 << 24))
-        return pg_fail(err, "stft: n_fft must be even and in [2, 2^24], got %d", n_fft);
+        return pg_err_fail(err, "stft: n_fft must be even and in [2, 2^24], got %d", n_fft);
     if (hop < 1)
-        return pg_fail(err, "stft: hop must be >= 1, got %d", hop);
+        return pg_err_fail(err, "stft: hop must be >= 1, got %d", hop);
     s->n_fft = n_fft;
     s->hop = hop;
     s->n_bins = n_fft / 2 + 1;
@@ -21,7 +21,7 @@ int pg_stft_init(pg_stft *s, int n_fft, int hop, int measure, pg_err *err)
     s->out = fftwf_alloc_complex((size_t)s->n_bins);
     if (!s->window || !s->in || !s->out) {
         pg_stft_free(s);
-        return pg_fail(err, "stft: out of memory for n_fft %d", n_fft);
+        return pg_err_fail(err, "stft: out of memory for n_fft %d", n_fft);
     }
     /* Periodic ("fftbins") Hann, as scipy.signal.get_window('hann', N). */
     for (int i = 0; i < n_fft; i++)
@@ -30,7 +30,7 @@ int pg_stft_init(pg_stft *s, int n_fft, int hop, int measure, pg_err *err)
                                     measure ? FFTW_MEASURE : FFTW_ESTIMATE);
     if (!s->plan) {
         pg_stft_free(s);
-        return pg_fail(err, "stft: FFTW could not plan a size-%d transform", n_fft);
+        return pg_err_fail(err, "stft: FFTW could not plan a size-%d transform", n_fft);
     }
     return 0;
 }

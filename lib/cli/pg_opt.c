@@ -50,7 +50,7 @@ int pg_opt_is_role(const char *s) { return !strcmp(s, "main-agent") || !strcmp(s
 int pg_opt_copy(char *dst, size_t cap, const char *src, const char *opt, pg_err *err)
 {
     if (strlen(src) >= cap)
-        return pg_fail(err, "--%s: value too long (at most %zu characters)", opt, cap - 1);
+        return pg_err_fail(err, "--%s: value too long (at most %zu characters)", opt, cap - 1);
     snprintf(dst, cap, "%s", src);
     return 0;
 }

@@ -6,7 +6,7 @@
 #include <time.h>
 #include <unistd.h>
 
-double pg_now(void)
+double pg_progress_now(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -18,7 +18,7 @@ void pg_progress_init(pg_progress *p, const char *prog, size_t total)
     p->prog = prog;
     p->total = total;
     p->enabled = isatty(2) && !getenv("PG_NO_PROGRESS");
-    p->started = pg_now();
+    p->started = pg_progress_now();
     p->last_draw = 0;
 }
 
@@ -26,7 +26,7 @@ void pg_progress_update(pg_progress *p, size_t done, const char *what)
 {
     if (!p->enabled)
         return;
-    double t = pg_now();
+    double t = pg_progress_now();
     if (t - p->last_draw < 0.1 && done != p->total)
         return;
     p->last_draw = t;

@@ -19,6 +19,6 @@ void pg_progress_update(pg_progress *p, size_t done, const char *what);
 void pg_progress_done(pg_progress *p);
 
 /* Monotonic clock in seconds (also used by benchmarks). */
-double pg_now(void);
+double pg_progress_now(void);
 
 #endif

@@ -1,4 +1,5 @@
 /* pg_stage_loop: see pg_stage_loop.h. */
+#include "cli/pg_cli.h"
 #include "cli/pg_stage_loop.h"
 
 #include <stdio.h>
@@ -39,8 +40,7 @@ size_t pg_stage_loop_files(const char *prog, pg_store *s, char *const *paths, si
     pg_stage_loop l;
     pg_stage_loop_init(&l, prog, n);
     for (size_t i = 0; i < n; i++) {
-        pg_err e;
-        memset(&e, 0, sizeof e);
+        pg_err e = pg_cli_err();
         pg_stage_loop_show(&l, i, paths[i]);
         pg_stage_loop_result(&l, run(ctx, s, paths[i], &e), &e);
     }

@@ -1,4 +1,5 @@
 /* pg_train_opts: see pg_train_opts.h. */
+#include "cli/pg_cli.h"
 #include "cli/pg_train_opts.h"
 #include "util/pg_json.h"
 #include "cli/pg_opt.h"
@@ -7,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-int pg_train_opt(pg_train_opts *o, int c, const char *arg, const char **store, const char **bad,
+int pg_train_opts_find(pg_train_opts *o, int c, const char *arg, const char **store, const char **bad,
                  pg_err *err)
 {
     switch (c) {
@@ -53,7 +54,7 @@ int pg_train_opt(pg_train_opts *o, int c, const char *arg, const char **store, c
     return 0;
 }
 
-int pg_train_parse(int argc, char **argv, const char *prog, const struct option *lopts,
+int pg_train_opts_parse(int argc, char **argv, const char *prog, const struct option *lopts,
                    pg_train_opts *c, const char **store, pg_train_own_fn own, void *opts,
                    void (*usage)(FILE *))
 {
@@ -61,8 +62,8 @@ int pg_train_parse(int argc, char **argv, const char *prog, const struct option 
     optind = 0; /* GNU: full re-initialisation, so argv can be parsed twice */
     while ((k = getopt_long(argc, argv, "s:n:h", lopts, NULL)) != -1) {
         const char *bad = NULL;
-        pg_err e = {{0}};
-        int r = pg_train_opt(c, k, optarg, store, &bad, &e);
+        pg_err e = pg_cli_err();
+        int r = pg_train_opts_find(c, k, optarg, store, &bad, &e);
         if (r == 1 && k == 'h') {
             usage(stdout);
             return -1;
@@ -87,39 +88,39 @@ int pg_train_parse(int argc, char **argv, const char *prog, const struct option 
     return 0;
 }
 
-int pg_config_get_strs(const char *json, const pg_config_str *f, size_t n, pg_err *err)
+int pg_train_opts_config_get_strs(const char *json, const pg_config_str *f, size_t n, pg_err *err)
 {
     for (size_t i = 0; i < n; i++)
         if (pg_json_get(json, f[i].key, f[i].dst, f[i].cap) != 0)
-            return pg_fail(err, "model configuration: no '%s'", f[i].key);
+            return pg_err_fail(err, "model configuration: no '%s'", f[i].key);
     return 0;
 }
 
-int pg_config_get_ints(const char *json, const pg_config_int *f, size_t n, pg_err *err)
+int pg_train_opts_config_get_ints(const char *json, const pg_config_int *f, size_t n, pg_err *err)
 {
     char buf[64];
     for (size_t i = 0; i < n; i++)
         if (pg_json_get(json, f[i].key, buf, sizeof buf) != 0 ||
             pg_opt_int(buf, 0, 100000000, f[i].dst) != 0)
-            return pg_fail(err, "model configuration: no valid '%s'", f[i].key);
+            return pg_err_fail(err, "model configuration: no valid '%s'", f[i].key);
     return 0;
 }
 
-int pg_config_get_nums(const char *json, const pg_config_num *f, size_t n, double hi,
+int pg_train_opts_config_get_nums(const char *json, const pg_config_num *f, size_t n, double hi,
                        pg_err *err)
 {
     char buf[64];
     for (size_t i = 0; i < n; i++)
         if (pg_json_get(json, f[i].key, buf, sizeof buf) != 0 ||
             pg_opt_num(buf, 0, hi, f[i].dst) != 0)
-            return pg_fail(err, "model configuration: no valid '%s'", f[i].key);
+            return pg_err_fail(err, "model configuration: no valid '%s'", f[i].key);
     return 0;
 }
 
-int pg_config_get_seed(const char *json, long long *seed, pg_err *err)
+int pg_train_opts_config_get_seed(const char *json, long long *seed, pg_err *err)
 {
     char buf[64], *end;
     if (pg_json_get(json, "seed", buf, sizeof buf) != 0 || (*seed = strtoll(buf, &end, 10), *end))
-        return pg_fail(err, "model configuration: no valid 'seed'");
+        return pg_err_fail(err, "model configuration: no valid 'seed'");
     return 0;
 }

@@ -3,7 +3,7 @@
  *
  * Each trainer keeps its own getopt_long table and usage text, and embeds
  * pg_train_opts in its options; its parse loop hands every option code to
- * pg_train_opt first. Options a trainer does not list (e.g. --role for
+ * pg_train_opts_find first. Options a trainer does not list (e.g. --role for
  * pg-moe) simply never reach here, and their fields stay at the trainer's
  * defaults. */
 #ifndef PG_TRAIN_OPTS_H
@@ -34,7 +34,7 @@ enum {
  * c is not a shared option (the trainer's own), 0 when applied; a bad value
  * sets *bad to the usage text ("epochs: expected 1..1000000"), a value too
  * long for its field returns -1 with the message in err. */
-int pg_train_opt(pg_train_opts *o, int c, const char *arg, const char **store, const char **bad,
+int pg_train_opts_find(pg_train_opts *o, int c, const char *arg, const char **store, const char **bad,
                  pg_err *err);
 
 /* A trainer's own options: applies c (not a shared one) to opts and
@@ -49,7 +49,7 @@ typedef int (*pg_train_own_fn)(void *opts, int c, const char *arg, const char **
  * optind is reset first. Returns 0; -1 after --help (usage(stdout)); or the
  * exit code 2 after a usage error, its message on stderr ("prog: --epochs:
  * expected 1..1000000, got '0'", usage(stderr) for an unknown option). */
-int pg_train_parse(int argc, char **argv, const char *prog, const struct option *lopts,
+int pg_train_opts_parse(int argc, char **argv, const char *prog, const struct option *lopts,
                    pg_train_opts *c, const char **store, pg_train_own_fn own, void *opts,
                    void (*usage)(FILE *));
 
@@ -61,10 +61,10 @@ typedef struct pg_config_str { const char *key; char *dst; size_t cap; } pg_conf
 typedef struct pg_config_int { const char *key; int *dst; } pg_config_int;
 typedef struct pg_config_num { const char *key; double *dst; } pg_config_num;
 
-int pg_config_get_strs(const char *json, const pg_config_str *f, size_t n, pg_err *err);
-int pg_config_get_ints(const char *json, const pg_config_int *f, size_t n, pg_err *err);
-int pg_config_get_nums(const char *json, const pg_config_num *f, size_t n, double hi,
+int pg_train_opts_config_get_strs(const char *json, const pg_config_str *f, size_t n, pg_err *err);
+int pg_train_opts_config_get_ints(const char *json, const pg_config_int *f, size_t n, pg_err *err);
+int pg_train_opts_config_get_nums(const char *json, const pg_config_num *f, size_t n, double hi,
                        pg_err *err);
-int pg_config_get_seed(const char *json, long long *seed, pg_err *err);
+int pg_train_opts_config_get_seed(const char *json, long long *seed, pg_err *err);
 
 #endif

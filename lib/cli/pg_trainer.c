@@ -13,14 +13,14 @@ int pg_trainer_check_modes(int resume, int update, int replace, int print_key,
                            const char *init_from, const char *name, pg_err *err)
 {
     if (resume + update + replace > 1)
-        return pg_fail(err, "--resume, --update and --replace exclude each other");
+        return pg_err_fail(err, "--resume, --update and --replace exclude each other");
     if (print_key && resume)
-        return pg_fail(err, "--print-key prints the key of a new run; it cannot be combined with "
+        return pg_err_fail(err, "--print-key prints the key of a new run; it cannot be combined with "
                             "--resume");
     if (resume && init_from[0])
-        return pg_fail(err, "--init-from starts a new run; a resumed run keeps its own start");
+        return pg_err_fail(err, "--init-from starts a new run; a resumed run keeps its own start");
     if (init_from[0] && !strcmp(init_from, name))
-        return pg_fail(err, "--init-from names the model being trained ('%s'); use another --name",
+        return pg_err_fail(err, "--init-from names the model being trained ('%s'); use another --name",
                        name);
     return 0;
 }
@@ -101,9 +101,9 @@ int pg_trainer_find_run(pg_store *s, const char *name, const char *kind, int res
         return -1;
     *have = found == 0;
     if (*have && strcmp(info->kind, kind) != 0)
-        return pg_fail(err, "model '%s' is a %s model, not a %s", name, info->kind, kind);
+        return pg_err_fail(err, "model '%s' is a %s model, not a %s", name, info->kind, kind);
     if (resume && !*have)
-        return pg_fail(err, "%s: no model named '%s' to resume (train it without --resume first)",
+        return pg_err_fail(err, "%s: no model named '%s' to resume (train it without --resume first)",
                        s->path, name);
     return 0;
 }
@@ -155,7 +155,7 @@ int pg_trainer_existing(pg_store *s, const char *prog, const pg_model_info *info
         }
     }
     if (!update && !replace)
-        return pg_fail(err, "%s: a model named '%s' exists already (use --resume, --update, "
+        return pg_err_fail(err, "%s: a model named '%s' exists already (use --resume, --update, "
                             "--replace, or another --name)", s->path, info->name);
     if (pg_model_delete(s, info, err) != 0)
         return -1;
@@ -170,10 +170,10 @@ int pg_trainer_find_parent(pg_store *s, const char *name, const char *kind, pg_m
     if (pg_model_find(s, name, info, err) != 0)
         return pg_err_prefix(err, "--init-from");
     if (strcmp(info->kind, kind) != 0)
-        return pg_fail(err, "--init-from: model '%s' is a %s model, not a %s", name, info->kind,
+        return pg_err_fail(err, "--init-from: model '%s' is a %s model, not a %s", name, info->kind,
                        kind);
     if (info->epoch == 0)
-        return pg_fail(err, "--init-from: model '%s' has no checkpoint yet", name);
+        return pg_err_fail(err, "--init-from: model '%s' has no checkpoint yet", name);
     return 0;
 }
 
@@ -209,7 +209,7 @@ static int validate_epoch(const pg_trainer *t, const pg_trainer_ops *ops, void *
 {
     *val_loss = ops->validate(m);
     if (!isfinite(*val_loss))
-        return pg_fail(err, "epoch %d: the validation loss is not finite", ep + 1);
+        return pg_err_fail(err, "epoch %d: the validation loss is not finite", ep + 1);
     if (isnan(*t->best_val) || *val_loss < *t->best_val) {
         *t->best_val = *val_loss;
         *t->best_epoch = ep + 1;
@@ -233,19 +233,19 @@ int pg_trainer_epochs(const pg_trainer *t, const pg_trainer_ops *ops, void *m, i
     for (int ep = epoch0; ep < t->epochs; ep++) {
         for (size_t i = 0; i < t->n; i++)
             t->perm[i] = i;
-        pg_rng_shuffle_size(t->rng, t->perm, t->n);
-        double t0 = pg_now(), last_log = t0, sum = 0;
+        nn_rng_shuffle_size(t->rng, t->perm, t->n);
+        double t0 = pg_progress_now(), last_log = t0, sum = 0;
         size_t seen = 0;
         for (int j = 0; j < t->batches; j++) {
             size_t off = (size_t)j * batch;
             size_t B = t->per_epoch - off < batch ? t->per_epoch - off : batch;
             float loss = ops->step(m, t->perm + off, B, ep, j);
             if (!isfinite(loss))
-                return pg_fail(err, "epoch %d, batch %d: the loss is not finite (training "
+                return pg_err_fail(err, "epoch %d, batch %d: the loss is not finite (training "
                                     "diverged; try a lower --lr)", ep + 1, j + 1);
             sum += (double)loss * (double)B;
             seen += B;
-            double now = pg_now();
+            double now = pg_progress_now();
             if (t->log_every > 0 && now - last_log >= t->log_every && j + 1 < t->batches) {
                 fprintf(stderr, "%s: epoch %d/%d batch %d/%d loss %.6g %.0f samples/s\n", t->prog,
                         ep + 1, t->epochs, j + 1, t->batches, sum / (double)seen,
@@ -253,7 +253,7 @@ int pg_trainer_epochs(const pg_trainer *t, const pg_trainer_ops *ops, void *m, i
                 last_log = now;
             }
         }
-        double secs = pg_now() - t0, train_loss = sum / (double)seen, val_loss = NAN;
+        double secs = pg_progress_now() - t0, train_loss = sum / (double)seen, val_loss = NAN;
         int improved = 0;
         if (t->validate && validate_epoch(t, ops, m, ep, &val_loss, &improved, err) != 0)
             return -1;

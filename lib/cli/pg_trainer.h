@@ -58,7 +58,7 @@ int pg_trainer_find_run(pg_store *s, const char *name, const char *kind, int res
 typedef struct pg_trainer_opts_ops {
     void (*defaults)(void *o);
     int (*from_json)(void *o, const char *json, pg_err *err);
-    /* the command line over o (0, -1 or 2 as pg_train_parse) */
+    /* the command line over o (0, -1 or 2 as pg_train_opts_parse) */
     int (*parse)(int argc, char **argv, void *o, const char **store);
     pg_trainer_key_fn key;
     const char *const *names; /* the key options */
@@ -134,7 +134,7 @@ typedef struct pg_trainer {
     size_t per_epoch;      /* of which the first per_epoch are used */
     size_t *perm;          /* [n], the trainer's */
     int validate;          /* ops->validate is run */
-    pg_rng *rng;
+    nn_rng *rng;
     double *best_val;
     int32_t *best_epoch, *bad_epochs;
 } pg_trainer;

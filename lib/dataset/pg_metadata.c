@@ -43,13 +43,13 @@ static void on_field(void *data, size_t len, void *ctx)
     if (ps->failed)
         return;
     if (ps->nfields == MAX_FIELDS) {
-        ps->failed = pg_fail(ps->err, "%s:%zu: more than %d fields in a row", ps->name,
+        ps->failed = pg_err_fail(ps->err, "%s:%zu: more than %d fields in a row", ps->name,
                              ps->line, MAX_FIELDS);
         return;
     }
     char *f = dup_n(data ? data : "", data ? len : 0);
     if (!f) {
-        ps->failed = pg_fail(ps->err, "%s: out of memory", ps->name);
+        ps->failed = pg_err_fail(ps->err, "%s: out of memory", ps->name);
         return;
     }
     ps->fields[ps->nfields++] = f;
@@ -122,7 +122,7 @@ static void on_record(int c, void *ctx)
     if (!ps->header) {
         ps->header = malloc(ps->nfields * sizeof *ps->header);
         if (!ps->header) {
-            ps->failed = pg_fail(ps->err, "%s: out of memory", ps->name);
+            ps->failed = pg_err_fail(ps->err, "%s: out of memory", ps->name);
             return;
         }
         memcpy(ps->header, ps->fields, ps->nfields * sizeof *ps->header);
@@ -132,28 +132,28 @@ static void on_record(int c, void *ctx)
         return;
     }
     if (ps->nfields > ps->nheader) {
-        ps->failed = pg_fail(ps->err, "%s:%zu: expected at most %zu fields (as in the header), got %zu",
+        ps->failed = pg_err_fail(ps->err, "%s:%zu: expected at most %zu fields (as in the header), got %zu",
                              ps->name, ps->line, ps->nheader, ps->nfields);
         clear_fields(ps);
         return;
     }
     const char *sess = (size_t)ps->col_session < ps->nfields ? ps->fields[ps->col_session] : "";
     if (!*sess) {
-        ps->failed = pg_fail(ps->err, "%s:%zu: expected a session name in column '%s'", ps->name,
+        ps->failed = pg_err_fail(ps->err, "%s:%zu: expected a session name in column '%s'", ps->name,
                              ps->line, ps->header[ps->col_session]);
         clear_fields(ps);
         return;
     }
     for (size_t i = 0; i < ps->m->nrows; i++)
         if (!strcmp(ps->m->rows[i].session, sess)) {
-            ps->failed = pg_fail(ps->err, "%s:%zu: session '%s' listed twice (first on line %zu)",
+            ps->failed = pg_err_fail(ps->err, "%s:%zu: session '%s' listed twice (first on line %zu)",
                                  ps->name, ps->line, sess, ps->m->rows[i].line);
             clear_fields(ps);
             return;
         }
     pg_meta_row *nr = realloc(ps->m->rows, (ps->m->nrows + 1) * sizeof *nr);
     if (!nr) {
-        ps->failed = pg_fail(ps->err, "%s: out of memory", ps->name);
+        ps->failed = pg_err_fail(ps->err, "%s: out of memory", ps->name);
         clear_fields(ps);
         return;
     }
@@ -181,7 +181,7 @@ static void on_record(int c, void *ctx)
     pg_json_end_object(&j);
     if (pg_json_finish(&j, ps->err) != 0 || !r->session) {
         pg_json_free(&j);
-        ps->failed = pg_fail(ps->err, "%s: out of memory", ps->name);
+        ps->failed = pg_err_fail(ps->err, "%s: out of memory", ps->name);
     } else {
         r->extra_json = j.buf;
     }
@@ -198,10 +198,10 @@ int pg_metadata_parse(pg_metadata *m, const char *text, size_t len, const char *
     ps.m = m;
     ps.err = err;
     if (memchr(text, '\0', len))
-        return pg_fail(err, "%s: binary data (NUL byte), expected CSV text", name);
+        return pg_err_fail(err, "%s: binary data (NUL byte), expected CSV text", name);
     struct csv_parser p;
     if (csv_init(&p, CSV_APPEND_NULL) != 0)
-        return pg_fail(err, "%s: cannot initialise the CSV parser", name);
+        return pg_err_fail(err, "%s: cannot initialise the CSV parser", name);
     /* Feed line by line so records know their line number. */
     size_t pos = 0, line = 1;
     ps.line = 1;
@@ -211,7 +211,7 @@ int pg_metadata_parse(pg_metadata *m, const char *text, size_t len, const char *
         if (p.status == 0 && p.pstate == 0)
             ps.line = line; /* a record starts here (not inside a quoted field) */
         if (csv_parse(&p, text + pos, n, on_field, on_record, &ps) != n) {
-            ps.failed = pg_fail(err, "%s:%zu: malformed CSV: %s", name, line,
+            ps.failed = pg_err_fail(err, "%s:%zu: malformed CSV: %s", name, line,
                                 csv_strerror(csv_error(&p)));
             break;
         }
@@ -221,7 +221,7 @@ int pg_metadata_parse(pg_metadata *m, const char *text, size_t len, const char *
     /* A quote still open at the end (libcsv: field begun (2), quoted) would
      * swallow the rest of the file into one field; pandas refuses it too. */
     if (!ps.failed && p.pstate == 2 && p.quoted)
-        ps.failed = pg_fail(err, "%s:%zu: a quoted field runs to the end of the file (a '\"' "
+        ps.failed = pg_err_fail(err, "%s:%zu: a quoted field runs to the end of the file (a '\"' "
                             "without its closing quote?)", name, ps.line);
     if (!ps.failed)
         csv_fini(&p, on_field, on_record, &ps);
@@ -232,7 +232,7 @@ int pg_metadata_parse(pg_metadata *m, const char *text, size_t len, const char *
     free(ps.header);
     if (!ps.failed && !ps.nheader) {
         pg_metadata_free(m);
-        return pg_fail(err, "%s:1: expected a header row", name);
+        return pg_err_fail(err, "%s:1: expected a header row", name);
     }
     if (ps.failed) {
         pg_metadata_free(m);

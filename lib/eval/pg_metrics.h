@@ -76,7 +76,7 @@ typedef struct pg_hist_opts {
     int overflow;     /* 1: one more bin counts every speed above the last edge */
 } pg_hist_opts;
 
-void pg_hist_opts_default(pg_hist_opts *o);
+void pg_metrics_hist_opts_default(pg_hist_opts *o);
 
 /* Per-joint speed histograms of one motion set: speeds of every clip added
  * are pooled (as the GENEA script concatenates the speeds of a folder's
@@ -92,20 +92,20 @@ typedef struct pg_speed_hist {
 } pg_speed_hist;
 
 /* Validates opts (bin width > 0, max >= width, at most 10^7 bins). */
-int pg_speed_hist_init(pg_speed_hist *h, size_t njoints, const pg_hist_opts *opts, pg_err *err);
-void pg_speed_hist_free(pg_speed_hist *h);
+int pg_metrics_speed_hist_init(pg_speed_hist *h, size_t njoints, const pg_hist_opts *opts, pg_err *err);
+void pg_metrics_speed_hist_free(pg_speed_hist *h);
 /* Lower edge of bin i (the overflow bin starts at the last edge). */
-double pg_speed_hist_edge(const pg_speed_hist *h, size_t i);
+double pg_metrics_speed_hist_edge(const pg_speed_hist *h, size_t i);
 /* The bin of a speed: 0 .. nbins-1, or -1 when it is dropped. */
-long pg_speed_hist_bin(const pg_speed_hist *h, double speed);
+long pg_metrics_speed_hist_bin(const pg_speed_hist *h, double speed);
 /* Adds the speeds of one clip (cols / 3 must equal h->njoints, rows >= 2). */
-int pg_speed_hist_add(pg_speed_hist *h, const double *pos, size_t rows, size_t cols, double fps,
+int pg_metrics_speed_hist_add(pg_speed_hist *h, const double *pos, size_t rows, size_t cols, double fps,
                       const char *what, pg_err *err);
 /* dst += src (same joints and bins). */
-int pg_speed_hist_merge(pg_speed_hist *dst, const pg_speed_hist *src, pg_err *err);
+int pg_metrics_speed_hist_merge(pg_speed_hist *dst, const pg_speed_hist *src, pg_err *err);
 /* Sum over joints (h->nbins values): the GENEA script's "Total" column,
  * which is what its Hellinger distance compares. */
-void pg_speed_hist_total(const pg_speed_hist *h, int64_t *out);
+void pg_metrics_speed_hist_total(const pg_speed_hist *h, int64_t *out);
 
 /* ---- Hellinger distance ---- */
 
@@ -113,16 +113,16 @@ void pg_speed_hist_total(const pg_speed_hist *h, int64_t *out);
  * An empty histogram (all zero) has no distribution: error. Rounding can
  * make 1 - sum sqrt(p q) slightly negative; it is clamped to 0 (numpy
  * would give NaN). Identical histograms give exactly 0, disjoint ones 1. */
-int pg_hellinger(const int64_t *p, const int64_t *q, size_t n, double *out, pg_err *err);
+int pg_metrics_hellinger(const int64_t *p, const int64_t *q, size_t n, double *out, pg_err *err);
 /* The same for non-negative weights (e.g. normalised histograms). */
-int pg_hellinger_weights(const double *p, const double *q, size_t n, double *out, pg_err *err);
+int pg_metrics_hellinger_weights(const double *p, const double *q, size_t n, double *out, pg_err *err);
 
 /* Distances between two histogram sets with the same joints and bins:
  * *total between their Total columns (the GENEA number; may be NULL),
  * per_joint[j] (may be NULL; NaN where either joint's histogram is empty)
  * and *joint_mean, the mean over the joints where both are non-empty
  * (*joints_used of them; NaN when none). Fails when a Total is empty. */
-int pg_speed_hist_hellinger(const pg_speed_hist *a, const pg_speed_hist *b, double *total,
+int pg_metrics_speed_hist_hellinger(const pg_speed_hist *a, const pg_speed_hist *b, double *total,
                             double *per_joint, double *joint_mean, size_t *joints_used,
                             pg_err *err);
 

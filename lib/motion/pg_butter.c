@@ -7,10 +7,10 @@
 int pg_butter_design(pg_butter *f, double fc, double dt, pg_err *err)
 {
     if (!(isfinite(fc) && fc > 0) || !(isfinite(dt) && dt > 0))
-        return pg_fail(err, "Butterworth cut-off %g Hz and step %g s: expected positive finite values",
+        return pg_err_fail(err, "Butterworth cut-off %g Hz and step %g s: expected positive finite values",
                        fc, dt);
     if (fc * dt >= 0.5)
-        return pg_fail(err, "Butterworth cut-off %g Hz is not below the Nyquist frequency %g Hz", fc,
+        return pg_err_fail(err, "Butterworth cut-off %g Hz is not below the Nyquist frequency %g Hz", fc,
                        0.5 / dt);
     double wc = tan(M_PI * fc * dt);
     double k1 = sqrt(2.0) * wc;
@@ -65,10 +65,10 @@ int pg_butter_columns(const pg_butter *f, double *data, size_t rows, size_t cols
     if (rows == 0 || cols == 0)
         return 0;
     if (rows > ((size_t)-1 / sizeof(double) - 4) / 2)
-        return pg_fail(err, "Butterworth over %zu rows: too many", rows);
+        return pg_err_fail(err, "Butterworth over %zu rows: too many", rows);
     double *work = malloc((2 * rows + 4) * sizeof *work);
     if (!work)
-        return pg_fail(err, "out of memory smoothing %zu rows", rows);
+        return pg_err_fail(err, "out of memory smoothing %zu rows", rows);
     for (size_t j = 0; j < cols; j++)
         pg_butter_apply(f, data + j, cols, rows, data + j, cols, work);
     free(work);

@@ -132,7 +132,7 @@ static int fail_at(lexer *lx, size_t line, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    return pg_fail(lx->err, "%s:%zu: %s", lx->name, line, msg);
+    return pg_err_fail(lx->err, "%s:%zu: %s", lx->name, line, msg);
 }
 
 /* A token holding a NUL or another control byte means binary data. */
@@ -254,7 +254,7 @@ static int names_insert(parser *ps, long j, long *dup)
 
 static int oom(parser *ps)
 {
-    return pg_fail(ps->lx.err, "%s: out of memory", ps->lx.name);
+    return pg_err_fail(ps->lx.err, "%s: out of memory", ps->lx.name);
 }
 
 /* Appends a joint (name owned by the caller until success) and pushes it. */
@@ -686,7 +686,7 @@ static int parse_motion(parser *ps, const pg_bvh_opts *opts)
                     return fail_at(lx, frames_line,
                                    "header says Frames: %zu but the data has %zu frames",
                                    declared, declared + extra);
-                pg_warn("%s:%zu: header says Frames: %zu but the data has %zu frames; "
+                pg_err_warn(ps->lx.err, "%s:%zu: header says Frames: %zu but the data has %zu frames; "
                         "reading the first %zu",
                         lx->name, frames_line, declared, declared + extra, declared);
                 break;
@@ -729,7 +729,7 @@ static int parse_motion(parser *ps, const pg_bvh_opts *opts)
         } else if (k != nch) {
             int last = p >= end || count_lines(p, end) == 0;
             if (k < nch && last && accept) {
-                pg_warn("%s:%zu: the last frame line has %zu of %zu values (a truncated "
+                pg_err_warn(ps->lx.err, "%s:%zu: the last frame line has %zu of %zu values (a truncated "
                         "file?); dropping it",
                         lx->name, line, k, nch);
                 break;
@@ -752,7 +752,7 @@ static int parse_motion(parser *ps, const pg_bvh_opts *opts)
         if (!accept)
             return fail_at(lx, frames_line, "header says Frames: %zu but the data has %zu frames",
                            declared, f);
-        pg_warn("%s:%zu: header says Frames: %zu but the data has %zu frames; using %zu",
+        pg_err_warn(ps->lx.err, "%s:%zu: header says Frames: %zu but the data has %zu frames; using %zu",
                 lx->name, frames_line, declared, f, f);
     }
     b->nframes = f;

@@ -68,17 +68,17 @@ long pg_bvh_find(const pg_bvh *b, const char *name);
  * values %g with enough digits to round-trip what was parsed). */
 int pg_bvh_write(const pg_bvh *b, const char *path, pg_err *err);
 /* Same, into a malloc'ed buffer. */
-int pg_bvh_format(const pg_bvh *b, char **out, size_t *out_len, pg_err *err);
+int pg_bvh_write_format(const pg_bvh *b, char **out, size_t *out_len, pg_err *err);
 
-/* Significant digits of the values pg_bvh_format/pg_bvh_write print:
+/* Significant digits of the values pg_bvh_write_format/pg_bvh_write print:
  * printf("%.9g") output, exactly. 9 digits reproduce every value of a %g
  * (6-digit) file and every float32 exactly; a second write of a file we
  * wrote is byte-identical. OFFSETs and the frame time always use 9. */
 #define PG_BVH_WRITE_DIGITS 9
-/* pg_bvh_format with another number of significant digits (1..17) for the
+/* pg_bvh_write_format with another number of significant digits (1..17) for the
  * motion values (6 gives files like the GENEA data, 17 round-trips any
  * double). */
-int pg_bvh_format_digits(const pg_bvh *b, int digits, char **out, size_t *out_len,
+int pg_bvh_write_format_digits(const pg_bvh *b, int digits, char **out, size_t *out_len,
                          pg_err *err);
 int pg_bvh_write_digits(const pg_bvh *b, int digits, const char *path, pg_err *err);
 

@@ -11,12 +11,12 @@ int pg_bvh_copy_skeleton(pg_bvh *dst, const pg_bvh *src, size_t nframes, pg_err 
 {
     memset(dst, 0, sizeof *dst);
     if (src->njoints == 0)
-        return pg_fail(err, "pg_bvh_copy_skeleton: the source has no joints");
+        return pg_err_fail(err, "pg_bvh_copy_skeleton: the source has no joints");
     if (src->nchannels && nframes > SIZE_MAX / sizeof(double) / src->nchannels)
-        return pg_fail(err, "pg_bvh_copy_skeleton: %zu frames is too many", nframes);
+        return pg_err_fail(err, "pg_bvh_copy_skeleton: %zu frames is too many", nframes);
     dst->joints = calloc(src->njoints, sizeof *dst->joints);
     if (!dst->joints)
-        return pg_fail(err, "pg_bvh_copy_skeleton: out of memory");
+        return pg_err_fail(err, "pg_bvh_copy_skeleton: out of memory");
     for (size_t i = 0; i < src->njoints; i++) {
         dst->joints[i] = src->joints[i];
         dst->joints[i].name = NULL;
@@ -26,7 +26,7 @@ int pg_bvh_copy_skeleton(pg_bvh *dst, const pg_bvh *src, size_t nframes, pg_err 
         dst->joints[i].name = malloc(n);
         if (!dst->joints[i].name) {
             pg_bvh_free(dst);
-            return pg_fail(err, "pg_bvh_copy_skeleton: out of memory");
+            return pg_err_fail(err, "pg_bvh_copy_skeleton: out of memory");
         }
         memcpy(dst->joints[i].name, nm, n);
     }
@@ -37,7 +37,7 @@ int pg_bvh_copy_skeleton(pg_bvh *dst, const pg_bvh *src, size_t nframes, pg_err 
         dst->motion = calloc(nframes * src->nchannels, sizeof *dst->motion);
         if (!dst->motion) {
             pg_bvh_free(dst);
-            return pg_fail(err, "pg_bvh_copy_skeleton: out of memory for %zu frames", nframes);
+            return pg_err_fail(err, "pg_bvh_copy_skeleton: out of memory for %zu frames", nframes);
         }
     }
     return 0;

@@ -2,7 +2,7 @@
  * data (tab indentation, "Frames: N", "Frame Time: t", one frame per line,
  * values separated by single spaces, %g-style numbers, LF line ends).
  *
- * Numbers go through pg_numfmt (printf "%.*g" output without printf's cost:
+ * Numbers go through pg_numparse_fmt (printf "%.*g" output without printf's cost:
  * writing generated clips is on the pipeline's output path). */
 #include "motion/pg_bvh.h"
 #include "util/pg_file.h"
@@ -65,7 +65,7 @@ static void ob_tabs(outbuf *o, size_t depth)
 static void ob_num(outbuf *o, double v, int digits)
 {
     if (ob_room(o, PG_NUMFMT_MAX + 1) == 0)
-        o->n += pg_numfmt(o->p + o->n, v, digits);
+        o->n += pg_numparse_fmt(o->p + o->n, v, digits);
 }
 
 static const char *const chan_names[6] = {"Xposition", "Yposition", "Zposition",
@@ -76,51 +76,51 @@ static const char *const chan_names[6] = {"Xposition", "Yposition", "Zposition",
 static int check_writable(const pg_bvh *b, pg_err *err)
 {
     if (b->njoints == 0)
-        return pg_fail(err, "BVH writer: expected at least one joint, got none");
+        return pg_err_fail(err, "BVH writer: expected at least one joint, got none");
     size_t col = 0;
     for (size_t i = 0; i < b->njoints; i++) {
         const pg_joint *j = &b->joints[i];
         if (j->parent >= (int)i || j->parent < -1)
-            return pg_fail(err, "BVH writer: joint %zu ('%s') has parent %d, expected a "
+            return pg_err_fail(err, "BVH writer: joint %zu ('%s') has parent %d, expected a "
                            "joint before it (file pre-order)", i, j->name ? j->name : "",
                            j->parent);
         if (j->parent >= 0 && b->joints[j->parent].is_end_site)
-            return pg_fail(err, "BVH writer: joint %zu has an End Site as its parent", i);
+            return pg_err_fail(err, "BVH writer: joint %zu has an End Site as its parent", i);
         if (j->is_end_site) {
             if (j->parent < 0 || j->nchannels != 0)
-                return pg_fail(err, "BVH writer: End Site %zu must have a parent and no "
+                return pg_err_fail(err, "BVH writer: End Site %zu must have a parent and no "
                                "channels", i);
             continue;
         }
         if (!j->name || !*j->name)
-            return pg_fail(err, "BVH writer: joint %zu has no name", i);
+            return pg_err_fail(err, "BVH writer: joint %zu has no name", i);
         for (const char *c = j->name; *c; c++)
             if ((unsigned char)*c < 0x20 || *c == '{' || *c == '}')
-                return pg_fail(err, "BVH writer: joint '%s' has a name that cannot be written "
+                return pg_err_fail(err, "BVH writer: joint '%s' has a name that cannot be written "
                                "(control byte or brace)", j->name);
         if (j->nchannels < 0 || j->nchannels > PG_BVH_MAX_CHANNELS)
-            return pg_fail(err, "BVH writer: joint '%s' has %d channels, expected 0..6",
+            return pg_err_fail(err, "BVH writer: joint '%s' has %d channels, expected 0..6",
                            j->name, j->nchannels);
         if (j->nchannels && j->chan_offset != col)
-            return pg_fail(err, "BVH writer: joint '%s' has its channels at column %zu, "
+            return pg_err_fail(err, "BVH writer: joint '%s' has its channels at column %zu, "
                            "expected %zu (columns in joint order)", j->name, j->chan_offset,
                            col);
         for (int k = 0; k < j->nchannels; k++)
             if (j->channels[k] > PG_ZROT)
-                return pg_fail(err, "BVH writer: joint '%s' has an unknown channel kind %d",
+                return pg_err_fail(err, "BVH writer: joint '%s' has an unknown channel kind %d",
                                j->name, j->channels[k]);
         col += (size_t)j->nchannels;
         for (int k = 0; k < 3; k++)
             if (!isfinite(j->offset[k]))
-                return pg_fail(err, "BVH writer: joint '%s' has a non-finite OFFSET", j->name);
+                return pg_err_fail(err, "BVH writer: joint '%s' has a non-finite OFFSET", j->name);
     }
     if (col != b->nchannels)
-        return pg_fail(err, "BVH writer: joints have %zu channels in all, but nchannels is %zu",
+        return pg_err_fail(err, "BVH writer: joints have %zu channels in all, but nchannels is %zu",
                        col, b->nchannels);
     if (b->nframes && (!b->motion || !b->nchannels))
-        return pg_fail(err, "BVH writer: %zu frames but no motion values", b->nframes);
+        return pg_err_fail(err, "BVH writer: %zu frames but no motion values", b->nframes);
     if (!(b->frame_time > 0) || !isfinite(b->frame_time))
-        return pg_fail(err, "BVH writer: expected a positive frame time, got %g",
+        return pg_err_fail(err, "BVH writer: expected a positive frame time, got %g",
                        b->frame_time);
     return 0;
 }
@@ -136,7 +136,7 @@ static void write_offset(outbuf *o, const pg_joint *j, size_t depth)
     ob_put(o, "\n", 1);
 }
 
-int pg_bvh_format_digits(const pg_bvh *b, int digits, char **out, size_t *out_len,
+int pg_bvh_write_format_digits(const pg_bvh *b, int digits, char **out, size_t *out_len,
                          pg_err *err)
 {
     *out = NULL;
@@ -148,7 +148,7 @@ int pg_bvh_format_digits(const pg_bvh *b, int digits, char **out, size_t *out_le
      * parent is on the stack, so closing down to it gives the nesting. */
     int *stack = malloc(b->njoints * sizeof *stack);
     if (!stack)
-        return pg_fail(err, "BVH writer: out of memory");
+        return pg_err_fail(err, "BVH writer: out of memory");
     size_t depth = 0;
     ob_str(&o, "HIERARCHY\n");
     for (size_t i = 0; i < b->njoints && !o.failed; i++) {
@@ -161,7 +161,7 @@ int pg_bvh_format_digits(const pg_bvh *b, int digits, char **out, size_t *out_le
         if (j->parent >= 0 && depth == 0) {
             free(stack);
             free(o.p);
-            return pg_fail(err, "BVH writer: joint %zu ('%s') comes after its parent's "
+            return pg_err_fail(err, "BVH writer: joint %zu ('%s') comes after its parent's "
                            "subtree was closed, expected file pre-order", i, j->name);
         }
         ob_tabs(&o, depth);
@@ -215,7 +215,7 @@ int pg_bvh_format_digits(const pg_bvh *b, int digits, char **out, size_t *out_le
     const size_t nch = b->nchannels;
     if (nch > (SIZE_MAX - 2) / (PG_NUMFMT_MAX + 1)) {
         free(o.p);
-        return pg_fail(err, "BVH writer: too many channels");
+        return pg_err_fail(err, "BVH writer: too many channels");
     }
     for (size_t f = 0; f < b->nframes && !o.failed; f++) {
         const double *row = b->motion + f * nch;
@@ -225,10 +225,10 @@ int pg_bvh_format_digits(const pg_bvh *b, int digits, char **out, size_t *out_le
         for (size_t k = 0; k < nch; k++) {
             if (!isfinite(row[k])) {
                 free(o.p);
-                return pg_fail(err, "BVH writer: value %zu of frame %zu is not finite", k + 1,
+                return pg_err_fail(err, "BVH writer: value %zu of frame %zu is not finite", k + 1,
                                f + 1);
             }
-            w += pg_numfmt(w, row[k], digits);
+            w += pg_numparse_fmt(w, row[k], digits);
             *w++ = ' ';
         }
         w[-1] = '\n';
@@ -236,23 +236,23 @@ int pg_bvh_format_digits(const pg_bvh *b, int digits, char **out, size_t *out_le
     }
     if (o.failed) {
         free(o.p);
-        return pg_fail(err, "BVH writer: out of memory");
+        return pg_err_fail(err, "BVH writer: out of memory");
     }
     *out = o.p;
     *out_len = o.n;
     return 0;
 }
 
-int pg_bvh_format(const pg_bvh *b, char **out, size_t *out_len, pg_err *err)
+int pg_bvh_write_format(const pg_bvh *b, char **out, size_t *out_len, pg_err *err)
 {
-    return pg_bvh_format_digits(b, PG_BVH_WRITE_DIGITS, out, out_len, err);
+    return pg_bvh_write_format_digits(b, PG_BVH_WRITE_DIGITS, out, out_len, err);
 }
 
 int pg_bvh_write_digits(const pg_bvh *b, int digits, const char *path, pg_err *err)
 {
     char *text;
     size_t n;
-    if (pg_bvh_format_digits(b, digits, &text, &n, err) != 0)
+    if (pg_bvh_write_format_digits(b, digits, &text, &n, err) != 0)
         return pg_err_prefix(err, "%s", path);
     int rc = pg_file_write_atomic(path, text, n, err);
     free(text);

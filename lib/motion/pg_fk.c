@@ -21,14 +21,14 @@ static void local_rot(const pg_joint *jt, const pg_rot_order *o, const double *f
                       pg_rot_conv conv, double R[9])
 {
     double E[9], T[9];
-    pg_mat3_identity(R);
+    pg_rot_mat3_identity(R);
     for (int i = 0; i < o->n; i++) {
         double ang = frame[jt->chan_offset + (size_t)jt->rot_col[i]] * DEG;
         pg_rot_axis_sc(o->axes[i], sin(ang), cos(ang), E);
         if (conv == PG_ROT_INTRINSIC)
-            pg_mat3_mul(R, E, T);
+            pg_rot_mat3_mul(R, E, T);
         else
-            pg_mat3_mul(E, R, T);
+            pg_rot_mat3_mul(E, R, T);
         memcpy(R, T, sizeof T);
     }
 }
@@ -44,7 +44,7 @@ int pg_fk_check(const pg_bvh *b, pg_err *err)
     for (size_t j = 0; j < b->njoints; j++) {
         const pg_joint *jt = &b->joints[j];
         if (jt->parent >= 0 && (size_t)jt->parent >= j)
-            return pg_fail(err, "joint '%s': its parent does not precede it in the hierarchy",
+            return pg_err_fail(err, "joint '%s': its parent does not precede it in the hierarchy",
                            jt->name);
         if (jt->rot_order[0]) {
             pg_rot_order o;
@@ -53,12 +53,12 @@ int pg_fk_check(const pg_bvh *b, pg_err *err)
         }
         for (int k = 0; k < 3; k++)
             if (jt->pos_col[k] >= jt->nchannels)
-                return pg_fail(err, "joint '%s': position channel index out of range", jt->name);
+                return pg_err_fail(err, "joint '%s': position channel index out of range", jt->name);
         for (int k = 0; k < (int)strlen(jt->rot_order); k++)
             if (jt->rot_col[k] < 0 || jt->rot_col[k] >= jt->nchannels)
-                return pg_fail(err, "joint '%s': rotation channel index out of range", jt->name);
+                return pg_err_fail(err, "joint '%s': rotation channel index out of range", jt->name);
         if (jt->chan_offset + (size_t)jt->nchannels > b->nchannels)
-            return pg_fail(err, "joint '%s': channels run past the frame width", jt->name);
+            return pg_err_fail(err, "joint '%s': channels run past the frame width", jt->name);
     }
     return 0;
 }
@@ -83,9 +83,9 @@ static void local_both(const pg_joint *jt, const pg_rot_order *o, const double *
     }
     switch (o->n) {
     case 0:
-        pg_mat3_identity(Rint);
+        pg_rot_mat3_identity(Rint);
         if (Rext)
-            pg_mat3_identity(Rext);
+            pg_rot_mat3_identity(Rext);
         break;
     case 1:
         memcpy(Rint, E[0], sizeof T);
@@ -93,16 +93,16 @@ static void local_both(const pg_joint *jt, const pg_rot_order *o, const double *
             memcpy(Rext, E[0], sizeof T);
         break;
     case 2:
-        pg_mat3_mul(E[0], E[1], Rint);
+        pg_rot_mat3_mul(E[0], E[1], Rint);
         if (Rext)
-            pg_mat3_mul(E[1], E[0], Rext);
+            pg_rot_mat3_mul(E[1], E[0], Rext);
         break;
     default:
-        pg_mat3_mul(E[0], E[1], T);
-        pg_mat3_mul(T, E[2], Rint);
+        pg_rot_mat3_mul(E[0], E[1], T);
+        pg_rot_mat3_mul(T, E[2], Rint);
         if (Rext) {
-            pg_mat3_mul(E[2], E[1], T);
-            pg_mat3_mul(T, E[0], Rext);
+            pg_rot_mat3_mul(E[2], E[1], T);
+            pg_rot_mat3_mul(T, E[0], Rext);
         }
         break;
     }
@@ -129,10 +129,10 @@ int pg_fk_plan_init(pg_fk_plan *p, const pg_bvh *b, const size_t *fk_idx, size_t
     p->b = b;
     for (size_t i = 0; i < nfk; i++)
         if (fk_idx[i] >= b->njoints)
-            return pg_fail(err, "joint index %zu out of range (%zu joints)", fk_idx[i], b->njoints);
+            return pg_err_fail(err, "joint index %zu out of range (%zu joints)", fk_idx[i], b->njoints);
     for (size_t i = 0; i < nlocal; i++)
         if (local_idx[i] >= b->njoints)
-            return pg_fail(err, "joint index %zu out of range (%zu joints)", local_idx[i],
+            return pg_err_fail(err, "joint index %zu out of range (%zu joints)", local_idx[i],
                            b->njoints);
     if (pg_fk_check(b, err) != 0)
         return -1;
@@ -146,7 +146,7 @@ int pg_fk_plan_init(pg_fk_plan *p, const pg_bvh *b, const size_t *fk_idx, size_t
     p->Rext = malloc(nj * 9 * sizeof *p->Rext);
     if (!p->orders || !p->need_fk || !p->need_local || !p->G || !p->P || !p->Rint || !p->Rext) {
         pg_fk_plan_free(p);
-        return pg_fail(err, "out of memory for forward kinematics of %zu joints", b->njoints);
+        return pg_err_fail(err, "out of memory for forward kinematics of %zu joints", b->njoints);
     }
     for (size_t j = 0; j < b->njoints; j++)
         p->orders[j] = joint_order(&b->joints[j]);
@@ -180,8 +180,8 @@ void pg_fk_plan_frame(pg_fk_plan *p, size_t f)
         } else {
             const double *gp = p->G + 9 * (size_t)jt->parent, *pp = p->P + 3 * (size_t)jt->parent;
             double q[3];
-            pg_mat3_mul(gp, R, g);
-            pg_mat3_apply(gp, t, q);
+            pg_rot_mat3_mul(gp, R, g);
+            pg_rot_mat3_apply(gp, t, q);
             pj[0] = pp[0] + q[0];
             pj[1] = pp[1] + q[1];
             pj[2] = pp[2] + q[2];
@@ -207,7 +207,7 @@ int pg_fk_positions(const pg_bvh *b, const size_t *idx, size_t n, double *out, p
 int pg_fk_frame(const pg_bvh *b, size_t f, double *G, double *P, pg_err *err)
 {
     if (f >= b->nframes)
-        return pg_fail(err, "frame %zu out of range (%zu frames)", f, b->nframes);
+        return pg_err_fail(err, "frame %zu out of range (%zu frames)", f, b->nframes);
     pg_fk_plan p;
     if (pg_fk_plan_init(&p, b, NULL, 0, NULL, 0, err) != 0)
         return -1;

@@ -52,15 +52,15 @@ static int cmp_named_pos(const void *a, const void *b)
     return x->pos < y->pos ? -1 : x->pos > y->pos;
 }
 
-int pg_jointset_from_names(pg_jointset *s, const char *const *names, size_t n, pg_err *err)
+int pg_motion_jointset_from_names(pg_jointset *s, const char *const *names, size_t n, pg_err *err)
 {
     s->n = 0;
     s->names = calloc(n ? n : 1, sizeof *s->names);
     named_pos *sorted = calloc(n ? n : 1, sizeof *sorted);
     if (!s->names || !sorted) {
         free(sorted);
-        pg_jointset_free(s);
-        return pg_fail(err, "out of memory for a joint set of %zu names", n);
+        pg_motion_jointset_free(s);
+        return pg_err_fail(err, "out of memory for a joint set of %zu names", n);
     }
     for (size_t i = 0; i < n; i++)
         sorted[i] = (named_pos){names[i], i};
@@ -74,50 +74,50 @@ int pg_jointset_from_names(pg_jointset *s, const char *const *names, size_t n, p
             dup = sorted[i].pos;
     free(sorted);
     if (dup < n) {
-        pg_jointset_free(s);
-        return pg_fail(err, "joint '%s' is listed twice", names[dup]);
+        pg_motion_jointset_free(s);
+        return pg_err_fail(err, "joint '%s' is listed twice", names[dup]);
     }
     for (size_t i = 0; i < n; i++) {
         s->names[i] = strdup(names[i]);
         if (!s->names[i]) {
-            pg_jointset_free(s);
-            return pg_fail(err, "out of memory");
+            pg_motion_jointset_free(s);
+            return pg_err_fail(err, "out of memory");
         }
         s->n = i + 1;
     }
     return 0;
 }
 
-int pg_jointset_builtin(pg_jointset *s, const char *which, pg_err *err)
+int pg_motion_jointset_builtin(pg_jointset *s, const char *which, pg_err *err)
 {
     if (strcmp(which, "J26") == 0)
-        return pg_jointset_from_names(s, J26, COUNT(J26), err);
+        return pg_motion_jointset_from_names(s, J26, COUNT(J26), err);
     if (strcmp(which, "J25") == 0)
-        return pg_jointset_from_names(s, J25, COUNT(J25), err);
+        return pg_motion_jointset_from_names(s, J25, COUNT(J25), err);
     if (strcmp(which, "VQ18") == 0)
-        return pg_jointset_from_names(s, VQ18, COUNT(VQ18), err);
+        return pg_motion_jointset_from_names(s, VQ18, COUNT(VQ18), err);
     s->n = 0;
     s->names = NULL;
-    return pg_fail(err, "unknown joint set '%s': expected J26, J25 or VQ18", which);
+    return pg_err_fail(err, "unknown joint set '%s': expected J26, J25 or VQ18", which);
 }
 
-int pg_jointset_all(pg_jointset *s, const pg_bvh *b, pg_err *err)
+int pg_motion_jointset_all(pg_jointset *s, const pg_bvh *b, pg_err *err)
 {
     size_t n = 0;
     const char **names = calloc(b->njoints ? b->njoints : 1, sizeof *names);
     if (!names)
-        return pg_fail(err, "out of memory");
+        return pg_err_fail(err, "out of memory");
     for (size_t j = 0; j < b->njoints; j++)
         if (!b->joints[j].is_end_site)
             names[n++] = b->joints[j].name;
     /* duplicate names in a skeleton would be refused here, which is right:
      * features are matched by joint name */
-    int rc = pg_jointset_from_names(s, names, n, err);
+    int rc = pg_motion_jointset_from_names(s, names, n, err);
     free(names);
     return rc;
 }
 
-void pg_jointset_free(pg_jointset *s)
+void pg_motion_jointset_free(pg_jointset *s)
 {
     if (!s)
         return;
@@ -128,14 +128,14 @@ void pg_jointset_free(pg_jointset *s)
     s->n = 0;
 }
 
-int pg_jointset_resolve(const pg_jointset *s, const pg_bvh *b, const char *file,
+int pg_motion_jointset_resolve(const pg_jointset *s, const pg_bvh *b, const char *file,
                         const char *what, size_t *idx, pg_err *err)
 {
     /* the skeleton's joints sorted by (name, index): the first of equal
      * names wins, as pg_bvh_find would have it */
     named_pos *sorted = calloc(b->njoints ? b->njoints : 1, sizeof *sorted);
     if (!sorted)
-        return pg_fail(err, "out of memory");
+        return pg_err_fail(err, "out of memory");
     for (size_t j = 0; j < b->njoints; j++)
         sorted[j] = (named_pos){b->joints[j].name, j};
     qsort(sorted, b->njoints, sizeof *sorted, cmp_named_pos);
@@ -150,7 +150,7 @@ int pg_jointset_resolve(const pg_jointset *s, const pg_bvh *b, const char *file,
         }
         if (lo == b->njoints || strcmp(sorted[lo].name, s->names[i]) != 0) {
             free(sorted);
-            return pg_fail(err, "%s: joint '%s' of the %s joint set is not in the skeleton", file,
+            return pg_err_fail(err, "%s: joint '%s' of the %s joint set is not in the skeleton", file,
                            s->names[i], what);
         }
         idx[i] = sorted[lo].pos;
@@ -163,25 +163,25 @@ int pg_jointset_resolve(const pg_jointset *s, const pg_bvh *b, const char *file,
 
 static void jointsets_zero(pg_jointsets *js) { memset(js, 0, sizeof *js); }
 
-int pg_jointsets_default(pg_jointsets *js, pg_err *err)
+int pg_motion_jointsets_default(pg_jointsets *js, pg_err *err)
 {
     jointsets_zero(js);
-    if (pg_jointset_builtin(&js->positions, "J26", err) != 0 ||
-        pg_jointset_builtin(&js->rotations, "J25", err) != 0 ||
-        pg_jointset_builtin(&js->vq, "VQ18", err) != 0) {
-        pg_jointsets_free(js);
+    if (pg_motion_jointset_builtin(&js->positions, "J26", err) != 0 ||
+        pg_motion_jointset_builtin(&js->rotations, "J25", err) != 0 ||
+        pg_motion_jointset_builtin(&js->vq, "VQ18", err) != 0) {
+        pg_motion_jointsets_free(js);
         return -1;
     }
     return 0;
 }
 
-void pg_jointsets_free(pg_jointsets *js)
+void pg_motion_jointsets_free(pg_jointsets *js)
 {
     if (!js)
         return;
-    pg_jointset_free(&js->positions);
-    pg_jointset_free(&js->rotations);
-    pg_jointset_free(&js->vq);
+    pg_motion_jointset_free(&js->positions);
+    pg_motion_jointset_free(&js->rotations);
+    pg_motion_jointset_free(&js->vq);
     jointsets_zero(js);
 }
 
@@ -205,18 +205,18 @@ static int namelist_push(namelist *l, char *s)
     return 0;
 }
 
-int pg_jointsets_parse(pg_jointsets *js, const char *text, size_t len, const char *name,
+int pg_motion_jointsets_parse(pg_jointsets *js, const char *text, size_t len, const char *name,
                        pg_err *err)
 {
     static const char *const sections[3] = {"positions", "rotations", "vq"};
-    if (pg_jointsets_default(js, err) != 0)
+    if (pg_motion_jointsets_default(js, err) != 0)
         return -1;
     char *copy = malloc(len + 1);
     namelist lists[3] = {{0}};
     int seen[3] = {0, 0, 0}, star[3] = {0, 0, 0}, seenline[3] = {0, 0, 0};
     int rc = -1, cur = -1;
     if (!copy) {
-        pg_fail(err, "out of memory");
+        pg_err_fail(err, "out of memory");
         goto done;
     }
     memcpy(copy, text, len);
@@ -234,7 +234,7 @@ int pg_jointsets_parse(pg_jointsets *js, const char *text, size_t len, const cha
             continue;
         }
         if (*p == '\0') {
-            pg_fail(err, "%s:%zu: unexpected NUL byte: expected a text file", name, line);
+            pg_err_fail(err, "%s:%zu: unexpected NUL byte: expected a text file", name, line);
             goto done;
         }
         if (*p == '#') {
@@ -258,25 +258,25 @@ int pg_jointsets_parse(pg_jointsets *js, const char *text, size_t len, const cha
                     break;
             }
             if (k == 3) {
-                pg_fail(err, "%s:%zu: unknown section '%s': expected [positions], [rotations] or [vq]",
+                pg_err_fail(err, "%s:%zu: unknown section '%s': expected [positions], [rotations] or [vq]",
                         name, line, tok);
                 goto done;
             }
             if (seen[k]) {
-                pg_fail(err, "%s:%zu: section [%s] appears twice", name, line, sections[k]);
+                pg_err_fail(err, "%s:%zu: section [%s] appears twice", name, line, sections[k]);
                 goto done;
             }
             seen[k] = 1;
             seenline[k] = (int)line;
             cur = k;
         } else if (cur < 0) {
-            pg_fail(err, "%s:%zu: joint name '%s' before any section: expected [positions], "
+            pg_err_fail(err, "%s:%zu: joint name '%s' before any section: expected [positions], "
                          "[rotations] or [vq] first", name, line, tok);
             goto done;
         } else if (strcmp(tok, "*") == 0) {
             star[cur] = 1;
         } else if (namelist_push(&lists[cur], tok) != 0) {
-            pg_fail(err, "out of memory");
+            pg_err_fail(err, "out of memory");
             goto done;
         }
         if (at_nl)
@@ -286,21 +286,21 @@ int pg_jointsets_parse(pg_jointsets *js, const char *text, size_t len, const cha
         if (!seen[k])
             continue;
         if (lists[k].n == 0 && !star[k]) {
-            pg_fail(err, "%s:%d: section [%s] lists no joints: expected names or *", name,
+            pg_err_fail(err, "%s:%d: section [%s] lists no joints: expected names or *", name,
                     seenline[k], sections[k]);
             goto done;
         }
         if (star[k] && lists[k].n) {
-            pg_fail(err, "%s:%d: section [%s] mixes * with names: expected one or the other", name,
+            pg_err_fail(err, "%s:%d: section [%s] mixes * with names: expected one or the other", name,
                     seenline[k], sections[k]);
             goto done;
         }
         pg_jointset *set = k == 0 ? &js->positions : k == 1 ? &js->rotations : &js->vq;
         int *all = k == 0 ? &js->positions_all : k == 1 ? &js->rotations_all : &js->vq_all;
-        pg_jointset_free(set);
+        pg_motion_jointset_free(set);
         *all = star[k];
         if (!star[k] &&
-            pg_jointset_from_names(set, (const char *const *)lists[k].v, lists[k].n, err) != 0) {
+            pg_motion_jointset_from_names(set, (const char *const *)lists[k].v, lists[k].n, err) != 0) {
             pg_err_prefix(err, "%s: section [%s]", name, sections[k]);
             goto done;
         }
@@ -311,17 +311,17 @@ done:
         free(lists[k].v);
     free(copy);
     if (rc != 0)
-        pg_jointsets_free(js);
+        pg_motion_jointsets_free(js);
     return rc;
 }
 
-int pg_jointsets_read(pg_jointsets *js, const char *path, pg_err *err)
+int pg_motion_jointsets_read(pg_jointsets *js, const char *path, pg_err *err)
 {
     pg_file f;
     jointsets_zero(js);
     if (pg_file_read(&f, path, (size_t)16 << 20, err) != 0)
         return -1;
-    int rc = pg_jointsets_parse(js, f.data, f.size, path, err);
+    int rc = pg_motion_jointsets_parse(js, f.data, f.size, path, err);
     pg_file_free(&f);
     return rc;
 }
@@ -338,19 +338,19 @@ void pg_motion_opts_default(pg_motion_opts *o)
 int pg_motion_smooth_dt(double frame_time, double *dt, pg_err *err)
 {
     if (!(isfinite(frame_time) && frame_time > 0))
-        return pg_fail(err, "frame time %g s: expected a positive value", frame_time);
+        return pg_err_fail(err, "frame time %g s: expected a positive value", frame_time);
     double fps = 1.0 / frame_time;
     double r = floor(fps + 0.5);
     *dt = (r >= 1 && fabs(fps - r) < 0.01) ? 1.0 / r : frame_time;
     return 0;
 }
 
-void pg_feature_free(pg_feature *f)
+void pg_motion_feature_free(pg_feature *f)
 {
     if (!f)
         return;
     pg_mat_free(&f->m);
-    pg_labels_free(&f->labels);
+    pg_mat_labels_free(&f->labels);
 }
 
 void pg_motion_free(pg_motion *m)
@@ -358,7 +358,7 @@ void pg_motion_free(pg_motion *m)
     if (!m)
         return;
     for (int i = 0; i < PG_MOTION_NFEATURES; i++)
-        pg_feature_free(&m->f[i]);
+        pg_motion_feature_free(&m->f[i]);
 }
 
 static void feature_zero(pg_feature *f) { memset(f, 0, sizeof *f); }
@@ -370,7 +370,7 @@ static int feature_init(pg_feature *f, const char *name, size_t rows, size_t col
     snprintf(f->name, sizeof f->name, "%s", name);
     if (pg_mat_init(&f->m, rows, cols, err) != 0)
         return -1;
-    if (pg_labels_init(&f->labels, cols, err) != 0) {
+    if (pg_mat_labels_init(&f->labels, cols, err) != 0) {
         pg_mat_free(&f->m);
         return -1;
     }
@@ -378,12 +378,12 @@ static int feature_init(pg_feature *f, const char *name, size_t rows, size_t col
 }
 
 /* Labels "<joint><suffix[k]>" for joint-major groups. */
-static int joint_labels(pg_labels *l, const pg_bvh *b, const size_t *idx, size_t n,
+static int joint_labels(pg_mat_labels *l, const pg_bvh *b, const size_t *idx, size_t n,
                         const char *const *suffix, size_t per, pg_err *err)
 {
     for (size_t i = 0; i < n; i++)
         for (size_t k = 0; k < per; k++)
-            if (pg_labels_setf(l, i * per + k, err, "%s.%s", b->joints[idx[i]].name, suffix[k]) != 0)
+            if (pg_mat_labels_setf(l, i * per + k, err, "%s.%s", b->joints[idx[i]].name, suffix[k]) != 0)
                 return -1;
     return 0;
 }
@@ -399,10 +399,10 @@ int pg_motion_positions(const pg_bvh *b, const size_t *idx, size_t n, double **p
     *pos = NULL;
     size_t cols = 3 * n;
     if (b->nframes && cols && b->nframes > ((size_t)1 << 34) / sizeof(double) / cols)
-        return pg_fail(err, "%zu frames x %zu joints is too large", b->nframes, n);
+        return pg_err_fail(err, "%zu frames x %zu joints is too large", b->nframes, n);
     double *p = malloc((b->nframes * cols > 0 ? b->nframes * cols : 1) * sizeof *p);
     if (!p)
-        return pg_fail(err, "out of memory for positions");
+        return pg_err_fail(err, "out of memory for positions");
     if (pg_fk_positions(b, idx, n, p, err) != 0) {
         free(p);
         return -1;
@@ -436,7 +436,7 @@ int pg_motion_rot6d(const pg_bvh *b, const size_t *idx, size_t n, pg_rot_conv co
     if (feature_init(out, name, b->nframes, 6 * n, err) != 0)
         return -1;
     if (joint_labels(&out->labels, b, idx, n, sfx, 6, err) != 0) {
-        pg_feature_free(out);
+        pg_motion_feature_free(out);
         return -1;
     }
     for (size_t f = 0; f < b->nframes; f++) {
@@ -460,7 +460,7 @@ int pg_motion_rotvec(const pg_bvh *b, const size_t *idx, size_t n, pg_rot_conv c
     if (feature_init(out, name, b->nframes, 3 * n, err) != 0)
         return -1;
     if (joint_labels(&out->labels, b, idx, n, sfx, 3, err) != 0) {
-        pg_feature_free(out);
+        pg_motion_feature_free(out);
         return -1;
     }
     for (size_t f = 0; f < b->nframes; f++) {
@@ -484,21 +484,21 @@ int pg_motion_rootvel(const pg_feature *rot6d, const pg_feature *velocities, con
     for (int k = 0; k < 3; k++) {
         char lab[300];
         snprintf(lab, sizeof lab, "%s.%s", root, sfx[k]);
-        col[k] = pg_labels_find(&velocities->labels, lab);
+        col[k] = pg_mat_labels_find(&velocities->labels, lab);
         if (col[k] < 0)
-            return pg_fail(err, "velocities have no column '%s'", lab);
+            return pg_err_fail(err, "velocities have no column '%s'", lab);
     }
     if (rot6d->m.rows != velocities->m.rows)
-        return pg_fail(err, "rot6d has %zu rows, velocities %zu: expected the same", rot6d->m.rows,
+        return pg_err_fail(err, "rot6d has %zu rows, velocities %zu: expected the same", rot6d->m.rows,
                        velocities->m.rows);
     size_t rows = rot6d->m.rows, c6 = rot6d->m.cols;
     if (feature_init(out, "rot6d_rootvel", rows, c6 + 3, err) != 0)
         return -1;
     for (size_t i = 0; i < c6; i++)
-        if (pg_labels_setf(&out->labels, i, err, "%s", rot6d->labels.names[i]) != 0)
+        if (pg_mat_labels_setf(&out->labels, i, err, "%s", rot6d->labels.names[i]) != 0)
             goto fail;
     for (int k = 0; k < 3; k++)
-        if (pg_labels_setf(&out->labels, c6 + (size_t)k, err, "%s",
+        if (pg_mat_labels_setf(&out->labels, c6 + (size_t)k, err, "%s",
                            velocities->labels.names[col[k]]) != 0)
             goto fail;
     for (size_t t = 0; t < rows; t++) {
@@ -509,7 +509,7 @@ int pg_motion_rootvel(const pg_feature *rot6d, const pg_feature *velocities, con
     }
     return 0;
 fail:
-    pg_feature_free(out);
+    pg_motion_feature_free(out);
     return -1;
 }
 
@@ -522,23 +522,23 @@ static int resolve_set(const pg_jointset *set, int all, const pg_bvh *b, const c
     *idx = NULL;
     *n = 0;
     if (all) {
-        if (pg_jointset_all(&tmp, b, err) != 0)
+        if (pg_motion_jointset_all(&tmp, b, err) != 0)
             return pg_err_prefix(err, "%s", file);
         s = &tmp;
     }
     *idx = malloc((s->n ? s->n : 1) * sizeof **idx);
     if (!*idx) {
-        pg_jointset_free(&tmp);
-        return pg_fail(err, "out of memory");
+        pg_motion_jointset_free(&tmp);
+        return pg_err_fail(err, "out of memory");
     }
-    if (pg_jointset_resolve(s, b, file, what, *idx, err) != 0) {
+    if (pg_motion_jointset_resolve(s, b, file, what, *idx, err) != 0) {
         free(*idx);
         *idx = NULL;
-        pg_jointset_free(&tmp);
+        pg_motion_jointset_free(&tmp);
         return -1;
     }
     *n = s->n;
-    pg_jointset_free(&tmp);
+    pg_motion_jointset_free(&tmp);
     return 0;
 }
 
@@ -557,7 +557,7 @@ int pg_motion_compute(pg_motion *out, const pg_bvh *b, const char *file,
     }
     const pg_jointsets *js = opts->joints;
     if (!js) {
-        if (pg_jointsets_default(&djs, err) != 0)
+        if (pg_motion_jointsets_default(&djs, err) != 0)
             return -1;
         have_djs = 1;
         js = &djs;
@@ -581,13 +581,13 @@ int pg_motion_compute(pg_motion *out, const pg_bvh *b, const char *file,
     static const char *const psfx[3] = {"x", "y", "z"}, *const vsfx[3] = {"vx", "vy", "vz"};
     size_t cols = 3 * np;
     if (b->nframes && cols && b->nframes > ((size_t)1 << 34) / sizeof(double) / cols) {
-        pg_fail(err, "%s: %zu frames x %zu joints is too large", file, b->nframes, np);
+        pg_err_fail(err, "%s: %zu frames x %zu joints is too large", file, b->nframes, np);
         goto done;
     }
     pos = malloc((b->nframes * cols > 0 ? b->nframes * cols : 1) * sizeof *pos);
     vel = malloc((b->nframes * cols > 0 ? b->nframes * cols : 1) * sizeof *vel);
     if (!pos || !vel) {
-        pg_fail(err, "out of memory for positions");
+        pg_err_fail(err, "out of memory for positions");
         goto done;
     }
     pg_feature *fp = &out->f[PG_MOTION_POSITIONS], *fv = &out->f[PG_MOTION_VELOCITIES];
@@ -610,7 +610,7 @@ int pg_motion_compute(pg_motion *out, const pg_bvh *b, const char *file,
      * is shared by FK, the 6D and the rotation vectors. */
     size_t *il = malloc((nr + nv ? nr + nv : 1) * sizeof *il);
     if (!il) {
-        pg_fail(err, "out of memory");
+        pg_err_fail(err, "out of memory");
         goto done;
     }
     memcpy(il, ir, nr * sizeof *il);
@@ -661,7 +661,7 @@ done:
     free(ir);
     free(iv);
     if (have_djs)
-        pg_jointsets_free(&djs);
+        pg_motion_jointsets_free(&djs);
     return rc;
 }
 
@@ -671,11 +671,11 @@ int pg_motion_set_rot6d(pg_bvh *b, size_t j, size_t f, const double six[6], pg_r
                         pg_err *err)
 {
     if (j >= b->njoints || f >= b->nframes)
-        return pg_fail(err, "joint %zu / frame %zu out of range", j, f);
+        return pg_err_fail(err, "joint %zu / frame %zu out of range", j, f);
     pg_joint *jt = &b->joints[j];
     pg_rot_order o;
     if (pg_rot_order_parse(&o, jt->rot_order[0] ? jt->rot_order : "-", NULL) != 0 || o.n != 3)
-        return pg_fail(err, "joint '%s' has rotation channels '%s': expected 3 distinct axes to "
+        return pg_err_fail(err, "joint '%s' has rotation channels '%s': expected 3 distinct axes to "
                             "write an arbitrary rotation", jt->name, jt->rot_order);
     double R[9], deg[3];
     pg_rot_from_6d(six, R);
@@ -687,15 +687,15 @@ int pg_motion_set_rot6d(pg_bvh *b, size_t j, size_t f, const double six[6], pg_r
     return 0;
 }
 
-int pg_motion_apply_rot6d(pg_bvh *b, const pg_mat *m, const pg_labels *labels, pg_rot_conv conv,
+int pg_motion_apply_rot6d(pg_bvh *b, const pg_mat *m, const pg_mat_labels *labels, pg_rot_conv conv,
                           pg_err *err)
 {
     static const char *const sfx[6] = {".a1x", ".a1y", ".a1z", ".a2x", ".a2y", ".a2z"};
     if (labels->n != m->cols || m->cols % 6 != 0)
-        return pg_fail(err, "rot6d matrix of %zu columns with %zu labels: expected 6 per joint",
+        return pg_err_fail(err, "rot6d matrix of %zu columns with %zu labels: expected 6 per joint",
                        m->cols, labels->n);
     if (m->rows != b->nframes)
-        return pg_fail(err, "rot6d matrix has %zu rows, the BVH %zu frames: expected the same",
+        return pg_err_fail(err, "rot6d matrix has %zu rows, the BVH %zu frames: expected the same",
                        m->rows, b->nframes);
     size_t nj = m->cols / 6;
     for (size_t i = 0; i < nj; i++) {
@@ -703,22 +703,22 @@ int pg_motion_apply_rot6d(pg_bvh *b, const pg_mat *m, const pg_labels *labels, p
         const char *l0 = labels->names[6 * i];
         size_t ln = strlen(l0);
         if (ln <= 4 || strcmp(l0 + ln - 4, sfx[0]) != 0)
-            return pg_fail(err, "rot6d column %zu is '%s': expected '<joint>.a1x'", 6 * i, l0);
+            return pg_err_fail(err, "rot6d column %zu is '%s': expected '<joint>.a1x'", 6 * i, l0);
         char name[512];
         if (ln - 4 >= sizeof name)
-            return pg_fail(err, "rot6d column %zu: joint name too long", 6 * i);
+            return pg_err_fail(err, "rot6d column %zu: joint name too long", 6 * i);
         memcpy(name, l0, ln - 4);
         name[ln - 4] = '\0';
         for (int k = 1; k < 6; k++) {
             const char *lk = labels->names[6 * i + (size_t)k];
             size_t lkn = strlen(lk);
             if (lkn != ln || strncmp(lk, name, ln - 4) != 0 || strcmp(lk + ln - 4, sfx[k]) != 0)
-                return pg_fail(err, "rot6d column %zu is '%s': expected '%s%s'", 6 * i + (size_t)k,
+                return pg_err_fail(err, "rot6d column %zu is '%s': expected '%s%s'", 6 * i + (size_t)k,
                                lk, name, sfx[k]);
         }
         long j = pg_bvh_find(b, name);
         if (j < 0)
-            return pg_fail(err, "rot6d joint '%s' is not in the skeleton", name);
+            return pg_err_fail(err, "rot6d joint '%s' is not in the skeleton", name);
         for (size_t f = 0; f < m->rows; f++) {
             const float *row = pg_mat_row(m, f) + 6 * i;
             double six[6];

@@ -37,17 +37,17 @@ typedef struct pg_jointset {
 
 /* Built-in sets by name: "J26", "J25" (J26 without body_world, in the
  * order the reference's 6D table uses), "VQ18". */
-int pg_jointset_builtin(pg_jointset *s, const char *which, pg_err *err);
-int pg_jointset_from_names(pg_jointset *s, const char *const *names, size_t n, pg_err *err);
+int pg_motion_jointset_builtin(pg_jointset *s, const char *which, pg_err *err);
+int pg_motion_jointset_from_names(pg_jointset *s, const char *const *names, size_t n, pg_err *err);
 /* A copy of every non-End-Site joint of the skeleton in file pre-order
  * (the meaning of "*" in a joints file). */
-int pg_jointset_all(pg_jointset *s, const pg_bvh *b, pg_err *err);
-void pg_jointset_free(pg_jointset *s);
+int pg_motion_jointset_all(pg_jointset *s, const pg_bvh *b, pg_err *err);
+void pg_motion_jointset_free(pg_jointset *s);
 
 /* Resolves names to joint indices (idx holds s->n entries). A name the
  * skeleton lacks fails with "<file>: joint 'X' of the <what> joint set is not
  * in the skeleton"; file names the BVH in the message. */
-int pg_jointset_resolve(const pg_jointset *s, const pg_bvh *b, const char *file,
+int pg_motion_jointset_resolve(const pg_jointset *s, const pg_bvh *b, const char *file,
                         const char *what, size_t *idx, pg_err *err);
 
 /* A joints file names the three sets in sections:
@@ -66,11 +66,11 @@ typedef struct pg_jointsets {
 } pg_jointsets;
 
 /* The defaults (J26, J25, VQ18). */
-int pg_jointsets_default(pg_jointsets *js, pg_err *err);
-int pg_jointsets_parse(pg_jointsets *js, const char *text, size_t len, const char *name,
+int pg_motion_jointsets_default(pg_jointsets *js, pg_err *err);
+int pg_motion_jointsets_parse(pg_jointsets *js, const char *text, size_t len, const char *name,
                        pg_err *err);
-int pg_jointsets_read(pg_jointsets *js, const char *path, pg_err *err);
-void pg_jointsets_free(pg_jointsets *js);
+int pg_motion_jointsets_read(pg_jointsets *js, const char *path, pg_err *err);
+void pg_motion_jointsets_free(pg_jointsets *js);
 
 /* ---- features ---- */
 
@@ -92,10 +92,10 @@ int pg_motion_smooth_dt(double frame_time, double *dt, pg_err *err);
 typedef struct pg_feature {
     char name[64];
     pg_mat m;
-    pg_labels labels;
+    pg_mat_labels labels;
 } pg_feature;
 
-void pg_feature_free(pg_feature *f);
+void pg_motion_feature_free(pg_feature *f);
 
 enum { PG_MOTION_POSITIONS, PG_MOTION_VELOCITIES, PG_MOTION_ROT6D, PG_MOTION_VQ_ROTVEC,
        PG_MOTION_NFEATURES };
@@ -110,7 +110,7 @@ int pg_motion_compute(pg_motion *out, const pg_bvh *b, const char *file,
                       const pg_motion_opts *opts, pg_err *err);
 void pg_motion_free(pg_motion *m);
 
-/* The individual pieces (idx from pg_jointset_resolve). Matrices and
+/* The individual pieces (idx from pg_motion_jointset_resolve). Matrices and
  * labels are initialised by the callee. */
 int pg_motion_positions(const pg_bvh *b, const size_t *idx, size_t n, double **pos, pg_err *err);
 int pg_motion_velocities_from(const double *pos, size_t rows, size_t cols, double dt, double fc,
@@ -137,7 +137,7 @@ int pg_motion_set_rot6d(pg_bvh *b, size_t j, size_t f, const double six[6], pg_r
 /* Applies a whole rot6d matrix (labels "<joint>.a1x" ... as produced above)
  * to b, whose nframes must equal m->rows. Every joint named in the labels
  * must exist in b. */
-int pg_motion_apply_rot6d(pg_bvh *b, const pg_mat *m, const pg_labels *labels, pg_rot_conv conv,
+int pg_motion_apply_rot6d(pg_bvh *b, const pg_mat *m, const pg_mat_labels *labels, pg_rot_conv conv,
                           pg_err *err);
 
 #endif

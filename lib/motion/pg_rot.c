@@ -9,9 +9,9 @@ int pg_rot_order_parse(pg_rot_order *o, const char *text, pg_err *err)
     memset(o, 0, sizeof *o);
     size_t len = strlen(text);
     if (len == 0)
-        return pg_fail(err, "empty rotation order: expected 1 to 3 of X, Y, Z");
+        return pg_err_fail(err, "empty rotation order: expected 1 to 3 of X, Y, Z");
     if (len > 3)
-        return pg_fail(err, "rotation order '%s' has %zu axes: expected at most 3", text, len);
+        return pg_err_fail(err, "rotation order '%s' has %zu axes: expected at most 3", text, len);
     for (size_t i = 0; i < len; i++) {
         int a;
         switch (text[i]) {
@@ -19,11 +19,11 @@ int pg_rot_order_parse(pg_rot_order *o, const char *text, pg_err *err)
         case 'Y': case 'y': a = 1; break;
         case 'Z': case 'z': a = 2; break;
         default:
-            return pg_fail(err, "rotation order '%s': expected only the letters X, Y, Z", text);
+            return pg_err_fail(err, "rotation order '%s': expected only the letters X, Y, Z", text);
         }
         for (size_t k = 0; k < i; k++)
             if (o->axes[k] == a)
-                return pg_fail(err,
+                return pg_err_fail(err,
                                "rotation order '%s' repeats an axis: proper Euler orders (like ZXZ) "
                                "are not supported, expected distinct axes (like ZXY)",
                                text);
@@ -41,20 +41,20 @@ void pg_rot_order_str(const pg_rot_order *o, char out[4])
     out[i] = '\0';
 }
 
-void pg_mat3_mul(const double A[9], const double B[9], double C[9])
+void pg_rot_mat3_mul(const double A[9], const double B[9], double C[9])
 {
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++)
             C[3 * r + c] = A[3 * r] * B[c] + A[3 * r + 1] * B[3 + c] + A[3 * r + 2] * B[6 + c];
 }
 
-void pg_mat3_apply(const double A[9], const double x[3], double y[3])
+void pg_rot_mat3_apply(const double A[9], const double x[3], double y[3])
 {
     for (int r = 0; r < 3; r++)
         y[r] = A[3 * r] * x[0] + A[3 * r + 1] * x[1] + A[3 * r + 2] * x[2];
 }
 
-void pg_mat3_identity(double A[9])
+void pg_rot_mat3_identity(double A[9])
 {
     static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
     memcpy(A, I, sizeof I);
@@ -89,15 +89,15 @@ void pg_rot_axis(int axis, double rad, double R[9])
 void pg_rot_from_euler(const pg_rot_order *o, const double *ang, pg_rot_conv conv, double R[9])
 {
     double E[9], T[9];
-    pg_mat3_identity(R);
+    pg_rot_mat3_identity(R);
     for (int i = 0; i < o->n; i++) {
         pg_rot_axis(o->axes[i], ang[i], E);
         /* intrinsic: each next rotation is about the moved axes (right
          * product); extrinsic: about the fixed axes (left product). */
         if (conv == PG_ROT_INTRINSIC)
-            pg_mat3_mul(R, E, T);
+            pg_rot_mat3_mul(R, E, T);
         else
-            pg_mat3_mul(E, R, T);
+            pg_rot_mat3_mul(E, R, T);
         memcpy(R, T, sizeof T);
     }
 }
@@ -139,7 +139,7 @@ int pg_rot_to_euler(const double R[9], const pg_rot_order *o, pg_rot_conv conv, 
                     pg_err *err)
 {
     if (o->n != 3)
-        return pg_fail(err, "a rotation order of %d axes cannot represent every rotation: "
+        return pg_err_fail(err, "a rotation order of %d axes cannot represent every rotation: "
                             "expected 3 distinct axes", o->n);
     if (conv == PG_ROT_INTRINSIC) {
         to_euler_intrinsic(R, o->axes[0], o->axes[1], o->axes[2], ang);

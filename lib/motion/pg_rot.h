@@ -32,10 +32,10 @@ int pg_rot_order_parse(pg_rot_order *o, const char *text, pg_err *err);
 void pg_rot_order_str(const pg_rot_order *o, char out[4]);
 
 /* C = A·B (C may alias neither A nor B). */
-void pg_mat3_mul(const double A[9], const double B[9], double C[9]);
+void pg_rot_mat3_mul(const double A[9], const double B[9], double C[9]);
 /* y = A·x */
-void pg_mat3_apply(const double A[9], const double x[3], double y[3]);
-void pg_mat3_identity(double A[9]);
+void pg_rot_mat3_apply(const double A[9], const double x[3], double y[3]);
+void pg_rot_mat3_identity(double A[9]);
 
 /* Rotation by `rad` about one axis (0 X, 1 Y, 2 Z). */
 void pg_rot_axis(int axis, double rad, double R[9]);

@@ -3,7 +3,7 @@
 
 #include <math.h>
 
-void pg_elu_forward(float *out, const float *inp, size_t n)
+void nn_act_elu_forward(float *out, const float *inp, size_t n)
 {
     for (size_t i = 0; i < n; i++) {
         float x = inp[i];
@@ -11,23 +11,23 @@ void pg_elu_forward(float *out, const float *inp, size_t n)
     }
 }
 
-void pg_elu_backward(float *dinp, const float *dout, const float *out, size_t n)
+void nn_act_elu_backward(float *dinp, const float *dout, const float *out, size_t n)
 {
     for (size_t i = 0; i < n; i++) dinp[i] += dout[i] * (out[i] > 0.0f ? 1.0f : out[i] + 1.0f);
 }
 
-void pg_relu_forward(float *out, const float *inp, size_t n)
+void nn_act_relu_forward(float *out, const float *inp, size_t n)
 {
     for (size_t i = 0; i < n; i++) out[i] = inp[i] > 0.0f ? inp[i] : 0.0f;
 }
 
-void pg_relu_backward(float *dinp, const float *dout, const float *out, size_t n)
+void nn_act_relu_backward(float *dinp, const float *dout, const float *out, size_t n)
 {
     for (size_t i = 0; i < n; i++)
         if (out[i] > 0.0f) dinp[i] += dout[i];
 }
 
-void pg_softmax_forward(float *out, const float *inp, int R, int N)
+void nn_act_softmax_forward(float *out, const float *inp, int R, int N)
 {
     for (int r = 0; r < R; r++) {
         const float *x = inp + (size_t)r * N;
@@ -45,7 +45,7 @@ void pg_softmax_forward(float *out, const float *inp, int R, int N)
     }
 }
 
-void pg_softmax_backward(float *dinp, const float *dout, const float *out, int R, int N)
+void nn_act_softmax_backward(float *dinp, const float *dout, const float *out, int R, int N)
 {
     for (int r = 0; r < R; r++) {
         const float *y = out + (size_t)r * N, *dy = dout + (size_t)r * N;

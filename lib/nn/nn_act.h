@@ -8,17 +8,17 @@
 #include <stddef.h>
 
 /* ELU with alpha = 1 (PyTorch's default): x > 0 ? x : exp(x) - 1. */
-void pg_elu_forward(float *out, const float *inp, size_t n);
+void nn_act_elu_forward(float *out, const float *inp, size_t n);
 /* Slope 1 where out > 0, else exp(x) = out + 1. */
-void pg_elu_backward(float *dinp, const float *dout, const float *out, size_t n);
+void nn_act_elu_backward(float *dinp, const float *dout, const float *out, size_t n);
 
 /* ReLU: max(x, 0); slope 1 where out > 0 (0 at x = 0, as PyTorch). */
-void pg_relu_forward(float *out, const float *inp, size_t n);
-void pg_relu_backward(float *dinp, const float *dout, const float *out, size_t n);
+void nn_act_relu_forward(float *out, const float *inp, size_t n);
+void nn_act_relu_backward(float *dinp, const float *dout, const float *out, size_t n);
 
 /* Softmax over each row of inp[R][N] (max-shifted). */
-void pg_softmax_forward(float *out, const float *inp, int R, int N);
+void nn_act_softmax_forward(float *out, const float *inp, int R, int N);
 /* dinp = out · (dout - Σ dout·out) per row. */
-void pg_softmax_backward(float *dinp, const float *dout, const float *out, int R, int N);
+void nn_act_softmax_backward(float *dinp, const float *dout, const float *out, int R, int N);
 
 #endif

@@ -5,7 +5,7 @@
 #include <math.h>
 #include <stddef.h>
 
-void pg_batchnorm_forward(float *out, float *mean, float *rstd, float *running_mean,
+void nn_batchnorm_forward(float *out, float *mean, float *rstd, float *running_mean,
                           float *running_var, const float *inp, const float *weight,
                           const float *bias, int B, int C, int L, float eps, float momentum,
                           int training)
@@ -48,7 +48,7 @@ void pg_batchnorm_forward(float *out, float *mean, float *rstd, float *running_m
     }
 }
 
-void pg_batchnorm_affine(float *scale, float *shift, const float *running_mean,
+void nn_batchnorm_affine(float *scale, float *shift, const float *running_mean,
                          const float *running_var, const float *weight, const float *bias, int C,
                          float eps)
 {
@@ -59,7 +59,7 @@ void pg_batchnorm_affine(float *scale, float *shift, const float *running_mean,
     }
 }
 
-void pg_batchnorm_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+void nn_batchnorm_backward(float *dinp, float *dweight, float *dbias, const float *dout,
                            const float *inp, const float *mean, const float *rstd,
                            const float *weight, int B, int C, int L, int training)
 {

@@ -26,22 +26,22 @@
  * 1/√(var + eps) for the backward: the batch's (training) or the running
  * statistics' (inference). training = 1 also updates running_mean[C] and
  * running_var[C]. out may not alias inp (the backward reads inp). */
-void pg_batchnorm_forward(float *out, float *mean, float *rstd, float *running_mean,
+void nn_batchnorm_forward(float *out, float *mean, float *rstd, float *running_mean,
                           float *running_var, const float *inp, const float *weight,
                           const float *bias, int B, int C, int L, float eps, float momentum,
                           int training);
 
 /* Inference mode as a per-channel affine map, out = inp·scale[c] + shift[c],
- * with the same arithmetic as pg_batchnorm_forward's (for callers that fuse
+ * with the same arithmetic as nn_batchnorm_forward's (for callers that fuse
  * it with what follows). */
-void pg_batchnorm_affine(float *scale, float *shift, const float *running_mean,
+void nn_batchnorm_affine(float *scale, float *shift, const float *running_mean,
                          const float *running_var, const float *weight, const float *bias, int C,
                          float eps);
 
 /* dinp[B][C][L] += ..., dweight[C] += ..., dbias[C] += ... (any may be NULL),
  * for the mode the forward ran in: in training the gradient flows through
  * the batch statistics too; in inference the layer is a fixed affine map. */
-void pg_batchnorm_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+void nn_batchnorm_backward(float *dinp, float *dweight, float *dbias, const float *dout,
                            const float *inp, const float *mean, const float *rstd,
                            const float *weight, int B, int C, int L, int training);
 

@@ -24,7 +24,7 @@ static int chunk_samples(int IC, int OC, int T, int K)
     return nb < 1 ? 1 : (int)nb;
 }
 
-size_t pg_conv1d_scratch_floats(int IC, int OC, int T, int K)
+size_t nn_conv1d_scratch_floats(int IC, int OC, int T, int K)
 {
     size_t nb = (size_t)chunk_samples(IC, OC, T, K), C = (size_t)imax(IC, OC);
     return C * (size_t)K * nb * (size_t)T  /* col */
@@ -132,10 +132,10 @@ static void bias_grad(float *dbias, const float *dout, int B, int C, int T)
 
 static float *flip_buffer(float *scratch, int IC, int OC, int T, int K)
 {
-    return scratch + pg_conv1d_scratch_floats(IC, OC, T, K) - (size_t)IC * OC * K;
+    return scratch + nn_conv1d_scratch_floats(IC, OC, T, K) - (size_t)IC * OC * K;
 }
 
-void pg_conv1d_forward(float *out, const float *inp, const float *weight, const float *bias,
+void nn_conv1d_forward(float *out, const float *inp, const float *weight, const float *bias,
                        int B, int IC, int OC, int T, int K, float *scratch)
 {
     assert(K % 2 == 1 && K >= 1 && T >= 1);
@@ -143,7 +143,7 @@ void pg_conv1d_forward(float *out, const float *inp, const float *weight, const 
     conv_apply(out, inp, weight, B, IC, OC, T, K, scratch);
 }
 
-void pg_conv1d_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+void nn_conv1d_backward(float *dinp, float *dweight, float *dbias, const float *dout,
                         const float *inp, const float *weight, int B, int IC, int OC, int T,
                         int K, float *scratch)
 {
@@ -157,7 +157,7 @@ void pg_conv1d_backward(float *dinp, float *dweight, float *dbias, const float *
     }
 }
 
-void pg_convt1d_forward(float *out, const float *inp, const float *weight, const float *bias,
+void nn_conv1d_transposed_forward(float *out, const float *inp, const float *weight, const float *bias,
                         int B, int IC, int OC, int T, int K, float *scratch)
 {
     assert(K % 2 == 1 && K >= 1 && T >= 1);
@@ -167,7 +167,7 @@ void pg_convt1d_forward(float *out, const float *inp, const float *weight, const
     conv_apply(out, inp, wf, B, IC, OC, T, K, scratch);
 }
 
-void pg_convt1d_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+void nn_conv1d_transposed_backward(float *dinp, float *dweight, float *dbias, const float *dout,
                          const float *inp, const float *weight, int B, int IC, int OC, int T,
                          int K, float *scratch)
 {
@@ -179,7 +179,7 @@ void pg_convt1d_backward(float *dinp, float *dweight, float *dbias, const float 
     if (dinp) conv_apply(dinp, dout, weight, B, OC, IC, T, K, scratch);
 }
 
-void pg_conv1d_expand(float *wt, const float *weight, int IC, int OC, int T, int K)
+void nn_conv1d_expand(float *wt, const float *weight, int IC, int OC, int T, int K)
 {
     assert(K % 2 == 1 && K >= 1 && T >= 1);
     int P = (K - 1) / 2;
@@ -199,7 +199,7 @@ void pg_conv1d_expand(float *wt, const float *weight, int IC, int OC, int T, int
         }
 }
 
-void pg_conv1d_forward_expanded(float *out, const float *inp, const float *wt, const float *bias,
+void nn_conv1d_forward_expanded(float *out, const float *inp, const float *wt, const float *bias,
                                 int B, int IC, int OC, int T)
 {
     int ICT = IC * T, OCT = OC * T;
@@ -208,7 +208,7 @@ void pg_conv1d_forward_expanded(float *out, const float *inp, const float *wt, c
                 1.0f, out, OCT);
 }
 
-void pg_conv1d_backward_expanded(float *dinp, float *dweight, float *dbias, float *dwt,
+void nn_conv1d_backward_expanded(float *dinp, float *dweight, float *dbias, float *dwt,
                                  const float *dout, const float *inp, const float *wt, int B,
                                  int IC, int OC, int T, int K)
 {

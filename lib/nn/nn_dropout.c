@@ -4,8 +4,8 @@
 #include <assert.h>
 #include <string.h>
 
-void pg_dropout_forward(float *out, float *mask, const float *inp, size_t n, float p,
-                        int training, pg_rng *rng)
+void nn_dropout_forward(float *out, float *mask, const float *inp, size_t n, float p,
+                        int training, nn_rng *rng)
 {
     assert(p >= 0.0f && p < 1.0f);
     if (!training) {
@@ -14,12 +14,12 @@ void pg_dropout_forward(float *out, float *mask, const float *inp, size_t n, flo
     }
     float scale = 1.0f / (1.0f - p);
     for (size_t i = 0; i < n; i++) {
-        mask[i] = pg_rng_uniform(rng) < (double)p ? 0.0f : scale;
+        mask[i] = nn_rng_uniform(rng) < (double)p ? 0.0f : scale;
         out[i] = inp[i] * mask[i];
     }
 }
 
-void pg_dropout_backward(float *dinp, const float *dout, const float *mask, size_t n,
+void nn_dropout_backward(float *dinp, const float *dout, const float *mask, size_t n,
                          int training)
 {
     if (!training) {

@@ -11,10 +11,10 @@
 /* out[n] = inp · mask; mask[n] is written in training mode (read by the
  * backward). training = 0: out = inp, mask and rng untouched. Requires
  * 0 <= p < 1. out may equal inp. */
-void pg_dropout_forward(float *out, float *mask, const float *inp, size_t n, float p,
-                        int training, pg_rng *rng);
+void nn_dropout_forward(float *out, float *mask, const float *inp, size_t n, float p,
+                        int training, nn_rng *rng);
 /* dinp += dout · mask (training) or dout (inference). */
-void pg_dropout_backward(float *dinp, const float *dout, const float *mask, size_t n,
+void nn_dropout_backward(float *dinp, const float *dout, const float *mask, size_t n,
                          int training);
 
 #endif

@@ -5,14 +5,14 @@
 #include <math.h>
 #include <stddef.h>
 
-void pg_expert_init(float *weight, float *bias, int K, int IC, int OC, pg_rng *rng)
+void nn_expert_init(float *weight, float *bias, int K, int IC, int OC, nn_rng *rng)
 {
     float wb = (float)sqrt(6.0 / ((double)IC * OC)), bb = (float)sqrt(6.0 / OC);
-    pg_rng_fill_uniform(rng, weight, (size_t)K * IC * OC, -wb, wb);
-    pg_rng_fill_uniform(rng, bias, (size_t)K * OC, -bb, bb);
+    nn_rng_fill_uniform(rng, weight, (size_t)K * IC * OC, -wb, wb);
+    nn_rng_fill_uniform(rng, bias, (size_t)K * OC, -bb, bb);
 }
 
-void pg_expert_forward(float *out, float *xa, const float *inp, const float *alpha,
+void nn_expert_forward(float *out, float *xa, const float *inp, const float *alpha,
                        const float *weight, const float *bias, int B, int K, int IC, int OC)
 {
     size_t KI = (size_t)K * IC;
@@ -46,7 +46,7 @@ void pg_expert_forward(float *out, float *xa, const float *inp, const float *alp
     }
 }
 
-void pg_expert_backward(float *dinp, float *dalpha, float *dweight, float *dbias, float *dxa,
+void nn_expert_backward(float *dinp, float *dalpha, float *dweight, float *dbias, float *dxa,
                         const float *dout, const float *inp, const float *xa,
                         const float *alpha, const float *weight, const float *bias, int B,
                         int K, int IC, int OC)

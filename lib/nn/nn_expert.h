@@ -19,7 +19,7 @@
 
 /* The reference's initialisation: weight uniform in ±√(6/(IC·OC)), bias
  * uniform in ±√(6/OC) (its ExpertLinear.weights of shape [K][1][OC]). */
-void pg_expert_init(float *weight, float *bias, int K, int IC, int OC, pg_rng *rng);
+void nn_expert_init(float *weight, float *bias, int K, int IC, int OC, nn_rng *rng);
 
 /* Batches up to PG_EXPERT_CHUNK_MAX samples (generation steps) multiply by
  * the weight PG_EXPERT_CHUNK_ROWS rows at a time (see nn_expert.c; chosen
@@ -28,13 +28,13 @@ void pg_expert_init(float *weight, float *bias, int K, int IC, int OC, pg_rng *r
 #define PG_EXPERT_CHUNK_ROWS 16
 
 /* out[B][OC] from inp[B][IC] and alpha[B][K]; writes the cache xa[B][K·IC]. */
-void pg_expert_forward(float *out, float *xa, const float *inp, const float *alpha,
+void nn_expert_forward(float *out, float *xa, const float *inp, const float *alpha,
                        const float *weight, const float *bias, int B, int K, int IC, int OC);
 
 /* dinp[B][IC], dalpha[B][K], dweight[K][IC][OC], dbias[K][OC] += ... (any of
  * the four may be NULL). dxa: scratch of B·K·IC floats (needed when dinp or
  * dalpha is wanted). */
-void pg_expert_backward(float *dinp, float *dalpha, float *dweight, float *dbias, float *dxa,
+void nn_expert_backward(float *dinp, float *dalpha, float *dweight, float *dbias, float *dxa,
                         const float *dout, const float *inp, const float *xa,
                         const float *alpha, const float *weight, const float *bias, int B,
                         int K, int IC, int OC);

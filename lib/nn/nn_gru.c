@@ -18,9 +18,9 @@
 #include <stdio.h>
 #include <string.h>
 
-static int layer_in(const pg_gru_shape *s, int l) { return l == 0 ? s->in : s->dirs * s->hid; }
+static int layer_in(const nn_gru_shape *s, int l) { return l == 0 ? s->in : s->dirs * s->hid; }
 
-size_t pg_gru_param_floats(const pg_gru_shape *s)
+size_t nn_gru_param_floats(const nn_gru_shape *s)
 {
     size_t n = 0, H = (size_t)s->hid;
     for (int l = 0; l < s->layers; l++)
@@ -28,7 +28,7 @@ size_t pg_gru_param_floats(const pg_gru_shape *s)
     return n;
 }
 
-size_t pg_gru_param_offset(const pg_gru_shape *s, int layer, int dir, int which, size_t *size)
+size_t nn_gru_param_offset(const nn_gru_shape *s, int layer, int dir, int which, size_t *size)
 {
     size_t off = 0, H = (size_t)s->hid;
     for (int l = 0; l <= layer; l++) {
@@ -47,16 +47,16 @@ size_t pg_gru_param_offset(const pg_gru_shape *s, int layer, int dir, int which,
     return off;
 }
 
-void pg_gru_param_name(char *buf, size_t cap, int layer, int dir, int which)
+void nn_gru_param_name(char *buf, size_t cap, int layer, int dir, int which)
 {
     static const char *const kind[4] = {"weight_ih", "weight_hh", "bias_ih", "bias_hh"};
     snprintf(buf, cap, "%s_l%d%s", kind[which & 3], layer, dir ? "_reverse" : "");
 }
 
-void pg_gru_init(float *params, const pg_gru_shape *s, pg_rng *rng)
+void nn_gru_init(float *params, const nn_gru_shape *s, nn_rng *rng)
 {
     float k = (float)(1.0 / sqrt((double)s->hid));
-    pg_rng_fill_uniform(rng, params, pg_gru_param_floats(s), -k, k);
+    nn_rng_fill_uniform(rng, params, nn_gru_param_floats(s), -k, k);
 }
 
 /* Cache pointers for a batch of B. */
@@ -65,7 +65,7 @@ typedef struct gru_cache {
     float *gh, *brz;
 } gru_cache;
 
-static size_t cache_layout(const pg_gru_shape *s, int B, float *mem, gru_cache *c)
+static size_t cache_layout(const nn_gru_shape *s, int B, float *mem, gru_cache *c)
 {
     assert(s->layers >= 1 && s->layers <= PG_GRU_MAX_LAYERS && (s->dirs == 1 || s->dirs == 2));
     assert(s->t_out < s->steps);
@@ -89,9 +89,9 @@ static size_t cache_layout(const pg_gru_shape *s, int B, float *mem, gru_cache *
     return off;
 }
 
-size_t pg_gru_cache_floats(const pg_gru_shape *s, int B) { return cache_layout(s, B, NULL, NULL); }
+size_t nn_gru_cache_floats(const nn_gru_shape *s, int B) { return cache_layout(s, B, NULL, NULL); }
 
-size_t pg_gru_scratch_floats(const pg_gru_shape *s, int B)
+size_t nn_gru_scratch_floats(const nn_gru_shape *s, int B)
 {
     size_t TB = (size_t)s->steps * B, H = (size_t)s->hid;
     size_t w = (size_t)(s->in > s->dirs * s->hid ? s->in : s->dirs * s->hid);
@@ -99,7 +99,7 @@ size_t pg_gru_scratch_floats(const pg_gru_shape *s, int B)
 }
 
 /* Steps [t0, t1] that layer l, direction d computes. */
-static void step_range(const pg_gru_shape *s, int l, int d, int *t0, int *t1)
+static void step_range(const nn_gru_shape *s, int l, int d, int *t0, int *t1)
 {
     *t0 = 0;
     *t1 = s->steps - 1;
@@ -139,7 +139,7 @@ static void gates_row(float *g, float *hc, float *h, const float *q, const float
 
 static void direction_forward(float *y, float *gates, float *hn, float *gh, float *brz,
                               const float *x, const float *w_ih, const float *w_hh,
-                              const float *b_ih, const float *b_hh, const pg_gru_shape *s, int l,
+                              const float *b_ih, const float *b_hh, const nn_gru_shape *s, int l,
                               int d, int B)
 {
     int H = s->hid, H3 = 3 * H, DH = s->dirs * H, NI = layer_in(s, l), t0, t1;
@@ -165,8 +165,8 @@ static void direction_forward(float *y, float *gates, float *hn, float *gh, floa
     }
 }
 
-void pg_gru_forward(float *out, float *cache, const float *inp, const float *params,
-                    const pg_gru_shape *s, int B)
+void nn_gru_forward(float *out, float *cache, const float *inp, const float *params,
+                    const nn_gru_shape *s, int B)
 {
     gru_cache c;
     cache_layout(s, B, cache, &c);
@@ -178,10 +178,10 @@ void pg_gru_forward(float *out, float *cache, const float *inp, const float *par
     for (int l = 0; l < s->layers; l++) {
         const float *x = l == 0 ? c.x0 : c.y[l - 1];
         for (int d = 0; d < s->dirs; d++) {
-            const float *w_ih = params + pg_gru_param_offset(s, l, d, PG_GRU_W_IH, NULL);
-            const float *w_hh = params + pg_gru_param_offset(s, l, d, PG_GRU_W_HH, NULL);
-            const float *b_ih = params + pg_gru_param_offset(s, l, d, PG_GRU_B_IH, NULL);
-            const float *b_hh = params + pg_gru_param_offset(s, l, d, PG_GRU_B_HH, NULL);
+            const float *w_ih = params + nn_gru_param_offset(s, l, d, PG_GRU_W_IH, NULL);
+            const float *w_hh = params + nn_gru_param_offset(s, l, d, PG_GRU_W_HH, NULL);
+            const float *b_ih = params + nn_gru_param_offset(s, l, d, PG_GRU_B_IH, NULL);
+            const float *b_hh = params + nn_gru_param_offset(s, l, d, PG_GRU_B_HH, NULL);
             direction_forward(c.y[l], c.gates[l * 2 + d], c.hn[l * 2 + d], c.gh, c.brz, x, w_ih, w_hh,
                               b_ih, b_hh, s, l, d, B);
         }
@@ -203,7 +203,7 @@ static void direction_backward(float *dx, float *dw_ih, float *dw_hh, float *db_
                                float *db_hh, float *dgi, float *dh, float *dgh, const float *dy,
                                const float *y, const float *gates, const float *hn,
                                const float *x, const float *w_ih, const float *w_hh,
-                               const pg_gru_shape *s, int l, int d, int B)
+                               const nn_gru_shape *s, int l, int d, int B)
 {
     int H = s->hid, H3 = 3 * H, DH = s->dirs * H, NI = layer_in(s, l), t0, t1;
     step_range(s, l, d, &t0, &t1);
@@ -255,8 +255,8 @@ static void direction_backward(float *dx, float *dw_ih, float *dw_hh, float *db_
         for (int j = 0; j < H3; j++) db_ih[j] += g[r * H3 + j];
 }
 
-void pg_gru_backward(float *dinp, float *dparams, float *scratch, const float *dout,
-                     const float *cache, const float *params, const pg_gru_shape *s, int B)
+void nn_gru_backward(float *dinp, float *dparams, float *scratch, const float *dout,
+                     const float *cache, const float *params, const nn_gru_shape *s, int B)
 {
     gru_cache c;
     cache_layout(s, B, (float *)cache, &c);
@@ -280,10 +280,10 @@ void pg_gru_backward(float *dinp, float *dparams, float *scratch, const float *d
         if (want_dx) memset(dx, 0, sizeof(float) * TB * Il);
         const float *x = l == 0 ? c.x0 : c.y[l - 1];
         for (int d = 0; d < s->dirs; d++) {
-            size_t o_wih = pg_gru_param_offset(s, l, d, PG_GRU_W_IH, NULL);
-            size_t o_whh = pg_gru_param_offset(s, l, d, PG_GRU_W_HH, NULL);
-            size_t o_bih = pg_gru_param_offset(s, l, d, PG_GRU_B_IH, NULL);
-            size_t o_bhh = pg_gru_param_offset(s, l, d, PG_GRU_B_HH, NULL);
+            size_t o_wih = nn_gru_param_offset(s, l, d, PG_GRU_W_IH, NULL);
+            size_t o_whh = nn_gru_param_offset(s, l, d, PG_GRU_W_HH, NULL);
+            size_t o_bih = nn_gru_param_offset(s, l, d, PG_GRU_B_IH, NULL);
+            size_t o_bhh = nn_gru_param_offset(s, l, d, PG_GRU_B_HH, NULL);
             direction_backward(want_dx ? dx : NULL, dparams + o_wih, dparams + o_whh,
                                dparams + o_bih, dparams + o_bhh, dgi, dh, dgh, dy, c.y[l],
                                c.gates[l * 2 + d], c.hn[l * 2 + d], x, params + o_wih,

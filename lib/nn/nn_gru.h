@@ -34,40 +34,40 @@
 
 #define PG_GRU_MAX_LAYERS 16
 
-typedef struct pg_gru_shape {
+typedef struct nn_gru_shape {
     int in;     /* I: input features per step */
     int hid;    /* H: hidden features per direction */
     int layers; /* L: 1..PG_GRU_MAX_LAYERS */
     int dirs;   /* D: directions, 1 or 2 (bidirectional) */
     int steps;  /* T: time steps, >= 1 */
     int t_out;  /* -1: output every step; else 0..T−1: output only that step */
-} pg_gru_shape;
+} nn_gru_shape;
 
 enum { PG_GRU_W_IH = 0, PG_GRU_W_HH = 1, PG_GRU_B_IH = 2, PG_GRU_B_HH = 3 };
 
 /* Floats of the parameter block. */
-size_t pg_gru_param_floats(const pg_gru_shape *s);
+size_t nn_gru_param_floats(const nn_gru_shape *s);
 /* Offset in the block and size of tensor `which` (PG_GRU_W_IH...) of layer
  * `layer`, direction `dir` (0 forward, 1 reverse). */
-size_t pg_gru_param_offset(const pg_gru_shape *s, int layer, int dir, int which, size_t *size);
+size_t nn_gru_param_offset(const nn_gru_shape *s, int layer, int dir, int which, size_t *size);
 /* PyTorch's name of that tensor ("weight_ih_l0_reverse"); buf of >= 32. */
-void pg_gru_param_name(char *buf, size_t cap, int layer, int dir, int which);
+void nn_gru_param_name(char *buf, size_t cap, int layer, int dir, int which);
 /* PyTorch's initialisation: every tensor uniform in ±1/√H. */
-void pg_gru_init(float *params, const pg_gru_shape *s, pg_rng *rng);
+void nn_gru_init(float *params, const nn_gru_shape *s, nn_rng *rng);
 
 /* Floats of cache the forward fills for batches up to B, and of scratch the
  * backward needs. */
-size_t pg_gru_cache_floats(const pg_gru_shape *s, int B);
-size_t pg_gru_scratch_floats(const pg_gru_shape *s, int B);
+size_t nn_gru_cache_floats(const nn_gru_shape *s, int B);
+size_t nn_gru_scratch_floats(const nn_gru_shape *s, int B);
 
 /* out ([B][T][D·H], or [B][D·H] with t_out) from inp[B][T][I]. */
-void pg_gru_forward(float *out, float *cache, const float *inp, const float *params,
-                    const pg_gru_shape *s, int B);
+void nn_gru_forward(float *out, float *cache, const float *inp, const float *params,
+                    const nn_gru_shape *s, int B);
 
 /* dinp[B][T][I] (may be NULL: no input gradient) and dparams (the block's
  * layout) += the gradients of Σ dout·out for the last forward's cache.
  * dout has out's shape. */
-void pg_gru_backward(float *dinp, float *dparams, float *scratch, const float *dout,
-                     const float *cache, const float *params, const pg_gru_shape *s, int B);
+void nn_gru_backward(float *dinp, float *dparams, float *scratch, const float *dout,
+                     const float *cache, const float *params, const nn_gru_shape *s, int B);
 
 #endif

@@ -4,7 +4,7 @@
 #include <cblas.h>
 #include <stddef.h>
 
-void pg_linear_forward(float *out, const float *inp, const float *weight, const float *bias,
+void nn_linear_forward(float *out, const float *inp, const float *weight, const float *bias,
                        int B, int IC, int OC)
 {
     float beta = 0.0f;
@@ -17,7 +17,7 @@ void pg_linear_forward(float *out, const float *inp, const float *weight, const 
                 beta, out, OC);
 }
 
-void pg_linear_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+void nn_linear_backward(float *dinp, float *dweight, float *dbias, const float *dout,
                         const float *inp, const float *weight, int B, int IC, int OC)
 {
     if (dinp)

@@ -7,12 +7,12 @@
 #define NN_LINEAR_H
 
 /* out[B][OC] = inp[B][IC] · weight[OC][IC]ᵀ + bias[OC] (bias may be NULL). */
-void pg_linear_forward(float *out, const float *inp, const float *weight, const float *bias,
+void nn_linear_forward(float *out, const float *inp, const float *weight, const float *bias,
                        int B, int IC, int OC);
 
 /* dinp[B][IC] += dout · weight; dweight[OC][IC] += doutᵀ · inp;
  * dbias[OC] += Σ_b dout[b]. */
-void pg_linear_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+void nn_linear_backward(float *dinp, float *dweight, float *dbias, const float *dout,
                         const float *inp, const float *weight, int B, int IC, int OC);
 
 #endif

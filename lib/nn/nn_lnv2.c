@@ -5,7 +5,7 @@
 #include <math.h>
 #include <stddef.h>
 
-void pg_lnv2_forward(float *out, float *mean, float *rstd, const float *inp, const float *alpha,
+void nn_lnv2_forward(float *out, float *mean, float *rstd, const float *inp, const float *alpha,
                      const float *beta, int R, int T, float eps)
 {
     for (int r = 0; r < R; r++) {
@@ -26,7 +26,7 @@ void pg_lnv2_forward(float *out, float *mean, float *rstd, const float *inp, con
     }
 }
 
-void pg_lnv2_backward(float *dinp, float *dalpha, float *dbeta, const float *dout,
+void nn_lnv2_backward(float *dinp, float *dalpha, float *dbeta, const float *dout,
                       const float *inp, const float *mean, const float *rstd, const float *alpha,
                       int R, int T)
 {

@@ -13,11 +13,11 @@
 
 /* out[R][T] from inp[R][T]; caches mean[R] and rstd[R] = 1/sqrt(var+eps)
  * for the backward. */
-void pg_lnv2_forward(float *out, float *mean, float *rstd, const float *inp, const float *alpha,
+void nn_lnv2_forward(float *out, float *mean, float *rstd, const float *inp, const float *alpha,
                      const float *beta, int R, int T, float eps);
 
 /* dinp[R][T] += ..., dalpha[T] += ..., dbeta[T] += ... (any may be NULL). */
-void pg_lnv2_backward(float *dinp, float *dalpha, float *dbeta, const float *dout,
+void nn_lnv2_backward(float *dinp, float *dalpha, float *dbeta, const float *dout,
                       const float *inp, const float *mean, const float *rstd, const float *alpha,
                       int R, int T);
 

@@ -1,7 +1,7 @@
 /* nn_loss: see nn_loss.h. */
 #include "nn/nn_loss.h"
 
-float pg_mse_forward(const float *pred, const float *target, size_t n)
+float nn_loss_mse_forward(const float *pred, const float *target, size_t n)
 {
     double s = 0.0;
     for (size_t i = 0; i < n; i++) {
@@ -11,7 +11,7 @@ float pg_mse_forward(const float *pred, const float *target, size_t n)
     return n ? (float)(s / (double)n) : 0.0f;
 }
 
-void pg_mse_backward(float *dpred, const float *pred, const float *target, size_t n, float dloss)
+void nn_loss_mse_backward(float *dpred, const float *pred, const float *target, size_t n, float dloss)
 {
     if (!n) return;
     float k = (float)(2.0 * dloss / (double)n);

@@ -6,8 +6,8 @@
 #include <stddef.h>
 
 /* mean((pred - target)²) over n elements, summed in double. */
-float pg_mse_forward(const float *pred, const float *target, size_t n);
+float nn_loss_mse_forward(const float *pred, const float *target, size_t n);
 /* dpred += dloss · 2 (pred - target) / n. */
-void pg_mse_backward(float *dpred, const float *pred, const float *target, size_t n, float dloss);
+void nn_loss_mse_backward(float *dpred, const float *pred, const float *target, size_t n, float dloss);
 
 #endif

@@ -6,14 +6,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-int pg_adam_init(pg_adam *a, size_t n, pg_err *err)
+int nn_optim_adam_init(nn_optim_adam *a, size_t n, pg_err *err)
 {
     memset(a, 0, sizeof *a);
     a->m = calloc(n ? n : 1, sizeof(float));
     a->v = calloc(n ? n : 1, sizeof(float));
     if (!a->m || !a->v) {
-        pg_adam_free(a);
-        return pg_fail(err, "adam: out of memory for %zu parameters", n);
+        nn_optim_adam_free(a);
+        return pg_err_fail(err, "adam: out of memory for %zu parameters", n);
     }
     a->n = n;
     a->beta1 = 0.9f;
@@ -22,14 +22,14 @@ int pg_adam_init(pg_adam *a, size_t n, pg_err *err)
     return 0;
 }
 
-void pg_adam_free(pg_adam *a)
+void nn_optim_adam_free(nn_optim_adam *a)
 {
     free(a->m);
     free(a->v);
     memset(a, 0, sizeof *a);
 }
 
-void pg_adam_step(pg_adam *a, float *params, const float *grads, float lr)
+void nn_optim_adam_step(nn_optim_adam *a, float *params, const float *grads, float lr)
 {
     a->t++;
     float b1 = a->beta1, b2 = a->beta2;
@@ -43,7 +43,7 @@ void pg_adam_step(pg_adam *a, float *params, const float *grads, float lr)
     }
 }
 
-void pg_adamw_step(pg_adam *a, float *params, const float *grads, float lr, float wd)
+void nn_optim_adamw_step(nn_optim_adam *a, float *params, const float *grads, float lr, float wd)
 {
     a->t++;
     float b1 = a->beta1, b2 = a->beta2;
@@ -57,17 +57,17 @@ void pg_adamw_step(pg_adam *a, float *params, const float *grads, float lr, floa
     }
 }
 
-int pg_cosine_wr_init(pg_cosine_wr *s, double lr_max, double lr_min, double wd, int batch,
+int nn_optim_cosine_wr_init(nn_optim_cosine_wr *s, double lr_max, double lr_min, double wd, int batch,
                       int samples, int period, double mult, pg_err *err)
 {
     memset(s, 0, sizeof *s);
     if (batch < 1 || samples < 1)
-        return pg_fail(err, "schedule: batch %d and samples %d (expected both >= 1)", batch, samples);
+        return pg_err_fail(err, "schedule: batch %d and samples %d (expected both >= 1)", batch, samples);
     if (period < 1 || !(mult >= 1.0) || !isfinite(mult))
-        return pg_fail(err, "schedule: restart period %d x %g (expected period >= 1, factor >= 1)",
+        return pg_err_fail(err, "schedule: restart period %d x %g (expected period >= 1, factor >= 1)",
                        period, mult);
     if (!(lr_max >= lr_min) || !(lr_min >= 0.0) || !(wd >= 0.0))
-        return pg_fail(err, "schedule: lr %g..%g, wd %g (expected 0 <= min <= max, wd >= 0)",
+        return pg_err_fail(err, "schedule: lr %g..%g, wd %g (expected 0 <= min <= max, wd >= 0)",
                        lr_min, lr_max, wd);
     s->lr_max = lr_max;
     s->lr_min = lr_min;
@@ -89,7 +89,7 @@ static double batch_fraction(int batches, int j)
     return j < halfway ? (double)(step * (float)j) : (double)(1.0f - step * (float)(steps - j - 1));
 }
 
-void pg_cosine_wr_at(const pg_cosine_wr *s, int epoch, int j, double *lr, double *wd)
+void nn_optim_cosine_wr_at(const nn_optim_cosine_wr *s, int epoch, int j, double *lr, double *wd)
 {
     long start = 0, T = s->period, prev = 0; /* the period holding `epoch` starts at `start` */
     while (epoch >= start + T) {

@@ -1,7 +1,7 @@
 /* nn_optim: the optimisers and the PAE's learning-rate schedule.
  *
- * pg_adam_step is PyTorch's torch.optim.Adam (no weight decay), used by the
- * VQ-VAE and the motion generator. pg_adamw_step is AI4Animation's AdamW
+ * nn_optim_adam_step is PyTorch's torch.optim.Adam (no weight decay), used by the
+ * VQ-VAE and the motion generator. nn_optim_adamw_step is AI4Animation's AdamW
  * (Library/AdamWR/adamw.py), used by the PAE: decoupled weight decay that is
  * NOT scaled by the learning rate, then the Adam step with the bias
  * corrections folded into the step size:
@@ -9,7 +9,7 @@
  *     p ← p − lr·√(1−β2ᵗ)/(1−β1ᵗ) · m / (√v + eps)
  * (so eps sits outside the bias correction, unlike torch.optim.Adam).
  *
- * pg_cosine_wr is AI4Animation's CyclicLRWithRestarts ("cosine" policy) as
+ * nn_optim_cosine_wr is AI4Animation's CyclicLRWithRestarts ("cosine" policy) as
  * the reference drives it: lr and wd are rewritten before every batch,
  *     η = ½(1 + cos(π t / T)),  t = epoch in the period + batch fraction
  *     lr = lr_min + (lr_max − lr_min)·η,  wd = wd0·η·√(batch / (samples·T))
@@ -20,7 +20,7 @@
 #include <stddef.h>
 #include "util/pg_err.h"
 
-typedef struct pg_adam {
+typedef struct nn_optim_adam {
     size_t n;     /* parameters */
     float *m;     /* [n] first moment */
     float *v;     /* [n] second moment */
@@ -28,17 +28,17 @@ typedef struct pg_adam {
     float beta1;  /* 0.9 */
     float beta2;  /* 0.999 */
     float eps;    /* 1e-8 */
-} pg_adam;
+} nn_optim_adam;
 
 /* Zeroed moments for n parameters, PyTorch's default betas and eps. */
-int pg_adam_init(pg_adam *a, size_t n, pg_err *err);
-void pg_adam_free(pg_adam *a);
+int nn_optim_adam_init(nn_optim_adam *a, size_t n, pg_err *err);
+void nn_optim_adam_free(nn_optim_adam *a);
 /* torch.optim.Adam: p ← p − lr/(1−β1ᵗ) · m / (√v / √(1−β2ᵗ) + eps). */
-void pg_adam_step(pg_adam *a, float *params, const float *grads, float lr);
+void nn_optim_adam_step(nn_optim_adam *a, float *params, const float *grads, float lr);
 /* AI4Animation AdamW, as in the header comment. */
-void pg_adamw_step(pg_adam *a, float *params, const float *grads, float lr, float wd);
+void nn_optim_adamw_step(nn_optim_adam *a, float *params, const float *grads, float lr, float wd);
 
-typedef struct pg_cosine_wr {
+typedef struct nn_optim_cosine_wr {
     double lr_max;  /* base learning rate (1e-4) */
     double lr_min;  /* floor (1e-7) */
     double wd;      /* base weight decay (1e-4) */
@@ -47,15 +47,15 @@ typedef struct pg_cosine_wr {
     int period;     /* first restart period, epochs (10) */
     double mult;    /* period factor at each restart (2) */
     int batches;    /* batches per epoch: ceil(samples / batch) */
-} pg_cosine_wr;
+} nn_optim_cosine_wr;
 
-int pg_cosine_wr_init(pg_cosine_wr *s, double lr_max, double lr_min, double wd, int batch,
+int nn_optim_cosine_wr_init(nn_optim_cosine_wr *s, double lr_max, double lr_min, double wd, int batch,
                       int samples, int period, double mult, pg_err *err);
 /* lr and wd for batch j (0-based) of epoch e (0-based). Stateless; it
  * reproduces the reference's sequence, including its quirk at a restart:
  * the first batch of the restart epoch still uses the old period at its end
  * (η = 0: lr = lr_min, wd = 0) and the epoch's other batches already use the
  * new period from t = j/batches. */
-void pg_cosine_wr_at(const pg_cosine_wr *s, int epoch, int j, double *lr, double *wd);
+void nn_optim_cosine_wr_at(const nn_optim_cosine_wr *s, int epoch, int j, double *lr, double *wd);
 
 #endif

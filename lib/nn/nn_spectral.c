@@ -6,12 +6,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-int pg_spectral_init(pg_spectral *s, int T, double window, pg_err *err)
+int nn_spectral_init(nn_spectral *s, int T, double window, pg_err *err)
 {
     memset(s, 0, sizeof *s);
-    if (T < 2 || T > 100000) return pg_fail(err, "spectral: window of %d frames (expected 2..100000)", T);
+    if (T < 2 || T > 100000) return pg_err_fail(err, "spectral: window of %d frames (expected 2..100000)", T);
     if (!(window > 0.0) || !isfinite(window))
-        return pg_fail(err, "spectral: window of %g s (expected > 0)", window);
+        return pg_err_fail(err, "spectral: window of %g s (expected > 0)", window);
     s->T = T;
     s->K = T / 2;
     s->tpi = (float)(2.0 * M_PI);
@@ -20,8 +20,8 @@ int pg_spectral_init(pg_spectral *s, int T, double window, pg_err *err)
     s->freq = malloc(sizeof(float) * (size_t)s->K);
     s->args = malloc(sizeof(float) * (size_t)T);
     if (!s->basis || !s->freq || !s->args) {
-        pg_spectral_free(s);
-        return pg_fail(err, "spectral: out of memory");
+        nn_spectral_free(s);
+        return pg_err_fail(err, "spectral: out of memory");
     }
     for (int k = 0; k <= s->K; k++)
         for (int t = 0; t < T; t++) {
@@ -40,7 +40,7 @@ int pg_spectral_init(pg_spectral *s, int T, double window, pg_err *err)
     return 0;
 }
 
-void pg_spectral_free(pg_spectral *s)
+void nn_spectral_free(nn_spectral *s)
 {
     free(s->basis);
     free(s->freq);
@@ -48,8 +48,8 @@ void pg_spectral_free(pg_spectral *s)
     memset(s, 0, sizeof *s);
 }
 
-void pg_spectral_forward(float *amp, float *freq, float *offset, float *dft, const float *z,
-                         const pg_spectral *s, int N)
+void nn_spectral_forward(float *amp, float *freq, float *offset, float *dft, const float *z,
+                         const nn_spectral *s, int N)
 {
     int T = s->T, K = s->K, W = 2 * (K + 1);
     cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, N, W, T, 1.0f, z, T, s->basis, T, 0.0f,
@@ -68,9 +68,9 @@ void pg_spectral_forward(float *amp, float *freq, float *offset, float *dft, con
     }
 }
 
-void pg_spectral_backward(float *dz, float *ddft, const float *damp, const float *dfreq,
+void nn_spectral_backward(float *dz, float *ddft, const float *damp, const float *dfreq,
                           const float *doffset, const float *dft, const float *freq,
-                          const pg_spectral *s, int N)
+                          const nn_spectral *s, int N)
 {
     int T = s->T, K = s->K, W = 2 * (K + 1);
     for (int n = 0; n < N; n++) {
@@ -99,8 +99,8 @@ void pg_spectral_backward(float *dz, float *ddft, const float *damp, const float
 /* Which linear row n uses, and which of v's two outputs are atan2's y and x. */
 static int phase_linear(int n, int C, int mode) { return mode == PG_PHASE_PER_CHANNEL ? n % C : 0; }
 
-void pg_phase_forward(float *phase, float *v, const float *z, const float *w, const float *b,
-                      int N, int C, const pg_spectral *s, int mode)
+void nn_spectral_phase_forward(float *phase, float *v, const float *z, const float *w, const float *b,
+                      int N, int C, const nn_spectral *s, int mode)
 {
     int T = s->T;
     int iy = mode == PG_PHASE_PER_CHANNEL ? 1 : 0, ix = 1 - iy;
@@ -117,8 +117,8 @@ void pg_phase_forward(float *phase, float *v, const float *z, const float *w, co
     }
 }
 
-void pg_phase_backward(float *dz, float *dw, float *db, const float *dphase, const float *v,
-                       const float *z, const float *w, int N, int C, const pg_spectral *s,
+void nn_spectral_phase_backward(float *dz, float *dw, float *db, const float *dphase, const float *v,
+                       const float *z, const float *w, int N, int C, const nn_spectral *s,
                        int mode)
 {
     int T = s->T;
@@ -149,8 +149,8 @@ void pg_phase_backward(float *dz, float *dw, float *db, const float *dphase, con
     }
 }
 
-void pg_sinusoid_forward(float *signal, const float *amp, const float *freq, const float *phase,
-                         const float *offset, const pg_spectral *s, int N)
+void nn_spectral_sinusoid_forward(float *signal, const float *amp, const float *freq, const float *phase,
+                         const float *offset, const nn_spectral *s, int N)
 {
     int T = s->T;
     for (int n = 0; n < N; n++) {
@@ -160,9 +160,9 @@ void pg_sinusoid_forward(float *signal, const float *amp, const float *freq, con
     }
 }
 
-void pg_sinusoid_backward(float *damp, float *dfreq, float *dphase, float *doffset,
+void nn_spectral_sinusoid_backward(float *damp, float *dfreq, float *dphase, float *doffset,
                           const float *dsignal, const float *amp, const float *freq,
-                          const float *phase, const pg_spectral *s, int N)
+                          const float *phase, const nn_spectral *s, int N)
 {
     int T = s->T;
     for (int n = 0; n < N; n++) {

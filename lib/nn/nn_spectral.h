@@ -28,43 +28,43 @@
 
 enum { PG_PHASE_SHARED = 0, PG_PHASE_PER_CHANNEL = 1 };
 
-typedef struct pg_spectral {
+typedef struct nn_spectral {
     int T;        /* frames per window, >= 2 */
     int K;        /* power bins 1..K, K = T/2 */
     float tpi;    /* 2π rounded to float, as the reference's constant */
     float *basis; /* [2(K+1)][T]: rows k = cos(2πkt/T), rows K+1+k = -sin(2πkt/T) */
     float *freq;  /* [K]: f_k for bins 1..K, computed as the reference does in float */
     float *args;  /* [T]: τ_t */
-} pg_spectral;
+} nn_spectral;
 
-int pg_spectral_init(pg_spectral *s, int T, double window, pg_err *err);
-void pg_spectral_free(pg_spectral *s);
+int nn_spectral_init(nn_spectral *s, int T, double window, pg_err *err);
+void nn_spectral_free(nn_spectral *s);
 
 /* Floats per row of the cached DFT: 2(K+1) (real parts, then imaginary). */
-static inline int pg_spectral_dft_width(const pg_spectral *s) { return 2 * (s->K + 1); }
+static inline int pg_spectral_dft_width(const nn_spectral *s) { return 2 * (s->K + 1); }
 
 /* amp, freq, offset [N]; dft[N][2(K+1)] cached for the backward. */
-void pg_spectral_forward(float *amp, float *freq, float *offset, float *dft, const float *z,
-                         const pg_spectral *s, int N);
+void nn_spectral_forward(float *amp, float *freq, float *offset, float *dft, const float *z,
+                         const nn_spectral *s, int N);
 /* dz[N][T] += ...; ddft: scratch of N·2(K+1) floats. d* inputs may be NULL
  * (no gradient from that output). */
-void pg_spectral_backward(float *dz, float *ddft, const float *damp, const float *dfreq,
+void nn_spectral_backward(float *dz, float *ddft, const float *damp, const float *dfreq,
                           const float *doffset, const float *dft, const float *freq,
-                          const pg_spectral *s, int N);
+                          const nn_spectral *s, int N);
 
 /* phase[N] and v[N][2] (cached) from z[N][T]; w[L][2][T], b[L][2]. */
-void pg_phase_forward(float *phase, float *v, const float *z, const float *w, const float *b,
-                      int N, int C, const pg_spectral *s, int mode);
-void pg_phase_backward(float *dz, float *dw, float *db, const float *dphase, const float *v,
-                       const float *z, const float *w, int N, int C, const pg_spectral *s,
+void nn_spectral_phase_forward(float *phase, float *v, const float *z, const float *w, const float *b,
+                      int N, int C, const nn_spectral *s, int mode);
+void nn_spectral_phase_backward(float *dz, float *dw, float *db, const float *dphase, const float *v,
+                       const float *z, const float *w, int N, int C, const nn_spectral *s,
                        int mode);
 
 /* signal[N][T] = amp · sin(2π(freq·τ + phase)) + offset. */
-void pg_sinusoid_forward(float *signal, const float *amp, const float *freq, const float *phase,
-                         const float *offset, const pg_spectral *s, int N);
+void nn_spectral_sinusoid_forward(float *signal, const float *amp, const float *freq, const float *phase,
+                         const float *offset, const nn_spectral *s, int N);
 /* damp, dfreq, dphase, doffset [N] += ... */
-void pg_sinusoid_backward(float *damp, float *dfreq, float *dphase, float *doffset,
+void nn_spectral_sinusoid_backward(float *damp, float *dfreq, float *dphase, float *doffset,
                           const float *dsignal, const float *amp, const float *freq,
-                          const float *phase, const pg_spectral *s, int N);
+                          const float *phase, const nn_spectral *s, int N);
 
 #endif

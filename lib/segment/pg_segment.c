@@ -41,7 +41,7 @@ static int span_push(span_list *l, double a, double b, pg_err *err)
         size_t nc = l->cap ? l->cap * 2 : 16;
         double (*nv)[2] = realloc(l->v, nc * sizeof *nv);
         if (!nv)
-            return pg_fail(err, "out of memory for %zu pieces", nc);
+            return pg_err_fail(err, "out of memory for %zu pieces", nc);
         l->v = nv;
         l->cap = nc;
     }
@@ -127,7 +127,7 @@ static int cut_split(const double (*b)[2], size_t nb, const span_list *sil, doub
     return 0;
 }
 
-int pg_split_borders(const pg_phrase *ph, size_t nph, const int64_t *sil_first,
+int pg_segment_split_borders(const pg_phrase *ph, size_t nph, const int64_t *sil_first,
                      const int64_t *sil_last, size_t nsil, const pg_segment_opts *o,
                      int64_t (**out)[2], size_t *n, pg_err *err)
 {
@@ -139,7 +139,7 @@ int pg_split_borders(const pg_phrase *ph, size_t nph, const int64_t *sil_first,
     span_list sil = {0}, res = {0};
     double (*b)[2] = malloc(nph * sizeof *b);
     if (!b)
-        return pg_fail(err, "out of memory for %zu phrases", nph);
+        return pg_err_fail(err, "out of memory for %zu phrases", nph);
     for (size_t i = 0; i < nph; i++) {
         b[i][0] = ph[i].start_s * o->sample_rate;
         b[i][1] = ph[i].end_s * o->sample_rate;
@@ -155,7 +155,7 @@ int pg_split_borders(const pg_phrase *ph, size_t nph, const int64_t *sil_first,
     if (res.n) {
         int64_t (*r)[2] = malloc(res.n * sizeof *r);
         if (!r) {
-            pg_fail(err, "out of memory for %zu pieces", res.n);
+            pg_err_fail(err, "out of memory for %zu pieces", res.n);
             goto done;
         }
         /* np.array(..., dtype=int): truncation toward zero. */
@@ -186,7 +186,7 @@ static int i64_push(i64_list *l, int64_t x, pg_err *err)
         size_t nc = l->cap ? l->cap * 2 : 16;
         int64_t *nv = realloc(l->v, nc * sizeof *nv);
         if (!nv)
-            return pg_fail(err, "out of memory for %zu beats", nc);
+            return pg_err_fail(err, "out of memory for %zu beats", nc);
         l->v = nv;
         l->cap = nc;
     }
@@ -194,7 +194,7 @@ static int i64_push(i64_list *l, int64_t x, pg_err *err)
     return 0;
 }
 
-int pg_beats_correct_train(const int64_t *raw, size_t n, const pg_segment_opts *o,
+int pg_segment_beats_correct_train(const int64_t *raw, size_t n, const pg_segment_opts *o,
                            int64_t **out, size_t *nout, int64_t *gap_from, int64_t *gap_to,
                            pg_err *err)
 {
@@ -224,7 +224,7 @@ int pg_beats_correct_train(const int64_t *raw, size_t n, const pg_segment_opts *
     return 0;
 }
 
-int pg_beats_correct_infer(const int64_t *raw, size_t n, int64_t frames,
+int pg_segment_beats_correct_infer(const int64_t *raw, size_t n, int64_t frames,
                            const pg_segment_opts *o, int64_t **out, size_t *nout, pg_err *err)
 {
     *out = NULL;
@@ -268,7 +268,7 @@ static int push_piece(pg_segments *s, pg_piece **p, pg_err *err)
         size_t nc = s->pieces_cap ? s->pieces_cap * 2 : 16;
         pg_piece *np = realloc(s->pieces, nc * sizeof *np);
         if (!np)
-            return pg_fail(err, "out of memory for %zu pieces", nc);
+            return pg_err_fail(err, "out of memory for %zu pieces", nc);
         s->pieces = np;
         s->pieces_cap = nc;
     }
@@ -283,7 +283,7 @@ static int push_block(pg_segments *s, const pg_block *b, pg_err *err)
         size_t nc = s->blocks_cap ? s->blocks_cap * 2 : 64;
         pg_block *nb = realloc(s->blocks, nc * sizeof *nb);
         if (!nb)
-            return pg_fail(err, "out of memory for %zu blocks", nc);
+            return pg_err_fail(err, "out of memory for %zu blocks", nc);
         s->blocks = nb;
         s->blocks_cap = nc;
     }
@@ -297,7 +297,7 @@ int pg_segments_add_piece(pg_segments *s, int mode, int speaker, int64_t start, 
                           pg_err *err)
 {
     if (start < 0 || end < start)
-        return pg_fail(err, "piece [%lld, %lld) is not a sample interval", (long long)start,
+        return pg_err_fail(err, "piece [%lld, %lld) is not a sample interval", (long long)start,
                        (long long)end);
     pg_piece *p = NULL;
     if (push_piece(s, &p, err))
@@ -322,7 +322,7 @@ int pg_segments_add_piece(pg_segments *s, int mode, int speaker, int64_t start, 
     }
     if (mode == PG_SEG_TRAIN) {
         int64_t from = 0, to = 0;
-        int rc = pg_beats_correct_train(p->raw, p->n_raw, o, &p->beats, &p->n_beats, &from, &to,
+        int rc = pg_segment_beats_correct_train(p->raw, p->n_raw, o, &p->beats, &p->n_beats, &from, &to,
                                         err);
         if (rc < 0)
             return -1;
@@ -335,7 +335,7 @@ int pg_segments_add_piece(pg_segments *s, int mode, int speaker, int64_t start, 
             s->n_skipped++;
             return 0;
         }
-    } else if (pg_beats_correct_infer(p->raw, p->n_raw, frames, o, &p->beats, &p->n_beats, err)) {
+    } else if (pg_segment_beats_correct_infer(p->raw, p->n_raw, frames, o, &p->beats, &p->n_beats, err)) {
         return -1;
     }
     size_t piece = s->n_pieces - 1;
@@ -355,7 +355,7 @@ int pg_segment_train(const pg_phrase *ph, size_t nph, const int64_t *sil_first,
     memset(out, 0, sizeof *out);
     int64_t (*sp)[2];
     size_t n;
-    if (pg_split_borders(ph, nph, sil_first, sil_last, nsil, o, &sp, &n, err))
+    if (pg_segment_split_borders(ph, nph, sil_first, sil_last, nsil, o, &sp, &n, err))
         return -1;
     for (size_t i = 0; i < n; i++) {
         if (pg_segments_add_piece(out, PG_SEG_TRAIN, PG_SPEAKER_SELF, sp[i][0], sp[i][1], audio,
@@ -376,17 +376,17 @@ int pg_segment_infer(const pg_phrase *main_ph, size_t nph, const float *main_aud
 {
     memset(out, 0, sizeof *out);
     if (frames < 0)
-        return pg_fail(err, "negative frame count %lld", (long long)frames);
+        return pg_err_fail(err, "negative frame count %lld", (long long)frames);
     int64_t len = frames * o->hop;
     if ((int64_t)n_main < len || (int64_t)n_inter < len)
-        return pg_fail(err, "audio of %zu (main agent) and %zu (interlocutor) samples is shorter "
+        return pg_err_fail(err, "audio of %zu (main agent) and %zu (interlocutor) samples is shorter "
                        "than the interlocutor's %lld motion frames (%lld samples)",
                        n_main, n_inter, (long long)frames, (long long)len);
     int rc = -1;
     int64_t (*m)[2] = malloc((nph ? nph : 1) * sizeof *m);
     int64_t (*g)[2] = malloc((nph + 1) * sizeof *g);
     if (!m || !g) {
-        pg_fail(err, "out of memory for %zu phrases", nph);
+        pg_err_fail(err, "out of memory for %zu phrases", nph);
         goto done;
     }
     /* (get_borders * 44100).astype(int), dropping phrases ending past the cut audio. */

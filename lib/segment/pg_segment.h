@@ -87,17 +87,17 @@ void pg_segments_free(pg_segments *s);
 
 /* Training pieces in samples from phrases and silences ([first, last]
  * inclusive, sorted). *out is malloc'ed pairs [start, end) (NULL if none). */
-int pg_split_borders(const pg_phrase *ph, size_t nph, const int64_t *sil_first,
+int pg_segment_split_borders(const pg_phrase *ph, size_t nph, const int64_t *sil_first,
                      const int64_t *sil_last, size_t nsil, const pg_segment_opts *o,
                      int64_t (**out)[2], size_t *n, pg_err *err);
 
 /* Beat corrections (see above). *out malloc'ed. Training returns 1 (with
  * gap_from and gap_to: the kept beat and the beat too far after it) when a
  * gap exceeds max_beat; 0 otherwise; -1 on error. */
-int pg_beats_correct_train(const int64_t *raw, size_t n, const pg_segment_opts *o,
+int pg_segment_beats_correct_train(const int64_t *raw, size_t n, const pg_segment_opts *o,
                            int64_t **out, size_t *nout, int64_t *gap_from, int64_t *gap_to,
                            pg_err *err);
-int pg_beats_correct_infer(const int64_t *raw, size_t n, int64_t frames,
+int pg_segment_beats_correct_infer(const int64_t *raw, size_t n, int64_t frames,
                            const pg_segment_opts *o, int64_t **out, size_t *nout, pg_err *err);
 
 /* Appends one piece [start, end) of `audio` (n_audio samples) cut from a

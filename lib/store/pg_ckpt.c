@@ -1,4 +1,5 @@
 /* pg_ckpt: see pg_ckpt.h. */
+#include "store/pg_store_sql.h"
 #include "store/pg_ckpt.h"
 #include "util/pg_json.h"
 
@@ -9,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-size_t pg_tensor_numel(const pg_tensor *t)
+size_t pg_ckpt_tensor_numel(const pg_tensor *t)
 {
     size_t n = 1;
     for (int i = 0; i < t->ndim; i++)
@@ -17,7 +18,7 @@ size_t pg_tensor_numel(const pg_tensor *t)
     return n;
 }
 
-pg_tensor *pg_tensor_push(pg_tensor *t, char *names, size_t name_cap, size_t *n, size_t cap,
+pg_tensor *pg_ckpt_tensor_push(pg_tensor *t, char *names, size_t name_cap, size_t *n, size_t cap,
                           const char *prefix, const char *name)
 {
     assert(*n < cap);
@@ -61,9 +62,9 @@ int pg_ckpt_state_head_get(const unsigned char *in, const char *magic, int versi
                            const char *kind, pg_ckpt_state_head *h, pg_err *err)
 {
     if (memcmp(in, magic, 7) != 0)
-        return pg_fail(err, "checkpoint: the trainer state is not a %s trainer's", kind);
+        return pg_err_fail(err, "checkpoint: the trainer state is not a %s trainer's", kind);
     if (in[7] != version)
-        return pg_fail(err, "checkpoint: trainer state version %d (this build reads %d)", in[7],
+        return pg_err_fail(err, "checkpoint: trainer state version %d (this build reads %d)", in[7],
                        version);
     for (int i = 0; i < 4; i++)
         h->rng[i] = pg_ckpt_u64_get(in + 8 + 8 * i);
@@ -75,30 +76,8 @@ int pg_ckpt_state_head_get(const unsigned char *in, const char *magic, int versi
     /* what no trainer writes: an all-zero generator state, negative counts */
     if ((h->rng[0] | h->rng[1] | h->rng[2] | h->rng[3]) == 0 || h->adam_t < 0 ||
         h->best_epoch < 0 || h->bad_epochs < 0)
-        return pg_fail(err, "checkpoint: the trainer state is damaged");
+        return pg_err_fail(err, "checkpoint: the trainer state is damaged");
     return 0;
-}
-
-int pg_model_config_int(const char *json, const char *key, int *v, pg_err *err)
-{
-    char buf[64], *end;
-    if (pg_json_get(json, key, buf, sizeof buf) != 0)
-        return pg_fail(err, "model configuration: no '%s'", key);
-    errno = 0;
-    long x = strtol(buf, &end, 10);
-    if (*end || end == buf || errno || x < 1 || x > 1000000)
-        return pg_fail(err, "model configuration: '%s' is '%s' (expected a positive integer)", key,
-                       buf);
-    *v = (int)x;
-    return 0;
-}
-
-void pg_model_info_free(pg_model_info *m)
-{
-    if (!m)
-        return;
-    free(m->config_json);
-    m->config_json = NULL;
 }
 
 static void shape_json(const pg_tensor *t, char *out, size_t cap)
@@ -108,150 +87,6 @@ static void shape_json(const pg_tensor *t, char *out, size_t cap)
         n += (size_t)snprintf(out + n, cap - n, "%s%zu", i ? "," : "", t->shape[i]);
     if (n < cap)
         snprintf(out + n, cap - n, "]");
-}
-
-int pg_model_create(pg_store *s, const char *name, const char *kind, const char *config_json,
-                    int64_t parent_id, int64_t *id, pg_err *err)
-{
-    pg_model_info tmp;
-    int rc = pg_model_find(s, name, &tmp, err);
-    if (rc == 0) {
-        pg_model_info_free(&tmp);
-        return pg_fail(err, "%s: a model named '%s' exists already (use --resume, or another name)",
-                       s->path, name);
-    }
-    if (rc < 0)
-        return -1;
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st,
-                         "INSERT INTO model(name, kind, config, parent_id) VALUES (?, ?, ?, ?)",
-                         err) != 0)
-        return -1;
-    sqlite3_bind_text(st, 1, name, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 2, kind, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 3, config_json ? config_json : "{}", -1, SQLITE_TRANSIENT);
-    if (parent_id > 0)
-        sqlite3_bind_int64(st, 4, parent_id);
-    else
-        sqlite3_bind_null(st, 4);
-    int r = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (r != SQLITE_DONE)
-        return pg_store_fail(s, err, "cannot create model");
-    *id = sqlite3_last_insert_rowid(s->db);
-    return 0;
-}
-
-static int read_info(pg_store *s, sqlite3_stmt *st, pg_model_info *info, pg_err *err)
-{
-    memset(info, 0, sizeof *info);
-    info->id = sqlite3_column_int64(st, 0);
-    snprintf(info->name, sizeof info->name, "%s", (const char *)sqlite3_column_text(st, 1));
-    snprintf(info->kind, sizeof info->kind, "%s", (const char *)sqlite3_column_text(st, 2));
-    const unsigned char *cfg = sqlite3_column_text(st, 3);
-    info->config_json = strdup(cfg ? (const char *)cfg : "{}");
-    info->parent_id = sqlite3_column_type(st, 4) == SQLITE_NULL ? 0 : sqlite3_column_int64(st, 4);
-    info->epoch = sqlite3_column_int(st, 5);
-    snprintf(info->status, sizeof info->status, "%s", (const char *)sqlite3_column_text(st, 6));
-    if (!info->config_json)
-        return pg_fail(err, "%s: out of memory", s->path);
-    return 0;
-}
-
-#define MODEL_COLS "id, name, kind, config, parent_id, epoch, status"
-
-int pg_model_find(pg_store *s, const char *name, pg_model_info *info, pg_err *err)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT " MODEL_COLS " FROM model WHERE name = ?", err) != 0)
-        return -1;
-    sqlite3_bind_text(st, 1, name, -1, SQLITE_TRANSIENT);
-    int r = sqlite3_step(st), rc;
-    if (r == SQLITE_ROW)
-        rc = read_info(s, st, info, err);
-    else if (r == SQLITE_DONE) {
-        pg_fail(err, "%s: no model named '%s'", s->path, name);
-        rc = 1;
-    }
-    else
-        rc = pg_store_fail(s, err, "cannot look up model");
-    sqlite3_finalize(st);
-    return rc;
-}
-
-int pg_model_get(pg_store *s, int64_t id, pg_model_info *info, pg_err *err)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT " MODEL_COLS " FROM model WHERE id = ?", err) != 0)
-        return -1;
-    sqlite3_bind_int64(st, 1, id);
-    int r = sqlite3_step(st), rc;
-    if (r == SQLITE_ROW)
-        rc = read_info(s, st, info, err);
-    else if (r == SQLITE_DONE)
-        rc = pg_fail(err, "%s: no model with id %lld", s->path, (long long)id);
-    else
-        rc = pg_store_fail(s, err, "cannot read model");
-    sqlite3_finalize(st);
-    return rc;
-}
-
-int pg_model_set_config(pg_store *s, int64_t id, const char *config_json, pg_err *err)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "UPDATE model SET config = ? WHERE id = ?", err) != 0)
-        return -1;
-    sqlite3_bind_text(st, 1, config_json, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_int64(st, 2, id);
-    int ok = sqlite3_step(st) == SQLITE_DONE;
-    sqlite3_finalize(st);
-    return ok ? 0 : pg_store_fail(s, err, "cannot update the model's configuration");
-}
-
-/* 1 and the first child's name when some model names id as its parent. */
-static int model_child(pg_store *s, int64_t id, char *child, size_t cap, pg_err *err)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT name FROM model WHERE parent_id = ? ORDER BY id LIMIT 1",
-                         err) != 0)
-        return -1;
-    sqlite3_bind_int64(st, 1, id);
-    int r = sqlite3_step(st), rc = 0;
-    if (r == SQLITE_ROW) {
-        snprintf(child, cap, "%s", (const char *)sqlite3_column_text(st, 0));
-        rc = 1;
-    } else if (r != SQLITE_DONE) {
-        rc = pg_store_fail(s, err, "cannot look up models");
-    }
-    sqlite3_finalize(st);
-    return rc;
-}
-
-int pg_model_delete(pg_store *s, const pg_model_info *info, pg_err *err)
-{
-    char child[256];
-    int r = model_child(s, info->id, child, sizeof child, err);
-    if (r < 0)
-        return -1;
-    if (r == 1)
-        return pg_fail(err, "model '%s' is the parent of model '%s' (--init-from) and cannot be "
-                            "replaced; train under another --name", info->name, child);
-    if (pg_store_begin(s, err) != 0)
-        return -1;
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "DELETE FROM model WHERE id = ?", err) != 0) {
-        pg_store_rollback(s);
-        return -1;
-    }
-    sqlite3_bind_int64(st, 1, info->id);
-    int ok = sqlite3_step(st) == SQLITE_DONE;
-    sqlite3_finalize(st);
-    if (!ok) {
-        pg_store_fail(s, err, "cannot delete the old model");
-        pg_store_rollback(s);
-        return -1;
-    }
-    return pg_store_commit(s, err);
 }
 
 static void bind_nan_null(sqlite3_stmt *st, int i, double v)
@@ -275,10 +110,10 @@ int pg_ckpt_save(pg_store *s, int64_t model, int epoch, const char *status,
         goto fail;
     for (size_t i = 0; i < n; i++) {
         const pg_tensor *t = &tensors[i];
-        size_t numel = pg_tensor_numel(t);
+        size_t numel = pg_ckpt_tensor_numel(t);
         for (size_t k = 0; k < numel; k++)
             if (!isfinite(t->data[k])) {
-                pg_fail(err, "checkpoint of epoch %d: tensor %s has a non-finite value at %zu "
+                pg_err_fail(err, "checkpoint of epoch %d: tensor %s has a non-finite value at %zu "
                              "(training diverged?)", epoch, t->name, k);
                 goto fail;
             }
@@ -311,7 +146,7 @@ int pg_ckpt_save(pg_store *s, int64_t model, int epoch, const char *status,
         sqlite3_bind_null(st, 3);
     sqlite3_bind_int64(st, 4, model);
     if (sqlite3_step(st) != SQLITE_DONE || sqlite3_changes(s->db) != 1) {
-        pg_fail(err, "%s: cannot update model %lld", s->path, (long long)model);
+        pg_err_fail(err, "%s: cannot update model %lld", s->path, (long long)model);
         goto fail;
     }
     sqlite3_finalize(st);
@@ -352,7 +187,7 @@ static int load_one(pg_store *s, sqlite3_stmt *st, int64_t model, const pg_tenso
     sqlite3_bind_text(st, 2, t->name, -1, SQLITE_TRANSIENT);
     int r = sqlite3_step(st);
     if (r == SQLITE_DONE)
-        return required ? pg_fail(err, "%s: model %lld has no tensor '%s'", s->path,
+        return required ? pg_err_fail(err, "%s: model %lld has no tensor '%s'", s->path,
                                   (long long)model, t->name)
                         : 1;
     if (r != SQLITE_ROW)
@@ -361,9 +196,9 @@ static int load_one(pg_store *s, sqlite3_stmt *st, int64_t model, const pg_tenso
     shape_json(t, want, sizeof want);
     const char *have = (const char *)sqlite3_column_text(st, 0);
     size_t bytes = (size_t)sqlite3_column_bytes(st, 1);
-    size_t numel = pg_tensor_numel(t);
+    size_t numel = pg_ckpt_tensor_numel(t);
     if (!have || strcmp(have, want) != 0 || bytes != numel * sizeof(float))
-        return pg_fail(err, "%s: tensor '%s' of model %lld has shape %s, this model needs %s",
+        return pg_err_fail(err, "%s: tensor '%s' of model %lld has shape %s, this model needs %s",
                        s->path, t->name, (long long)model, have ? have : "?", want);
     if (numel)
         memcpy(t->data, sqlite3_column_blob(st, 1), bytes);
@@ -387,7 +222,7 @@ int pg_ckpt_load(pg_store *s, int64_t model, const pg_tensor *tensors, size_t n,
         return -1;
     sqlite3_bind_int64(st, 1, model);
     if (sqlite3_step(st) != SQLITE_ROW || (size_t)sqlite3_column_bytes(st, 0) != rng_bytes)
-        rc = pg_fail(err, "%s: model %lld has no RNG state of %zu bytes", s->path,
+        rc = pg_err_fail(err, "%s: model %lld has no RNG state of %zu bytes", s->path,
                      (long long)model, rng_bytes);
     else
         memcpy(rng_state, sqlite3_column_blob(st, 0), rng_bytes);
@@ -431,7 +266,7 @@ int pg_ckpt_log(pg_store *s, int64_t model, pg_train_log **rows, size_t *n, pg_e
                 sqlite3_finalize(st);
                 free(*rows);
                 *rows = NULL;
-                return pg_fail(err, "out of memory");
+                return pg_err_fail(err, "out of memory");
             }
             *rows = nr;
         }

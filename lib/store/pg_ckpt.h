@@ -13,6 +13,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include "store/pg_model.h"
 #include "store/pg_store.h"
 
 #define PG_CKPT_MAX_DIMS 4
@@ -25,26 +26,15 @@ typedef struct pg_tensor {
     size_t shape[PG_CKPT_MAX_DIMS];
 } pg_tensor;
 
-size_t pg_tensor_numel(const pg_tensor *t);
+size_t pg_ckpt_tensor_numel(const pg_tensor *t);
 
 /* Appends a view named prefix + name to a model kind's fixed tensor list:
  * views t[cap], their names in names (cap rows of name_cap bytes), *n used.
  * Returns the new view, with name set and data/shape left to the caller.
  * Every kind's pg_*_tensors list is filled through this. */
-pg_tensor *pg_tensor_push(pg_tensor *t, char *names, size_t name_cap, size_t *n, size_t cap,
+pg_tensor *pg_ckpt_tensor_push(pg_tensor *t, char *names, size_t name_cap, size_t *n, size_t cap,
                           const char *prefix, const char *name);
 
-typedef struct pg_model_info {
-    int64_t id;
-    char name[256];
-    char kind[32];       /* pae | vqvae | moe */
-    char *config_json;   /* owned */
-    int64_t parent_id;   /* 0 when none */
-    int epoch;           /* epochs completed (0 before the first checkpoint) */
-    char status[16];     /* training | done */
-} pg_model_info;
-
-void pg_model_info_free(pg_model_info *m);
 
 /* One epoch's log line. NaN for a value not measured (e.g. no validation). */
 typedef struct pg_train_log {
@@ -53,20 +43,6 @@ typedef struct pg_train_log {
     const char *extra_json; /* may be NULL */
 } pg_train_log;
 
-/* Creates a model; refuses an existing name (the caller decides: resume,
- * or a new name). parent_id 0 for none. */
-int pg_model_create(pg_store *s, const char *name, const char *kind, const char *config_json,
-                    int64_t parent_id, int64_t *id, pg_err *err);
-/* 0 found, 1 no such model (message set), -1 error. */
-int pg_model_find(pg_store *s, const char *name, pg_model_info *info, pg_err *err);
-int pg_model_get(pg_store *s, int64_t id, pg_model_info *info, pg_err *err);
-
-/* Replaces a model's configuration JSON (a resumed run records the epochs
- * now asked for; the training key is unchanged). */
-int pg_model_set_config(pg_store *s, int64_t id, const char *config_json, pg_err *err);
-/* Deletes a model with its tensors and log, in one transaction; a model
- * that is another's parent (--init-from) is refused, naming the child. */
-int pg_model_delete(pg_store *s, const pg_model_info *info, pg_err *err);
 
 /* Writes a checkpoint atomically: replaces every tensor listed, sets the
  * epoch and status, stores the RNG state, appends the log row (log may be
@@ -110,9 +86,6 @@ void pg_ckpt_state_head_put(unsigned char *out, const char *magic, int version,
 int pg_ckpt_state_head_get(const unsigned char *in, const char *magic, int version,
                            const char *kind, pg_ckpt_state_head *h, pg_err *err);
 
-/* A positive integer (1..1000000) of a model's configuration JSON; a
- * missing or bad key is an error naming it. */
-int pg_model_config_int(const char *json, const char *key, int *v, pg_err *err);
 
 /* The training log, oldest first: *rows malloc'ed, *n entries (extra_json
  * not returned). */

@@ -11,14 +11,14 @@
 
 static void add(pg_moe_tensors *tt, const char *prefix, const char *name, float *data, size_t n)
 {
-    pg_tensor *t = pg_tensor_push(tt->t, tt->names[0], sizeof tt->names[0], &tt->n,
+    pg_tensor *t = pg_ckpt_tensor_push(tt->t, tt->names[0], sizeof tt->names[0], &tt->n,
                                   PG_MOE_TENSORS_MAX, prefix, name);
     t->data = data;
     t->ndim = 1;
     t->shape[0] = n;
 }
 
-void pg_moe_tensors_add_params(pg_moe_tensors *tt, const pg_moe *m, const char *prefix,
+void pg_moe_ckpt_tensors_add_params(pg_moe_tensors *tt, const pg_moe *m, const char *prefix,
                                float *base)
 {
     size_t off = 0;
@@ -30,13 +30,13 @@ void pg_moe_tensors_add_params(pg_moe_tensors *tt, const pg_moe *m, const char *
     assert(off == m->n_params);
 }
 
-void pg_moe_tensors_add_stats(pg_moe_tensors *tt, pg_moe *m)
+void pg_moe_ckpt_tensors_add_stats(pg_moe_tensors *tt, pg_moe *m)
 {
     for (int i = 0; i < PG_MOE_NSTATS; i++)
         add(tt, "stats/", pg_moe_stat_names[i], pg_moe_stat(m, i), pg_moe_stat_size(m, i));
 }
 
-void pg_moe_tensors_add_norm(pg_moe_tensors *tt, pg_moe_norm *n)
+void pg_moe_ckpt_tensors_add_norm(pg_moe_tensors *tt, pg_moe_norm *n)
 {
     add(tt, "norm/", "state_mean", n->state_mean, (size_t)n->S);
     add(tt, "norm/", "state_std", n->state_std, (size_t)n->S);
@@ -51,7 +51,7 @@ void pg_moe_tensors_add_norm(pg_moe_tensors *tt, pg_moe_norm *n)
 #define STATE_MAGIC "PGMOEST"
 #define STATE_VERSION 1
 
-void pg_moe_state_encode(const pg_moe_train_state *s, unsigned char out[PG_MOE_STATE_BYTES])
+void pg_moe_ckpt_state_encode(const pg_moe_train_state *s, unsigned char out[PG_MOE_STATE_BYTES])
 {
     memset(out, 0, PG_MOE_STATE_BYTES);
     pg_ckpt_state_head h = {{s->rng.s[0], s->rng.s[1], s->rng.s[2], s->rng.s[3]}, s->adam_t,
@@ -59,7 +59,7 @@ void pg_moe_state_encode(const pg_moe_train_state *s, unsigned char out[PG_MOE_S
     pg_ckpt_state_head_put(out, STATE_MAGIC, STATE_VERSION, &h);
 }
 
-int pg_moe_state_decode(pg_moe_train_state *s, const unsigned char in[PG_MOE_STATE_BYTES],
+int pg_moe_ckpt_state_decode(pg_moe_train_state *s, const unsigned char in[PG_MOE_STATE_BYTES],
                         pg_err *err)
 {
     pg_ckpt_state_head h;
@@ -75,7 +75,7 @@ int pg_moe_state_decode(pg_moe_train_state *s, const unsigned char in[PG_MOE_STA
 
 /* ---- configuration ---- */
 
-void pg_moe_config_json(const pg_moe_config *c, pg_json *j)
+void pg_moe_ckpt_config_json(const pg_moe_config *c, pg_json *j)
 {
     pg_json_kv_int(j, "state", c->state);
     pg_json_kv_int(j, "control", c->control);
@@ -96,16 +96,16 @@ static int get_prob(const char *json, const char *key, float *v, pg_err *err)
 {
     char buf[64], *end;
     if (pg_json_get(json, key, buf, sizeof buf) != 0)
-        return pg_fail(err, "model configuration: no '%s'", key);
+        return pg_err_fail(err, "model configuration: no '%s'", key);
     errno = 0;
     double x = strtod(buf, &end);
     if (*end || end == buf || errno || !(x >= 0 && x < 1))
-        return pg_fail(err, "model configuration: '%s' is '%s' (expected 0 <= p < 1)", key, buf);
+        return pg_err_fail(err, "model configuration: '%s' is '%s' (expected 0 <= p < 1)", key, buf);
     *v = (float)x;
     return 0;
 }
 
-int pg_moe_config_parse(pg_moe_config *c, const char *json, pg_err *err)
+int pg_moe_ckpt_config_parse(pg_moe_config *c, const char *json, pg_err *err)
 {
     memset(c, 0, sizeof *c);
     struct { const char *k; int *v; } ints[] = {
@@ -122,7 +122,7 @@ int pg_moe_config_parse(pg_moe_config *c, const char *json, pg_err *err)
     return 0;
 }
 
-uint64_t pg_moe_params_hash(const pg_moe *m)
+uint64_t pg_moe_ckpt_params_hash(const pg_moe *m)
 {
     uint64_t h = pg_hash64(m->params_mem, m->n_params * sizeof(float), 0x6d6f65706172ull);
     return pg_hash64(m->stats_mem, m->n_stats * sizeof(float), h);

@@ -35,30 +35,30 @@ typedef struct pg_moe_tensors {
 
 /* Appends one view per parameter tensor named prefix + name over base (a
  * buffer laid out like m's parameter slab). */
-void pg_moe_tensors_add_params(pg_moe_tensors *tt, const pg_moe *m, const char *prefix,
+void pg_moe_ckpt_tensors_add_params(pg_moe_tensors *tt, const pg_moe *m, const char *prefix,
                                float *base);
 /* Appends the running statistics ("stats/...", over m's statistics slab). */
-void pg_moe_tensors_add_stats(pg_moe_tensors *tt, pg_moe *m);
+void pg_moe_ckpt_tensors_add_stats(pg_moe_tensors *tt, pg_moe *m);
 /* Appends the six normalisation vectors ("norm/..."). */
-void pg_moe_tensors_add_norm(pg_moe_tensors *tt, pg_moe_norm *n);
+void pg_moe_ckpt_tensors_add_norm(pg_moe_tensors *tt, pg_moe_norm *n);
 
 typedef struct pg_moe_train_state {
-    pg_rng rng;         /* shuffles and dropout masks of the next epoch */
+    nn_rng rng;         /* shuffles and dropout masks of the next epoch */
     int64_t adam_t;     /* Adam steps taken */
     double best_val;    /* lowest validation loss so far (NaN: none) */
     int32_t best_epoch; /* its epoch (1-based), 0: none */
 } pg_moe_train_state;
 
 #define PG_MOE_STATE_BYTES 64
-void pg_moe_state_encode(const pg_moe_train_state *s, unsigned char out[PG_MOE_STATE_BYTES]);
-int pg_moe_state_decode(pg_moe_train_state *s, const unsigned char in[PG_MOE_STATE_BYTES],
+void pg_moe_ckpt_state_encode(const pg_moe_train_state *s, unsigned char out[PG_MOE_STATE_BYTES]);
+int pg_moe_ckpt_state_decode(pg_moe_train_state *s, const unsigned char in[PG_MOE_STATE_BYTES],
                         pg_err *err);
 
 /* The architecture as keys of the open JSON object j, and back. */
-void pg_moe_config_json(const pg_moe_config *c, pg_json *j);
-int pg_moe_config_parse(pg_moe_config *c, const char *json, pg_err *err);
+void pg_moe_ckpt_config_json(const pg_moe_config *c, pg_json *j);
+int pg_moe_ckpt_config_parse(pg_moe_config *c, const char *json, pg_err *err);
 
 /* Hash of the parameter and statistics slabs (identifies the weights). */
-uint64_t pg_moe_params_hash(const pg_moe *m);
+uint64_t pg_moe_ckpt_params_hash(const pg_moe *m);
 
 #endif

@@ -1,4 +1,5 @@
 /* pg_moe_data: see pg_moe_data.h. */
+#include "store/pg_store_sql.h"
 #include "store/pg_moe_data.h"
 #include "models/moe/pg_moe.h"
 #include "util/pg_hash.h"
@@ -8,14 +9,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-int pg_moe_phase_offset(int k)
+int pg_moe_data_phase_offset(int k)
 {
     /* numpy.linspace(-pad, pad, n, dtype=int): start + k * step, truncated */
     double step = 2.0 * PG_MOE_PHASE_PAD / (PG_MOE_PHASE_SAMPLES - 1);
     return (int)(-PG_MOE_PHASE_PAD + k * step);
 }
 
-int pg_moe_parse_list(char names[][PG_MOE_NAME_MAX], int *n, const char *list, const char *what,
+int pg_moe_data_parse_list(char names[][PG_MOE_NAME_MAX], int *n, const char *list, const char *what,
                       pg_err *err)
 {
     *n = 0;
@@ -24,19 +25,19 @@ int pg_moe_parse_list(char names[][PG_MOE_NAME_MAX], int *n, const char *list, c
         const char *q = strchr(p, ',');
         size_t len = q ? (size_t)(q - p) : strlen(p);
         if (len == 0)
-            return pg_fail(err, "%s: expected a comma-separated list of feature names, got '%s'",
+            return pg_err_fail(err, "%s: expected a comma-separated list of feature names, got '%s'",
                            what, list);
         if (len >= PG_MOE_NAME_MAX)
-            return pg_fail(err, "%s: feature name too long in '%s' (at most %d characters)",
+            return pg_err_fail(err, "%s: feature name too long in '%s' (at most %d characters)",
                            what, list, PG_MOE_NAME_MAX - 1);
         if (*n == PG_MOE_MAX_FEATURES)
-            return pg_fail(err, "%s: at most %d features, got '%s'", what, PG_MOE_MAX_FEATURES,
+            return pg_err_fail(err, "%s: at most %d features, got '%s'", what, PG_MOE_MAX_FEATURES,
                            list);
         memcpy(names[*n], p, len);
         names[*n][len] = 0;
         for (int k = 0; k < *n; k++)
             if (!strcmp(names[k], names[*n]))
-                return pg_fail(err, "%s: feature '%s' listed twice", what, names[k]);
+                return pg_err_fail(err, "%s: feature '%s' listed twice", what, names[k]);
         (*n)++;
         if (!q)
             return 0;
@@ -74,7 +75,7 @@ static int feature_get(pg_store *s, int64_t id, const char *clip, const char *na
         snprintf(h, sizeof h, "%s", (const char *)sqlite3_column_text(st, 0));
     sqlite3_finalize(st);
     if (r == SQLITE_DONE)
-        return pg_fail(err, "clip %s has no feature '%s' (%s)", clip, name, stage_hint(name));
+        return pg_err_fail(err, "clip %s has no feature '%s' (%s)", clip, name, stage_hint(name));
     if (r != SQLITE_ROW)
         return pg_store_fail(s, err, "cannot read a feature");
     *key = pg_hash64(name, strlen(name) + 1, *key);
@@ -103,7 +104,7 @@ static float *concat(const pg_mat *mats, int n, size_t rows, int *cols)
     return out;
 }
 
-int pg_moe_clip_load(pg_moe_clip *c, pg_store *s, int64_t id, const pg_moe_features *f,
+int pg_moe_data_clip_load(pg_moe_clip *c, pg_store *s, int64_t id, const pg_moe_features *f,
                      int with_motion, pg_err *err)
 {
     memset(c, 0, sizeof *c);
@@ -124,7 +125,7 @@ int pg_moe_clip_load(pg_moe_clip *c, pg_store *s, int64_t id, const pg_moe_featu
         rows = mats[k].rows > rows ? mats[k].rows : rows;
     }
     if (rows == 0) {
-        pg_fail(err, "clip %s: its control features have no rows", c->name);
+        pg_err_fail(err, "clip %s: its control features have no rows", c->name);
         goto out;
     }
     c->crows = rows;
@@ -141,14 +142,14 @@ int pg_moe_clip_load(pg_moe_clip *c, pg_store *s, int64_t id, const pg_moe_featu
             if (k == 0)
                 T = mats[0].rows;
             else if (mats[k].rows != T) {
-                pg_fail(err, "clip %s: state feature '%s' has %zu rows, '%s' %zu", c->name,
+                pg_err_fail(err, "clip %s: state feature '%s' has %zu rows, '%s' %zu", c->name,
                         f->state[k], mats[k].rows, f->state[0], T);
                 nm++;
                 goto out;
             }
         }
         if (T == 0) {
-            pg_fail(err, "clip %s: its state features have no rows", c->name);
+            pg_err_fail(err, "clip %s: its state features have no rows", c->name);
             goto out;
         }
         char vel[PG_MOE_NAME_MAX + 8];
@@ -161,7 +162,7 @@ int pg_moe_clip_load(pg_moe_clip *c, pg_store *s, int64_t id, const pg_moe_featu
         nm++;
         const pg_mat *ph = &mats[nm - 2], *pv = &mats[nm - 1];
         if (ph->rows != T || pv->rows != T || ph->cols != pv->cols || ph->cols == 0) {
-            pg_fail(err, "clip %s: '%s' is %zu x %zu and '%s' %zu x %zu; the state has %zu rows "
+            pg_err_fail(err, "clip %s: '%s' is %zu x %zu and '%s' %zu x %zu; the state has %zu rows "
                          "(run the phases stage again after the motion stage)", c->name,
                     f->phase, ph->rows, ph->cols, vel, pv->rows, pv->cols, T);
             goto out;
@@ -181,16 +182,16 @@ int pg_moe_clip_load(pg_moe_clip *c, pg_store *s, int64_t id, const pg_moe_featu
     rc = 0;
     goto out;
 oom:
-    pg_fail(err, "out of memory loading clip %s", c->name);
+    pg_err_fail(err, "out of memory loading clip %s", c->name);
 out:
     for (int k = 0; k < nm; k++)
         pg_mat_free(&mats[k]);
     if (rc != 0)
-        pg_moe_clip_free(c);
+        pg_moe_data_clip_free(c);
     return rc;
 }
 
-void pg_moe_clip_free(pg_moe_clip *c)
+void pg_moe_data_clip_free(pg_moe_clip *c)
 {
     free(c->state);
     free(c->control);
@@ -202,7 +203,7 @@ void pg_moe_clip_free(pg_moe_clip *c)
 
 /* ---------------------------------------------------------------- norm */
 
-int pg_moe_norm_init(pg_moe_norm *n, int S, int P, pg_err *err)
+int pg_moe_data_norm_init(pg_moe_norm *n, int S, int P, pg_err *err)
 {
     memset(n, 0, sizeof *n);
     n->S = S;
@@ -210,7 +211,7 @@ int pg_moe_norm_init(pg_moe_norm *n, int S, int P, pg_err *err)
     size_t total = 2 * (size_t)S + 4 * (size_t)P;
     n->mem = malloc((total ? total : 1) * sizeof(float));
     if (!n->mem)
-        return pg_fail(err, "out of memory");
+        return pg_err_fail(err, "out of memory");
     n->state_mean = n->mem;
     n->state_std = n->state_mean + S;
     n->phase_mean = n->state_std + S;
@@ -224,7 +225,7 @@ int pg_moe_norm_init(pg_moe_norm *n, int S, int P, pg_err *err)
     return 0;
 }
 
-void pg_moe_norm_free(pg_moe_norm *n)
+void pg_moe_data_norm_free(pg_moe_norm *n)
 {
     free(n->mem);
     memset(n, 0, sizeof *n);
@@ -268,7 +269,7 @@ static void column_stats(const pg_moe_clip *clips, size_t nclips, int which, int
     free(acc);
 }
 
-void pg_moe_norm_compute(pg_moe_norm *n, const pg_moe_clip *clips, size_t nclips)
+void pg_moe_data_norm_compute(pg_moe_norm *n, const pg_moe_clip *clips, size_t nclips)
 {
     column_stats(clips, nclips, 0, n->S, n->state_mean, n->state_std);
     column_stats(clips, nclips, 1, n->P, n->phase_mean, n->phase_std);
@@ -284,7 +285,7 @@ static void normalise(float *x, size_t rows, int C, const float *mean, const flo
         }
 }
 
-void pg_moe_norm_apply(const pg_moe_norm *n, pg_moe_clip *c)
+void pg_moe_data_norm_apply(const pg_moe_norm *n, pg_moe_clip *c)
 {
     if (c->state)
         normalise(c->state, c->frames, n->S, n->state_mean, n->state_std);
@@ -296,33 +297,33 @@ void pg_moe_norm_apply(const pg_moe_norm *n, pg_moe_clip *c)
 
 /* ----------------------------------------------------------------- sets */
 
-void pg_moe_set_init(pg_moe_set *d, int include_last)
+void pg_moe_data_set_init(pg_moe_set *d, int include_last)
 {
     memset(d, 0, sizeof *d);
     d->include_last = include_last;
 }
 
-void pg_moe_set_free(pg_moe_set *d)
+void pg_moe_data_set_free(pg_moe_set *d)
 {
     for (size_t i = 0; i < d->nclips; i++)
-        pg_moe_clip_free(&d->clips[i]);
+        pg_moe_data_clip_free(&d->clips[i]);
     free(d->clips);
     free(d->first);
     memset(d, 0, sizeof *d);
 }
 
-int pg_moe_set_add(pg_moe_set *d, pg_moe_clip *c, pg_err *err)
+int pg_moe_data_set_add(pg_moe_set *d, pg_moe_clip *c, pg_err *err)
 {
     if (!c->state || c->frames == 0)
-        return pg_fail(err, "clip %s has no motion to train on", c->name);
+        return pg_err_fail(err, "clip %s has no motion to train on", c->name);
     size_t n = d->include_last ? c->frames : c->frames - 1;
     if (n == 0)
-        return pg_fail(err, "clip %s has a single frame: no sample (its last frame has no next "
+        return pg_err_fail(err, "clip %s has a single frame: no sample (its last frame has no next "
                             "state)", c->name);
     if (d->nclips == 0) {
         d->S = c->S, d->Cc = c->Cc, d->P = c->P;
     } else if (c->S != d->S || c->Cc != d->Cc || c->P != d->P) {
-        return pg_fail(err, "clip %s has %d state, %d control and %d phase columns; clip %s has "
+        return pg_err_fail(err, "clip %s has %d state, %d control and %d phase columns; clip %s has "
                             "%d, %d and %d", c->name, c->S, c->Cc, c->P, d->clips[0].name, d->S,
                        d->Cc, d->P);
     }
@@ -330,11 +331,11 @@ int pg_moe_set_add(pg_moe_set *d, pg_moe_clip *c, pg_err *err)
         size_t cap = d->cap ? 2 * d->cap : 16;
         pg_moe_clip *nc = realloc(d->clips, cap * sizeof *nc);
         if (!nc)
-            return pg_fail(err, "out of memory");
+            return pg_err_fail(err, "out of memory");
         d->clips = nc;
         size_t *nf = realloc(d->first, (cap + 1) * sizeof *nf);
         if (!nf)
-            return pg_fail(err, "out of memory");
+            return pg_err_fail(err, "out of memory");
         d->first = nf;
         d->cap = cap;
     }
@@ -361,10 +362,10 @@ static void locate(const pg_moe_set *d, size_t i, size_t *clip, size_t *frame)
     *frame = i - d->first[lo];
 }
 
-void pg_moe_phase_window(float *out, const float *ph, size_t T, int P, long i)
+void pg_moe_data_phase_window(float *out, const float *ph, size_t T, int P, long i)
 {
     for (int k = 0; k < PG_MOE_PHASE_SAMPLES; k++) {
-        long f = i + pg_moe_phase_offset(k);
+        long f = i + pg_moe_data_phase_offset(k);
         float *o = out + (size_t)k * (size_t)P;
         if (f < 0 || f >= (long)T)
             memset(o, 0, (size_t)P * sizeof(float));
@@ -373,7 +374,7 @@ void pg_moe_phase_window(float *out, const float *ph, size_t T, int P, long i)
     }
 }
 
-void pg_moe_set_batch(const pg_moe_set *d, const size_t *idx, size_t B, float *state,
+void pg_moe_data_set_batch(const pg_moe_set *d, const size_t *idx, size_t B, float *state,
                       float *control, float *phase, float *target)
 {
     size_t S = (size_t)d->S, Cc = (size_t)d->Cc, P = (size_t)d->P;
@@ -385,7 +386,7 @@ void pg_moe_set_batch(const pg_moe_set *d, const size_t *idx, size_t B, float *s
         memcpy(state + b * S, c->state + i * S, S * sizeof(float));
         pg_moe_control_window(control + b * PG_MOE_WINDOW * Cc, c->control, (int)c->crows,
                               (int)Cc, PG_MOE_WINDOW, (int)i);
-        pg_moe_phase_window(phase + b * GI, c->phase, c->frames, (int)P, (long)i);
+        pg_moe_data_phase_window(phase + b * GI, c->phase, c->frames, (int)P, (long)i);
         if (!target)
             continue;
         float *t = target + b * OUT;
@@ -394,7 +395,7 @@ void pg_moe_set_batch(const pg_moe_set *d, const size_t *idx, size_t B, float *s
         else
             memset(t, 0, S * sizeof(float));
         for (int m = 0; m < PG_MOE_FUTURES; m++) {
-            size_t f = i + 1 + (size_t)pg_moe_phase_offset(PG_MOE_PHASE_SAMPLES / 2 + m);
+            size_t f = i + 1 + (size_t)pg_moe_data_phase_offset(PG_MOE_PHASE_SAMPLES / 2 + m);
             float *o = t + S + (size_t)m * 2 * P;
             if (f < c->frames) {
                 memcpy(o, c->phase + f * P, P * sizeof(float));

@@ -42,7 +42,7 @@
 
 /* Offset k (0 … 12) of the phase gather window: numpy.linspace(−30, 30, 13,
  * dtype=int), i.e. −30 + 5k; the futures are offsets 6 … 12 (0 … 30). */
-int pg_moe_phase_offset(int k);
+int pg_moe_data_phase_offset(int k);
 
 typedef struct pg_moe_features {
     int nstate, ncontrol;
@@ -54,7 +54,7 @@ typedef struct pg_moe_features {
 /* Parses a comma-separated list ("mfcc,glove,codes") into names[]; empty
  * items, duplicates, more than PG_MOE_MAX_FEATURES or over-long names fail
  * naming `what` (e.g. "--control"). */
-int pg_moe_parse_list(char names[][PG_MOE_NAME_MAX], int *n, const char *list, const char *what,
+int pg_moe_data_parse_list(char names[][PG_MOE_NAME_MAX], int *n, const char *list, const char *what,
                       pg_err *err);
 
 typedef struct pg_moe_clip {
@@ -74,9 +74,9 @@ typedef struct pg_moe_clip {
  * state and phases (which must all have the same number of rows). A
  * missing feature fails naming the clip, the feature and the stage that
  * makes it; so do a state/phase row mismatch and an empty control. */
-int pg_moe_clip_load(pg_moe_clip *c, pg_store *s, int64_t id, const pg_moe_features *f,
+int pg_moe_data_clip_load(pg_moe_clip *c, pg_store *s, int64_t id, const pg_moe_features *f,
                      int with_motion, pg_err *err);
-void pg_moe_clip_free(pg_moe_clip *c);
+void pg_moe_data_clip_free(pg_moe_clip *c);
 
 /* Per-column statistics: normalised = (x − mean) / std. */
 typedef struct pg_moe_norm {
@@ -87,12 +87,12 @@ typedef struct pg_moe_norm {
     float *vel_mean, *vel_std;       /* [P] */
 } pg_moe_norm;
 
-int pg_moe_norm_init(pg_moe_norm *n, int S, int P, pg_err *err);
-void pg_moe_norm_free(pg_moe_norm *n);
+int pg_moe_data_norm_init(pg_moe_norm *n, int S, int P, pg_err *err);
+void pg_moe_data_norm_free(pg_moe_norm *n);
 /* Mean and std (ddof 0, in double) over every frame of the clips. */
-void pg_moe_norm_compute(pg_moe_norm *n, const pg_moe_clip *clips, size_t nclips);
+void pg_moe_data_norm_compute(pg_moe_norm *n, const pg_moe_clip *clips, size_t nclips);
 /* Normalises a clip's state, phases and velocities in place. */
-void pg_moe_norm_apply(const pg_moe_norm *n, pg_moe_clip *c);
+void pg_moe_data_norm_apply(const pg_moe_norm *n, pg_moe_clip *c);
 
 /* A training or validation set: clips and their sample numbering. */
 typedef struct pg_moe_set {
@@ -103,12 +103,12 @@ typedef struct pg_moe_set {
     size_t *first;       /* [nclips + 1]: sample number of each clip's first frame */
 } pg_moe_set;
 
-void pg_moe_set_init(pg_moe_set *d, int include_last);
-void pg_moe_set_free(pg_moe_set *d);
+void pg_moe_data_set_init(pg_moe_set *d, int include_last);
+void pg_moe_data_set_free(pg_moe_set *d);
 /* Takes ownership of *c (left zeroed). A clip without motion, with no
  * sample, or with widths other than the first clip's is refused (c is then
  * still the caller's). */
-int pg_moe_set_add(pg_moe_set *d, pg_moe_clip *c, pg_err *err);
+int pg_moe_data_set_add(pg_moe_set *d, pg_moe_clip *c, pg_err *err);
 
 static inline size_t pg_moe_set_count(const pg_moe_set *d)
 {
@@ -118,10 +118,10 @@ static inline size_t pg_moe_set_count(const pg_moe_set *d)
 /* Inputs and targets of samples idx[0 … B−1]: state[B][S],
  * control[B][W][Cc], phase[B][13·P], target[B][S + 7·2P] (target may be
  * NULL). */
-void pg_moe_set_batch(const pg_moe_set *d, const size_t *idx, size_t B, float *state,
+void pg_moe_data_set_batch(const pg_moe_set *d, const size_t *idx, size_t B, float *state,
                       float *control, float *phase, float *target);
 
 /* The gating input of frame i from a phase matrix ph[T][P]: out[13][P]. */
-void pg_moe_phase_window(float *out, const float *ph, size_t T, int P, long i);
+void pg_moe_data_phase_window(float *out, const float *ph, size_t T, int P, long i);
 
 #endif

@@ -31,16 +31,16 @@ static int param_shape(const pg_pae_config *c, int i, size_t sh[PG_CKPT_MAX_DIMS
     }
 }
 
-void pg_pae_tensors_add(pg_pae_tensors *tt, const pg_pae *m, const char *prefix, float *base)
+void pg_pae_ckpt_tensors_add(pg_pae_tensors *tt, const pg_pae *m, const char *prefix, float *base)
 {
     size_t off = 0;
     for (int i = 0; i < PG_PAE_NPARAMS; i++) {
-        pg_tensor *t = pg_tensor_push(tt->t, tt->names[0], sizeof tt->names[0], &tt->n,
+        pg_tensor *t = pg_ckpt_tensor_push(tt->t, tt->names[0], sizeof tt->names[0], &tt->n,
                                       PG_PAE_TENSOR_SETS * PG_PAE_NPARAMS, prefix,
                                       pg_pae_param_names[i]);
         t->data = base + off;
         t->ndim = param_shape(&m->cfg, i, t->shape);
-        assert(pg_tensor_numel(t) == pg_pae_param_size(m, i));
+        assert(pg_ckpt_tensor_numel(t) == pg_pae_param_size(m, i));
         off += pg_pae_param_size(m, i);
     }
 }
@@ -50,7 +50,7 @@ void pg_pae_tensors_add(pg_pae_tensors *tt, const pg_pae *m, const char *prefix,
 #define STATE_MAGIC "PGPAEST"
 #define STATE_VERSION 1
 
-void pg_pae_state_encode(const pg_pae_train_state *s, unsigned char out[PG_PAE_STATE_BYTES])
+void pg_pae_ckpt_state_encode(const pg_pae_train_state *s, unsigned char out[PG_PAE_STATE_BYTES])
 {
     memset(out, 0, PG_PAE_STATE_BYTES);
     pg_ckpt_state_head h = {{s->rng.s[0], s->rng.s[1], s->rng.s[2], s->rng.s[3]}, s->adam_t,
@@ -59,7 +59,7 @@ void pg_pae_state_encode(const pg_pae_train_state *s, unsigned char out[PG_PAE_S
     pg_ckpt_u64_put(out + 64, (uint64_t)(uint32_t)s->stopped);
 }
 
-int pg_pae_state_decode(pg_pae_train_state *s, const unsigned char in[PG_PAE_STATE_BYTES],
+int pg_pae_ckpt_state_decode(pg_pae_train_state *s, const unsigned char in[PG_PAE_STATE_BYTES],
                         pg_err *err)
 {
     pg_ckpt_state_head h;
@@ -77,7 +77,7 @@ int pg_pae_state_decode(pg_pae_train_state *s, const unsigned char in[PG_PAE_STA
 
 /* ---- configuration ---- */
 
-void pg_pae_config_json(const pg_pae_config *c, pg_json *j)
+void pg_pae_ckpt_config_json(const pg_pae_config *c, pg_json *j)
 {
     pg_json_kv_int(j, "in_channels", c->in_channels);
     pg_json_kv_int(j, "hidden_channels", c->hidden_channels);
@@ -88,7 +88,7 @@ void pg_pae_config_json(const pg_pae_config *c, pg_json *j)
     pg_json_kv_str(j, "phase_mode", c->phase_mode == PG_PHASE_PER_CHANNEL ? "deepphase" : "reference");
 }
 
-int pg_pae_config_parse(pg_pae_config *c, const char *json, pg_err *err)
+int pg_pae_ckpt_config_parse(pg_pae_config *c, const char *json, pg_err *err)
 {
     pg_pae_config_default(c);
     char buf[64], *end;
@@ -99,23 +99,23 @@ int pg_pae_config_parse(pg_pae_config *c, const char *json, pg_err *err)
         pg_model_config_int(json, "kernel", &c->kernel, err) != 0)
         return -1;
     if (pg_json_get(json, "window", buf, sizeof buf) != 0)
-        return pg_fail(err, "model configuration: no 'window'");
+        return pg_err_fail(err, "model configuration: no 'window'");
     c->window = strtod(buf, &end);
     if (*end || end == buf || !(c->window > 0) || !isfinite(c->window))
-        return pg_fail(err, "model configuration: 'window' is '%s' (expected seconds > 0)", buf);
+        return pg_err_fail(err, "model configuration: 'window' is '%s' (expected seconds > 0)", buf);
     if (pg_json_get(json, "phase_mode", buf, sizeof buf) != 0)
-        return pg_fail(err, "model configuration: no 'phase_mode'");
+        return pg_err_fail(err, "model configuration: no 'phase_mode'");
     if (strcmp(buf, "reference") == 0)
         c->phase_mode = PG_PHASE_SHARED;
     else if (strcmp(buf, "deepphase") == 0)
         c->phase_mode = PG_PHASE_PER_CHANNEL;
     else
-        return pg_fail(err, "model configuration: 'phase_mode' is '%s' (expected reference or "
+        return pg_err_fail(err, "model configuration: 'phase_mode' is '%s' (expected reference or "
                             "deepphase)", buf);
     return 0;
 }
 
-uint64_t pg_pae_params_hash(const pg_pae *m)
+uint64_t pg_pae_ckpt_params_hash(const pg_pae *m)
 {
     return pg_hash64(m->params_mem, m->n_params * sizeof(float), 0x50414531u);
 }

@@ -33,11 +33,11 @@ typedef struct pg_pae_tensors {
  * "param/"), over base: floats laid out like m's parameter slab (m's
  * params_mem itself, an optimiser moment of the same length, a copy). At
  * most PG_PAE_TENSOR_SETS sets. */
-void pg_pae_tensors_add(pg_pae_tensors *tt, const pg_pae *m, const char *prefix, float *base);
+void pg_pae_ckpt_tensors_add(pg_pae_tensors *tt, const pg_pae *m, const char *prefix, float *base);
 
 /* Trainer state between epochs. */
 typedef struct pg_pae_train_state {
-    pg_rng rng;        /* draws the next epoch's shuffle */
+    nn_rng rng;        /* draws the next epoch's shuffle */
     int64_t adam_t;    /* AdamW steps taken */
     double best_val;   /* lowest validation loss so far (NaN: none yet) */
     int32_t best_epoch;/* epoch (1-based) of best_val, 0: none */
@@ -46,18 +46,18 @@ typedef struct pg_pae_train_state {
 } pg_pae_train_state;
 
 #define PG_PAE_STATE_BYTES 72
-void pg_pae_state_encode(const pg_pae_train_state *s, unsigned char out[PG_PAE_STATE_BYTES]);
+void pg_pae_ckpt_state_encode(const pg_pae_train_state *s, unsigned char out[PG_PAE_STATE_BYTES]);
 /* Refuses a blob of another kind or version. */
-int pg_pae_state_decode(pg_pae_train_state *s, const unsigned char in[PG_PAE_STATE_BYTES],
+int pg_pae_ckpt_state_decode(pg_pae_train_state *s, const unsigned char in[PG_PAE_STATE_BYTES],
                         pg_err *err);
 
 /* Writes the architecture as keys of the open JSON object j. */
-void pg_pae_config_json(const pg_pae_config *c, pg_json *j);
+void pg_pae_ckpt_config_json(const pg_pae_config *c, pg_json *j);
 /* Reads them back from a model's configuration JSON; a missing or bad key
  * is an error naming it. */
-int pg_pae_config_parse(pg_pae_config *c, const char *json, pg_err *err);
+int pg_pae_ckpt_config_parse(pg_pae_config *c, const char *json, pg_err *err);
 
 /* Hash of the parameter slab (identifies the weights phases came from). */
-uint64_t pg_pae_params_hash(const pg_pae *m);
+uint64_t pg_pae_ckpt_params_hash(const pg_pae *m);
 
 #endif

@@ -1,4 +1,5 @@
 /* pg_skeleton: see pg_skeleton.h. */
+#include "store/pg_store_sql.h"
 #include "store/pg_skeleton.h"
 
 #include <string.h>

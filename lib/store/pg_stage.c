@@ -1,8 +1,22 @@
 /* pg_stage: see pg_stage.h. */
+#include "store/pg_store_sql.h"
 #include "store/pg_stage.h"
+#include "util/pg_hash.h"
 
 #include <stdlib.h>
 #include <string.h>
+
+void pg_stage_key(char out[17], const char *const *parts, size_t nparts)
+{
+    uint64_t h = 0x9e3779b97f4a7c15ULL;
+    for (size_t i = 0; i < nparts; i++) {
+        const char *p = parts[i] ? parts[i] : "";
+        /* Chain: each part is hashed with the running hash as the seed, so
+         * ("ab","c") and ("a","bc") differ. */
+        h = pg_hash64(p, strlen(p), h) ^ (uint64_t)(i + 1);
+    }
+    pg_hash_hex(h, out);
+}
 
 int pg_stage_init(pg_stage *st, pg_store *s, int64_t clip, const char *name,
                   const char *code_version, const char *params_json,
@@ -15,12 +29,12 @@ int pg_stage_init(pg_stage *st, pg_store *s, int64_t clip, const char *name,
     st->code_version = code_version;
     st->params_json = strdup(params_json ? params_json : "{}");
     if (!st->params_json)
-        return pg_fail(err, "out of memory");
+        return pg_err_fail(err, "out of memory");
     size_t n = ninputs + 3;
     const char **parts = calloc(n, sizeof *parts);
     if (!parts) {
         pg_stage_free(st);
-        return pg_fail(err, "out of memory");
+        return pg_err_fail(err, "out of memory");
     }
     parts[0] = name;
     parts[1] = code_version;
@@ -52,7 +66,7 @@ int pg_stage_set_defaults(pg_stage *st, const char *defaults_json, pg_err *err)
 {
     free(st->defaults_json);
     st->defaults_json = strdup(defaults_json);
-    return st->defaults_json ? 0 : pg_fail(err, "out of memory");
+    return st->defaults_json ? 0 : pg_err_fail(err, "out of memory");
 }
 
 static int write_defaults(pg_stage *st, pg_err *err)

@@ -14,6 +14,9 @@
 
 #include "store/pg_store.h"
 
+/* Computes a stage key: hash of the parts, NUL-separated. */
+void pg_stage_key(char out[17], const char *const *parts, size_t nparts);
+
 typedef struct pg_stage {
     pg_store *store;
     int64_t clip;

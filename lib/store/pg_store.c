@@ -4,6 +4,7 @@
  * -j) each open the store, write one clip's results in one transaction and
  * exit. WAL lets readers proceed while one writer writes; BEGIN IMMEDIATE
  * plus a long busy timeout makes writers queue rather than fail. */
+#include "store/pg_store_sql.h"
 #include "store/pg_store.h"
 #include "util/pg_hash.h"
 #include "util/pg_json.h"
@@ -41,7 +42,7 @@ static const char *os_reason(sqlite3 *db, char *buf, size_t cap)
 int pg_store_fail(pg_store *s, pg_err *err, const char *what)
 {
     char why[128];
-    return pg_fail(err, "%s: %s: %s%s", s->path ? s->path : "store", what,
+    return pg_err_fail(err, "%s: %s: %s%s", s->path ? s->path : "store", what,
                    s->db ? sqlite3_errmsg(s->db) : "not open", os_reason(s->db, why, sizeof why));
 }
 
@@ -50,7 +51,7 @@ int pg_store_exec(pg_store *s, const char *sql, pg_err *err)
     char *msg = NULL;
     if (sqlite3_exec(s->db, sql, NULL, NULL, &msg) != SQLITE_OK) {
         char why[128];
-        pg_fail(err, "%s: %s%s", s->path, msg ? msg : sqlite3_errmsg(s->db),
+        pg_err_fail(err, "%s: %s%s", s->path, msg ? msg : sqlite3_errmsg(s->db),
                 os_reason(s->db, why, sizeof why));
         sqlite3_free(msg);
         return -1;
@@ -61,7 +62,7 @@ int pg_store_exec(pg_store *s, const char *sql, pg_err *err)
 int pg_store_prepare(pg_store *s, sqlite3_stmt **st, const char *sql, pg_err *err)
 {
     if (sqlite3_prepare_v2(s->db, sql, -1, st, NULL) != SQLITE_OK) {
-        pg_fail(err, "%s: cannot prepare statement (%s): %.120s", s->path, sqlite3_errmsg(s->db),
+        pg_err_fail(err, "%s: cannot prepare statement (%s): %.120s", s->path, sqlite3_errmsg(s->db),
                 sql);
         *st = NULL;
         return -1;
@@ -91,7 +92,7 @@ static int migrate(pg_store *s, pg_err *err)
         return -1;
     int want = pg_store_schema_version();
     if (v > want)
-        return pg_fail(err, "%s: store has schema version %d, newer than this build knows (%d); "
+        return pg_err_fail(err, "%s: store has schema version %d, newer than this build knows (%d); "
                             "use a newer phasegest", s->path, v, want);
     if (v == want)
         return 0;
@@ -167,16 +168,16 @@ int pg_store_open(pg_store *s, const char *path, int flags, pg_err *err)
     memset(s, 0, sizeof *s);
     s->path = strdup(path);
     if (!s->path)
-        return pg_fail(err, "out of memory");
+        return pg_err_fail(err, "out of memory");
     int oflags = (flags & PG_STORE_READONLY) ? SQLITE_OPEN_READONLY
                                              : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
     if (sqlite3_open_v2(path, &s->db, oflags | SQLITE_OPEN_NOMUTEX, NULL) != SQLITE_OK) {
         char why[160];
         if (!(flags & PG_STORE_READONLY) && access(path, F_OK) != 0 &&
             unwritable(path, why, sizeof why))
-            pg_fail(err, "%s: cannot open store: cannot create it (%s)", path, why);
+            pg_err_fail(err, "%s: cannot open store: cannot create it (%s)", path, why);
         else
-            pg_fail(err, "%s: cannot open store: %s%s", path,
+            pg_err_fail(err, "%s: cannot open store: %s%s", path,
                     s->db ? sqlite3_errmsg(s->db) : "out of memory",
                     os_reason(s->db, why, sizeof why));
         pg_store_close(s);
@@ -191,7 +192,7 @@ int pg_store_open(pg_store *s, const char *path, int flags, pg_err *err)
     if (rc != 0 && (first == SQLITE_CANTOPEN || first == SQLITE_READONLY)) {
         char why[160];
         if (!(flags & PG_STORE_READONLY) && unwritable(path, why, sizeof why)) {
-            pg_fail(err, "%s: cannot write to the store: %s (stages need a writable store and "
+            pg_err_fail(err, "%s: cannot write to the store: %s (stages need a writable store and "
                          "folder)", path, why);
             pg_store_close(s);
             return -1;
@@ -201,14 +202,14 @@ int pg_store_open(pg_store *s, const char *path, int flags, pg_err *err)
     }
     if (rc != 0) {
         char why[128];
-        pg_fail(err, "%s: not a phasegest store (or damaged): %s%s", path, sqlite3_errmsg(s->db),
+        pg_err_fail(err, "%s: not a phasegest store (or damaged): %s%s", path, sqlite3_errmsg(s->db),
                 os_reason(s->db, why, sizeof why));
         pg_store_close(s);
         return -1;
     }
     if (!(flags & PG_STORE_READONLY) && sqlite3_db_readonly(s->db, "main") == 1) {
         char why[160];
-        pg_fail(err, "%s: cannot write to the store: %s (stages need a writable store and "
+        pg_err_fail(err, "%s: cannot write to the store: %s (stages need a writable store and "
                      "folder)", path, unwritable(path, why, sizeof why) ? why : "opened read-only");
         goto fail;
     }
@@ -222,12 +223,12 @@ int pg_store_open(pg_store *s, const char *path, int flags, pg_err *err)
             goto fail;
     } else {
         if (v > pg_store_schema_version()) {
-            pg_fail(err, "%s: store has schema version %d, newer than this build knows (%d)",
+            pg_err_fail(err, "%s: store has schema version %d, newer than this build knows (%d)",
                     path, v, pg_store_schema_version());
             goto fail;
         }
         if (v < pg_store_schema_version()) {
-            pg_fail(err, "%s: store has schema version %d; open it read-write once to migrate",
+            pg_err_fail(err, "%s: store has schema version %d; open it read-write once to migrate",
                     path, v);
             goto fail;
         }
@@ -254,7 +255,7 @@ void pg_store_close(pg_store *s)
 int pg_store_begin(pg_store *s, pg_err *err)
 {
     if (s->in_tx)
-        return pg_fail(err, "%s: transaction already open", s->path);
+        return pg_err_fail(err, "%s: transaction already open", s->path);
     if (pg_store_exec(s, "BEGIN IMMEDIATE", err) != 0)
         return -1;
     s->in_tx = 1;
@@ -264,7 +265,7 @@ int pg_store_begin(pg_store *s, pg_err *err)
 int pg_store_commit(pg_store *s, pg_err *err)
 {
     if (!s->in_tx)
-        return pg_fail(err, "%s: no transaction to commit", s->path);
+        return pg_err_fail(err, "%s: no transaction to commit", s->path);
     if (pg_store_exec(s, "COMMIT", err) != 0) {
         pg_store_rollback(s);
         return -1;
@@ -329,7 +330,7 @@ int pg_store_clip_ensure(pg_store *s, const char *name, const char *session, con
     if (rc != SQLITE_DONE)
         return pg_store_fail(s, err, "cannot register clip");
     if (pg_store_clip_find(s, name, id, err) != 0)
-        return pg_fail(err, "%s: clip %s vanished after insert", s->path, name);
+        return pg_err_fail(err, "%s: clip %s vanished after insert", s->path, name);
     return 0;
 }
 
@@ -351,7 +352,7 @@ int pg_store_clip_get(pg_store *s, int64_t id, pg_clip_info *info, pg_err *err)
     if (rc != SQLITE_ROW) {
         sqlite3_finalize(st);
         if (rc == SQLITE_DONE)
-            return pg_fail(err, "%s: no clip with id %lld", s->path, (long long)id);
+            return pg_err_fail(err, "%s: no clip with id %lld", s->path, (long long)id);
         return pg_store_fail(s, err, "cannot read clip");
     }
     memset(info, 0, sizeof *info);
@@ -463,14 +464,14 @@ int pg_store_source_get(pg_store *s, int64_t clip, const char *kind, char *path,
 /* ---- features ---- */
 
 int pg_store_put_matrix(pg_store *s, int64_t clip, const char *name, const pg_mat *m,
-                        const pg_labels *labels, const pg_feature_meta *meta, pg_err *err)
+                        const pg_mat_labels *labels, const pg_feature_meta *meta, pg_err *err)
 {
     if (!labels || labels->n != m->cols)
-        return pg_fail(err, "feature %s: %zu labels for %zu columns", name,
+        return pg_err_fail(err, "feature %s: %zu labels for %zu columns", name,
                        labels ? labels->n : 0, m->cols);
     for (size_t i = 0; i < m->rows * m->cols; i++)
         if (!isfinite(m->data[i]))
-            return pg_fail(err, "feature %s: non-finite value at row %zu column %zu", name,
+            return pg_err_fail(err, "feature %s: non-finite value at row %zu column %zu", name,
                            i / m->cols, i % m->cols);
     char *lj;
     if (pg_json_from_labels(labels, &lj, err) != 0)
@@ -513,7 +514,7 @@ int pg_store_put_matrix(pg_store *s, int64_t clip, const char *name, const pg_ma
 }
 
 int pg_store_get_matrix(pg_store *s, int64_t clip, const char *name, pg_mat *m,
-                        pg_labels *labels, pg_err *err)
+                        pg_mat_labels *labels, pg_err *err)
 {
     m->rows = m->cols = 0;
     m->data = NULL;
@@ -531,7 +532,7 @@ int pg_store_get_matrix(pg_store *s, int64_t clip, const char *name, pg_mat *m,
     int rc = sqlite3_step(st);
     if (rc == SQLITE_DONE) {
         sqlite3_finalize(st);
-        pg_fail(err, "%s: clip %lld has no feature '%s' (run its stage first)", s->path,
+        pg_err_fail(err, "%s: clip %lld has no feature '%s' (run its stage first)", s->path,
                 (long long)clip, name);
         return 1;
     }
@@ -545,7 +546,7 @@ int pg_store_get_matrix(pg_store *s, int64_t clip, const char *name, pg_mat *m,
     if (rows < 0 || cols < 0 || (cols && rows > (sqlite3_int64)(PG_MAT_MAX_BYTES / 4) / cols) ||
         bytes != rows * cols * (sqlite3_int64)sizeof(float)) {
         sqlite3_finalize(st);
-        return pg_fail(err, "%s: feature '%s' of clip %lld is damaged: %lld x %lld with %lld bytes",
+        return pg_err_fail(err, "%s: feature '%s' of clip %lld is damaged: %lld x %lld with %lld bytes",
                        s->path, name, (long long)clip, (long long)rows, (long long)cols,
                        (long long)bytes);
     }
@@ -559,10 +560,10 @@ int pg_store_get_matrix(pg_store *s, int64_t clip, const char *name, pg_mat *m,
         const unsigned char *lt = sqlite3_column_text(st, 3);
         if (pg_json_to_labels(lt ? (const char *)lt : "[]", labels, err) != 0 ||
             labels->n != (size_t)cols) {
-            pg_labels_free(labels);
+            pg_mat_labels_free(labels);
             pg_mat_free(m);
             sqlite3_finalize(st);
-            return pg_fail(err, "%s: feature '%s' of clip %lld has damaged labels", s->path, name,
+            return pg_err_fail(err, "%s: feature '%s' of clip %lld has damaged labels", s->path, name,
                            (long long)clip);
         }
     }
@@ -585,18 +586,6 @@ int pg_store_delete_stage_features(pg_store *s, int64_t clip, const char *stage,
 }
 
 /* ---- stage bookkeeping ---- */
-
-void pg_stage_key(char out[17], const char *const *parts, size_t nparts)
-{
-    uint64_t h = 0x9e3779b97f4a7c15ULL;
-    for (size_t i = 0; i < nparts; i++) {
-        const char *p = parts[i] ? parts[i] : "";
-        /* Chain: each part is hashed with the running hash as the seed, so
-         * ("ab","c") and ("a","bc") differ. */
-        h = pg_hash64(p, strlen(p), h) ^ (uint64_t)(i + 1);
-    }
-    pg_hash_hex(h, out);
-}
 
 int pg_store_stage_current(pg_store *s, int64_t clip, const char *stage, const char *key,
                            int *current, pg_err *err)

@@ -8,20 +8,22 @@
  * failing with "database is locked". A stage writes one clip's results in
  * one transaction: on any error it rolls back and the store is as before.
  *
- * The sqlite3 handle is public: modules that own row-shaped tables write
- * their own SQL against it. */
+ * This header names no SQLite type but the opaque handle: executables use
+ * the typed functions of the store's modules (one per table family). The
+ * modules themselves write their SQL through store/pg_store_sql.h. */
 #ifndef PG_STORE_H
 #define PG_STORE_H
 
-#include <sqlite3.h>
 #include <stdint.h>
 #include "util/pg_err.h"
 #include "util/pg_mat.h"
 
 #define PG_STORE_READONLY 1 /* open read-only; no migration */
 
+struct sqlite3;
+
 typedef struct pg_store {
-    sqlite3 *db;
+    struct sqlite3 *db;
     char *path;
     int in_tx;   /* 1 inside pg_store_begin/commit */
 } pg_store;
@@ -39,12 +41,6 @@ int pg_store_begin(pg_store *s, pg_err *err);
 int pg_store_commit(pg_store *s, pg_err *err);
 void pg_store_rollback(pg_store *s);
 
-/* Runs SQL without results. */
-int pg_store_exec(pg_store *s, const char *sql, pg_err *err);
-/* Prepares a statement; message names the SQL on error. */
-int pg_store_prepare(pg_store *s, sqlite3_stmt **st, const char *sql, pg_err *err);
-/* Message for the last SQLite error, with context. */
-int pg_store_fail(pg_store *s, pg_err *err, const char *what);
 
 /* ---- clips ---- */
 
@@ -90,18 +86,15 @@ typedef struct pg_feature_meta {
 
 /* Inserts or replaces feature `name` of a clip. labels->n must equal m->cols. */
 int pg_store_put_matrix(pg_store *s, int64_t clip, const char *name, const pg_mat *m,
-                        const pg_labels *labels, const pg_feature_meta *meta, pg_err *err);
+                        const pg_mat_labels *labels, const pg_feature_meta *meta, pg_err *err);
 /* Reads a feature. labels may be NULL. 1 when the clip has no such feature
  * (message set), -1 on other errors. */
 int pg_store_get_matrix(pg_store *s, int64_t clip, const char *name, pg_mat *m,
-                        pg_labels *labels, pg_err *err);
+                        pg_mat_labels *labels, pg_err *err);
 /* Deletes every feature a stage wrote for a clip (before rewriting it). */
 int pg_store_delete_stage_features(pg_store *s, int64_t clip, const char *stage, pg_err *err);
 
 /* ---- stage bookkeeping ---- */
-
-/* Computes a stage key: hash of the parts, NUL-separated. */
-void pg_stage_key(char out[17], const char *const *parts, size_t nparts);
 
 /* *current = 1 when the clip's last run of stage succeeded with this key. */
 int pg_store_stage_current(pg_store *s, int64_t clip, const char *stage, const char *key,

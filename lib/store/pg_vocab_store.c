@@ -4,6 +4,7 @@
  * appending, many rows per INSERT statement (the per-statement overhead is
  * most of the cost of a small row), and the vectors go in page-sized rows
  * of vocab_vector rather than a 200-byte BLOB per word. */
+#include "store/pg_store_sql.h"
 #include "store/pg_vocab_store.h"
 #include "util/pg_file.h"
 #include "util/pg_hash.h"
@@ -21,9 +22,9 @@ static int file_identity(const char *path, int64_t *bytes, int64_t *mtime_ns, pg
 {
     struct stat st;
     if (stat(path, &st) != 0)
-        return pg_fail(err, "%s: cannot open: %s", path, strerror(errno));
+        return pg_err_fail(err, "%s: cannot open: %s", path, strerror(errno));
     if (S_ISDIR(st.st_mode))
-        return pg_fail(err, "%s: is a directory, expected a vector file", path);
+        return pg_err_fail(err, "%s: is a directory, expected a vector file", path);
     *bytes = (int64_t)st.st_size;
     *mtime_ns = (int64_t)st.st_mtim.tv_sec * 1000000000 + (int64_t)st.st_mtim.tv_nsec;
     return 0;
@@ -155,7 +156,7 @@ static int update_file(pg_store *s, int64_t id, const char *path, int64_t bytes,
 static int check_dim(const pg_vocab_ref *ref, size_t dim, const char *path, pg_err *err)
 {
     if (dim && ref->dim != dim)
-        return pg_fail(err, "%s: vectors have dimension %zu, expected %zu", path, ref->dim, dim);
+        return pg_err_fail(err, "%s: vectors have dimension %zu, expected %zu", path, ref->dim, dim);
     return 0;
 }
 
@@ -215,7 +216,7 @@ static word_key *sorted_words(const pg_vocab *v, pg_err *err)
         free(k);
         free(t);
         free(count);
-        pg_fail(err, "out of memory sorting %zu words", n);
+        pg_err_fail(err, "out of memory sorting %zu words", n);
         return NULL;
     }
     for (size_t i = 0; i < n; i++) {
@@ -285,7 +286,7 @@ static int insert_words(pg_store *s, int64_t id, const pg_vocab *v, pg_err *err)
         free(k);
         free(text);
         free(idx);
-        return pg_fail(err, "out of memory sorting %zu words", v->n);
+        return pg_err_fail(err, "out of memory sorting %zu words", v->n);
     }
     size_t at = 0;
     for (size_t i = 0; i < v->n; i++) {
@@ -345,7 +346,7 @@ static int insert_vectors(pg_store *s, int64_t id, const pg_vocab *v, size_t per
 {
     for (size_t i = 0; i < v->n; i++)
         if (v->index[i] != (int64_t)i + 2)
-            return pg_fail(err, "vocabulary word %zu has index %lld, expected %zu", i,
+            return pg_err_fail(err, "vocabulary word %zu has index %lld, expected %zu", i,
                            (long long)v->index[i], i + 2);
     sqlite3_stmt *st;
     if (pg_store_prepare(s, &st, "INSERT INTO vocab_vector(vocabulary_id, first_idx, vectors) "
@@ -460,7 +461,7 @@ fail:
 static int check_ref(pg_store *s, const pg_vocab_ref *ref, pg_err *err)
 {
     if (ref->row_vectors == 0 || ref->dim == 0 || ref->dim > PG_VOCAB_MAX_DIM)
-        return pg_fail(err, "%s: vocabulary %lld: damaged description (dim %zu, %zu vectors a row)",
+        return pg_err_fail(err, "%s: vocabulary %lld: damaged description (dim %zu, %zu vectors a row)",
                        s->path, (long long)ref->id, ref->dim, ref->row_vectors);
     return 0;
 }
@@ -509,7 +510,7 @@ int pg_vocab_store_subset(pg_store *s, const pg_vocab_ref *ref, char *const *tok
             size_t at = (size_t)(idx - first) * vbytes;
             if (!blob || idx < 2 || first > idx || (size_t)(idx - first) >= ref->row_vectors ||
                 at + vbytes > bytes)
-                rc = pg_fail(err, "%s: vocabulary %lld: word '%.60s' (index %lld) has no stored "
+                rc = pg_err_fail(err, "%s: vocabulary %lld: word '%.60s' (index %lld) has no stored "
                              "vector of %zu bytes", s->path, (long long)ref->id, tokens[i],
                              (long long)idx, vbytes);
             else if (pg_vocab_add(out, tokens[i], len, idx, (const float *)(blob + at), err) < 0)
@@ -549,7 +550,7 @@ static int load_vectors(pg_store *s, const pg_vocab_ref *ref, float **vec, size_
         size_t m = bytes / vbytes;
         if (!blob || first != (sqlite3_int64)n + 2 || bytes % vbytes || m == 0 ||
             m > ref->row_vectors) {
-            rc = pg_fail(err, "%s: vocabulary %lld: vector row at index %lld is malformed "
+            rc = pg_err_fail(err, "%s: vocabulary %lld: vector row at index %lld is malformed "
                          "(expected index %zu, whole vectors of %zu bytes)", s->path,
                          (long long)ref->id, (long long)first, n + 2, vbytes);
             break;
@@ -560,7 +561,7 @@ static int load_vectors(pg_store *s, const pg_vocab_ref *ref, float **vec, size_
                 nc *= 2;
             float *na = nc <= (size_t)-1 / vbytes ? realloc(all, nc * vbytes) : NULL;
             if (!na) {
-                rc = pg_fail(err, "out of memory loading %zu vectors of %zu values", nc, ref->dim);
+                rc = pg_err_fail(err, "out of memory loading %zu vectors of %zu values", nc, ref->dim);
                 break;
             }
             all = na;
@@ -605,7 +606,7 @@ int pg_vocab_store_load(pg_store *s, const pg_vocab_ref *ref, pg_vocab *out, pg_
         size_t len = (size_t)sqlite3_column_bytes(st, 0);
         sqlite3_int64 idx = sqlite3_column_int64(st, 1);
         if (!w || idx < 2 || (size_t)(idx - 2) >= nvec)
-            rc = pg_fail(err, "%s: vocabulary %lld: word '%.60s' has index %lld, outside the "
+            rc = pg_err_fail(err, "%s: vocabulary %lld: word '%.60s' has index %lld, outside the "
                          "%zu stored vectors", s->path, (long long)ref->id, w ? w : "",
                          (long long)idx, nvec);
         else if (pg_vocab_add(out, w, len, idx, all + (size_t)(idx - 2) * ref->dim, err) < 0)

@@ -1,4 +1,5 @@
 /* pg_vqdata: see pg_vqdata.h. */
+#include "store/pg_store_sql.h"
 #include "store/pg_vqdata.h"
 
 #include <stdio.h>
@@ -45,7 +46,7 @@ static int add_clip(pg_vqdata *d, pg_store *s, int64_t id, const char *feature, 
     if (r != SQLITE_ROW) {
         sqlite3_finalize(st);
         if (r == SQLITE_DONE)
-            return pg_fail(err, "clip %s: no feature '%s' (run pg-motion first)", name, feature);
+            return pg_err_fail(err, "clip %s: no feature '%s' (run pg-motion first)", name, feature);
         return pg_store_fail(s, err, "cannot read a feature");
     }
     int64_t rows = sqlite3_column_int64(st, 0), cols = sqlite3_column_int64(st, 1);
@@ -55,7 +56,7 @@ static int add_clip(pg_vqdata *d, pg_store *s, int64_t id, const char *feature, 
     sqlite3_finalize(st);
     pg_mat *m = &d->mats[d->nclips];
     if (rows < 1 || cols < 1)
-        return pg_fail(err, "clip %s: feature '%s' is empty (%lld x %lld)", name, feature,
+        return pg_err_fail(err, "clip %s: feature '%s' is empty (%lld x %lld)", name, feature,
                        (long long)rows, (long long)cols);
     if (flags & PG_VQDATA_KEY_ONLY) {
         m->rows = (size_t)rows, m->cols = (size_t)cols;
@@ -67,7 +68,7 @@ static int add_clip(pg_vqdata *d, pg_store *s, int64_t id, const char *feature, 
     if (d->nclips == 1)
         d->channels = (int)m->cols;
     else if (m->cols != (size_t)d->channels)
-        return pg_fail(err, "clip %s: feature '%s' has %zu columns, other clips' have %d", name,
+        return pg_err_fail(err, "clip %s: feature '%s' has %zu columns, other clips' have %d", name,
                        feature, m->cols, d->channels);
     return 0;
 }
@@ -82,10 +83,10 @@ static int check_block(pg_store *s, const pg_vqdata *d, const pg_vq_block *b, in
     char name[256];
     if (clip_name(s, d->clip_ids[b->clip], name, sizeof name, err) != 0) return -1;
     if (len < 1 || len > d->frames || start < 0)
-        return pg_fail(err, "clip %s: block %d has frames %lld..%lld (expected 1..%d frames "
+        return pg_err_fail(err, "clip %s: block %d has frames %lld..%lld (expected 1..%d frames "
                        "from frame 0 on)", name, b->idx, (long long)start, (long long)end,
                        d->frames);
-    return pg_fail(err, "clip %s: block %d (frames %lld..%lld) runs past the %zu rows of its "
+    return pg_err_fail(err, "clip %s: block %d (frames %lld..%lld) runs past the %zu rows of its "
                    "feature (blocks older than the motion? re-run pg-blocks)",
                    name, b->idx, (long long)start, (long long)end, m->rows);
 }
@@ -97,7 +98,7 @@ static int init_sets(pg_vqdata *d, size_t nblocks, size_t nclips, int frames, pg
     d->mats = calloc(nclips ? nclips : 1, sizeof *d->mats);
     d->clip_ids = calloc(nclips ? nclips : 1, sizeof *d->clip_ids);
     if (!d->blocks || !d->mats || !d->clip_ids)
-        return pg_fail(err, "out of memory for %zu blocks of %zu clips", nblocks, nclips);
+        return pg_err_fail(err, "out of memory for %zu blocks of %zu clips", nblocks, nclips);
     return 0;
 }
 
@@ -124,7 +125,7 @@ int pg_vqdata_load_train(pg_vqdata *d, pg_store *s, const char *split, const cha
                          const char *feature, int frames, int flags, pg_err *err)
 {
     memset(d, 0, sizeof *d);
-    if (frames < 1) return pg_fail(err, "vqdata: %d frames per sample (expected >= 1)", frames);
+    if (frames < 1) return pg_err_fail(err, "vqdata: %d frames per sample (expected >= 1)", frames);
     int64_t nb, nc;
     const char *where = "FROM block b JOIN clip c ON c.id = b.clip_id WHERE b.kind = 'train' "
                         "AND (?1 IS NULL OR c.split = ?1) AND (?2 IS NULL OR c.role = ?2)";
@@ -134,7 +135,7 @@ int pg_vqdata_load_train(pg_vqdata *d, pg_store *s, const char *split, const cha
     snprintf(sql, sizeof sql, "SELECT count(DISTINCT b.clip_id) %s", where);
     if (count_rows(s, sql, split, role, 0, 0, &nc, err) != 0) return -1;
     if (nb == 0) {
-        pg_fail(err, "%s: no training blocks%s%s%s%s%s (run pg-blocks first)", s->path,
+        pg_err_fail(err, "%s: no training blocks%s%s%s%s%s (run pg-blocks first)", s->path,
                 split ? " of split '" : "", split ? split : "", split ? "'" : "",
                 role ? " and role " : "", role ? role : "");
         return 1;
@@ -192,22 +193,22 @@ int pg_vqdata_load_infer(pg_vqdata *d, pg_store *s, int64_t main_clip, const cha
                          int frames, int64_t *partner, pg_err *err)
 {
     memset(d, 0, sizeof *d);
-    if (frames < 1) return pg_fail(err, "vqdata: %d frames per sample (expected >= 1)", frames);
+    if (frames < 1) return pg_err_fail(err, "vqdata: %d frames per sample (expected >= 1)", frames);
     pg_clip_info mi, pi;
     if (pg_store_clip_get(s, main_clip, &mi, err) != 0) return -1;
     if (strcmp(mi.role, "main-agent") != 0)
-        return pg_fail(err, "clip %s: not a main-agent clip (codes are a main agent's feature, "
+        return pg_err_fail(err, "clip %s: not a main-agent clip (codes are a main agent's feature, "
                        "made from its interlocutor's motion)", mi.name);
     int rc = pg_store_clip_partner(s, main_clip, partner, err);
     if (rc == 1)
-        return pg_fail(err, "clip %s: no interlocutor clip in its session", mi.name);
+        return pg_err_fail(err, "clip %s: no interlocutor clip in its session", mi.name);
     if (rc != 0 || pg_store_clip_get(s, *partner, &pi, err) != 0) return -1;
     int64_t nb;
     if (count_rows(s, "SELECT count(*) FROM block WHERE kind = 'infer' AND source_clip_id = ?1 "
                       "AND clip_id = ?2", NULL, NULL, main_clip, *partner, &nb, err) != 0)
         return -1;
     if (nb == 0)
-        return pg_fail(err, "clip %s: no inference blocks over %s (run pg-blocks first)",
+        return pg_err_fail(err, "clip %s: no inference blocks over %s (run pg-blocks first)",
                        mi.name, pi.name);
     if (init_sets(d, (size_t)nb, 1, frames, err) != 0) goto fail;
     uint64_t h = mix(0x7671646174610002ull, feature, strlen(feature));
@@ -228,7 +229,7 @@ int pg_vqdata_load_infer(pg_vqdata *d, pg_store *s, int64_t main_clip, const cha
         b->clip = 0;
         b->idx = (int32_t)sqlite3_column_int(st, 0);
         if (start != next) {
-            pg_fail(err, "clip %s: inference block %d starts at frame %lld, expected %lld (the "
+            pg_err_fail(err, "clip %s: inference block %d starts at frame %lld, expected %lld (the "
                     "blocks must cover %s's frames once, in order; re-run pg-blocks)", mi.name,
                     b->idx, (long long)start, (long long)next, pi.name);
             sqlite3_finalize(st);
@@ -252,7 +253,7 @@ int pg_vqdata_load_infer(pg_vqdata *d, pg_store *s, int64_t main_clip, const cha
         goto fail;
     }
     if ((uint64_t)next != d->mats[0].rows) {
-        pg_fail(err, "clip %s: the inference blocks cover frames 0..%lld of %s's %zu (re-run "
+        pg_err_fail(err, "clip %s: the inference blocks cover frames 0..%lld of %s's %zu (re-run "
                 "pg-blocks)", mi.name, (long long)next, pi.name, d->mats[0].rows);
         goto fail;
     }

@@ -34,11 +34,11 @@ static int param_shape(const pg_vqvae_config *c, int i, size_t sh[PG_CKPT_MAX_DI
 
 static pg_tensor *next_tensor(pg_vqvae_tensors *tt, const char *prefix, const char *name)
 {
-    return pg_tensor_push(tt->t, tt->names[0], sizeof tt->names[0], &tt->n, PG_VQVAE_MAX_TENSORS,
+    return pg_ckpt_tensor_push(tt->t, tt->names[0], sizeof tt->names[0], &tt->n, PG_VQVAE_MAX_TENSORS,
                           prefix, name);
 }
 
-void pg_vqvae_tensors_add(pg_vqvae_tensors *tt, const pg_vqvae *m, const char *prefix,
+void pg_vqvae_ckpt_tensors_add(pg_vqvae_tensors *tt, const pg_vqvae *m, const char *prefix,
                           float *base)
 {
     size_t off = 0;
@@ -46,12 +46,12 @@ void pg_vqvae_tensors_add(pg_vqvae_tensors *tt, const pg_vqvae *m, const char *p
         pg_tensor *t = next_tensor(tt, prefix, pg_vqvae_param_names[i]);
         t->data = base + off;
         t->ndim = param_shape(&m->cfg, i, t->shape);
-        assert(pg_tensor_numel(t) == pg_vqvae_param_size(m, i));
+        assert(pg_ckpt_tensor_numel(t) == pg_vqvae_param_size(m, i));
         off += pg_vqvae_param_size(m, i);
     }
 }
 
-void pg_vqvae_tensors_add_state(pg_vqvae_tensors *tt, pg_vqvae *m, float *usage)
+void pg_vqvae_ckpt_tensors_add_state(pg_vqvae_tensors *tt, pg_vqvae *m, float *usage)
 {
     size_t N = (size_t)m->cfg.codes, D = (size_t)m->cfg.dim;
     pg_tensor *t = next_tensor(tt, "", "ema/cluster_size");
@@ -67,7 +67,7 @@ void pg_vqvae_tensors_add_state(pg_vqvae_tensors *tt, pg_vqvae *m, float *usage)
 #define STATE_MAGIC "PGVQVST"
 #define STATE_VERSION 1
 
-void pg_vqvae_state_encode(const pg_vqvae_train_state *s, unsigned char out[PG_VQVAE_STATE_BYTES])
+void pg_vqvae_ckpt_state_encode(const pg_vqvae_train_state *s, unsigned char out[PG_VQVAE_STATE_BYTES])
 {
     memset(out, 0, PG_VQVAE_STATE_BYTES);
     pg_ckpt_state_head h = {{s->rng.s[0], s->rng.s[1], s->rng.s[2], s->rng.s[3]}, s->adam_t,
@@ -76,7 +76,7 @@ void pg_vqvae_state_encode(const pg_vqvae_train_state *s, unsigned char out[PG_V
     pg_ckpt_u64_put(out + 64, (uint64_t)(uint32_t)s->stopped);
 }
 
-int pg_vqvae_state_decode(pg_vqvae_train_state *s, const unsigned char in[PG_VQVAE_STATE_BYTES],
+int pg_vqvae_ckpt_state_decode(pg_vqvae_train_state *s, const unsigned char in[PG_VQVAE_STATE_BYTES],
                           pg_err *err)
 {
     pg_ckpt_state_head h;
@@ -90,13 +90,13 @@ int pg_vqvae_state_decode(pg_vqvae_train_state *s, const unsigned char in[PG_VQV
     s->bad_epochs = h.bad_epochs;
     s->stopped = (int32_t)(uint32_t)pg_ckpt_u64_get(in + 64);
     if (s->stopped != 0 && s->stopped != 1)
-        return pg_fail(err, "checkpoint: the trainer state is damaged");
+        return pg_err_fail(err, "checkpoint: the trainer state is damaged");
     return 0;
 }
 
 /* ---- configuration ---- */
 
-void pg_vqvae_config_json(const pg_vqvae_config *c, pg_json *j)
+void pg_vqvae_ckpt_config_json(const pg_vqvae_config *c, pg_json *j)
 {
     pg_json_kv_int(j, "in_channels", c->in_channels);
     pg_json_kv_int(j, "frames", c->frames);
@@ -117,15 +117,15 @@ static int get_num(const char *json, const char *key, double *v, pg_err *err)
 {
     char buf[64], *end;
     if (pg_json_get(json, key, buf, sizeof buf) != 0)
-        return pg_fail(err, "model configuration: no '%s'", key);
+        return pg_err_fail(err, "model configuration: no '%s'", key);
     errno = 0;
     *v = strtod(buf, &end);
     if (*end || end == buf || errno || !isfinite(*v))
-        return pg_fail(err, "model configuration: '%s' is '%s' (expected a number)", key, buf);
+        return pg_err_fail(err, "model configuration: '%s' is '%s' (expected a number)", key, buf);
     return 0;
 }
 
-int pg_vqvae_config_parse(pg_vqvae_config *c, const char *json, pg_err *err)
+int pg_vqvae_ckpt_config_parse(pg_vqvae_config *c, const char *json, pg_err *err)
 {
     pg_vqvae_config_default(c);
     char buf[64];
@@ -139,27 +139,27 @@ int pg_vqvae_config_parse(pg_vqvae_config *c, const char *json, pg_err *err)
         get_num(json, "reset_count", &c->reset_count, err) != 0)
         return -1;
     if (pg_json_get(json, "reset", buf, sizeof buf) != 0)
-        return pg_fail(err, "model configuration: no 'reset'");
+        return pg_err_fail(err, "model configuration: no 'reset'");
     if (strcmp(buf, "stats") == 0)
         c->reset_stats = 1;
     else if (strcmp(buf, "reference") == 0)
         c->reset_stats = 0;
     else
-        return pg_fail(err, "model configuration: 'reset' is '%s' (expected stats or reference)",
+        return pg_err_fail(err, "model configuration: 'reset' is '%s' (expected stats or reference)",
                        buf);
     if (pg_json_get(json, "codebook_adam", buf, sizeof buf) != 0)
-        return pg_fail(err, "model configuration: no 'codebook_adam'");
+        return pg_err_fail(err, "model configuration: no 'codebook_adam'");
     if (strcmp(buf, "true") == 0)
         c->codebook_adam = 1;
     else if (strcmp(buf, "false") == 0)
         c->codebook_adam = 0;
     else
-        return pg_fail(err, "model configuration: 'codebook_adam' is '%s' (expected true or "
+        return pg_err_fail(err, "model configuration: 'codebook_adam' is '%s' (expected true or "
                             "false)", buf);
     return 0;
 }
 
-uint64_t pg_vqvae_extract_hash(const pg_vqvae *m)
+uint64_t pg_vqvae_ckpt_extract_hash(const pg_vqvae *m)
 {
     uint64_t h = pg_hash64(m->params_mem, m->n_params * sizeof(float), 0x5651564145ull);
     return pg_hash64(m->disabled, (size_t)m->cfg.codes, h);

@@ -34,14 +34,14 @@ typedef struct pg_vqvae_tensors {
 
 /* Appends one view per parameter tensor, named prefix + name, over base:
  * floats laid out like m's parameter slab (params_mem, an Adam moment). */
-void pg_vqvae_tensors_add(pg_vqvae_tensors *tt, const pg_vqvae *m, const char *prefix,
+void pg_vqvae_ckpt_tensors_add(pg_vqvae_tensors *tt, const pg_vqvae *m, const char *prefix,
                           float *base);
 /* Appends ema/cluster_size, ema/w (m's own) and usage/train over usage[N]. */
-void pg_vqvae_tensors_add_state(pg_vqvae_tensors *tt, pg_vqvae *m, float *usage);
+void pg_vqvae_ckpt_tensors_add_state(pg_vqvae_tensors *tt, pg_vqvae *m, float *usage);
 
 /* Trainer state between epochs. */
 typedef struct pg_vqvae_train_state {
-    pg_rng rng;         /* draws the next epoch's shuffle and code re-initialisations */
+    nn_rng rng;         /* draws the next epoch's shuffle and code re-initialisations */
     int64_t adam_t;     /* Adam steps taken */
     double best_val;    /* lowest validation loss so far (NaN: none yet) */
     int32_t best_epoch; /* epoch (1-based) of best_val, 0: none */
@@ -50,19 +50,19 @@ typedef struct pg_vqvae_train_state {
 } pg_vqvae_train_state;
 
 #define PG_VQVAE_STATE_BYTES 72
-void pg_vqvae_state_encode(const pg_vqvae_train_state *s, unsigned char out[PG_VQVAE_STATE_BYTES]);
+void pg_vqvae_ckpt_state_encode(const pg_vqvae_train_state *s, unsigned char out[PG_VQVAE_STATE_BYTES]);
 /* Refuses a blob of another kind or version. */
-int pg_vqvae_state_decode(pg_vqvae_train_state *s, const unsigned char in[PG_VQVAE_STATE_BYTES],
+int pg_vqvae_ckpt_state_decode(pg_vqvae_train_state *s, const unsigned char in[PG_VQVAE_STATE_BYTES],
                           pg_err *err);
 
 /* Writes the architecture and the codebook rules as keys of the open JSON
  * object j. */
-void pg_vqvae_config_json(const pg_vqvae_config *c, pg_json *j);
+void pg_vqvae_ckpt_config_json(const pg_vqvae_config *c, pg_json *j);
 /* Reads them back from a model's configuration JSON; a missing or bad key
  * is an error naming it. */
-int pg_vqvae_config_parse(pg_vqvae_config *c, const char *json, pg_err *err);
+int pg_vqvae_ckpt_config_parse(pg_vqvae_config *c, const char *json, pg_err *err);
 
 /* Hash of what extraction uses: the parameter slab and the disabled codes. */
-uint64_t pg_vqvae_extract_hash(const pg_vqvae *m);
+uint64_t pg_vqvae_ckpt_extract_hash(const pg_vqvae *m);
 
 #endif

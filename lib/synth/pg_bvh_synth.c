@@ -26,7 +26,7 @@ static double rng_uniform(uint64_t *s, double lo, double hi)
 static double round6(double v)
 {
     char buf[PG_NUMFMT_MAX + 1];
-    size_t n = pg_numfmt(buf, v, 6);
+    size_t n = pg_numparse_fmt(buf, v, 6);
     double r = v;
     pg_numparse(buf, buf + n, &r);
     return r;

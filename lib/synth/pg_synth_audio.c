@@ -182,7 +182,7 @@ int pg_synth_audio_render(const pg_synth_timeline *tl, int role, int16_t *pcm, p
         return 0;
     float *buf = malloc(maxlen * sizeof *buf);
     if (!buf)
-        return pg_fail(err, "out of memory rendering synthetic audio");
+        return pg_err_fail(err, "out of memory rendering synthetic audio");
     pg_synth_rng rng;
     pg_synth_rng_derive(&rng, tl->seed, 0x41554449 /* "AUDI" */, (uint64_t)role);
     for (size_t p = 0; p < tl->nphrases; p++) {
@@ -220,7 +220,7 @@ int pg_synth_audio_write(const char *path, const int16_t *pcm, size_t n, pg_err 
     size_t plen = strlen(path);
     char *tmp = malloc(plen + 8);
     if (!tmp)
-        return pg_fail(err, "%s: out of memory", path);
+        return pg_err_fail(err, "%s: out of memory", path);
     memcpy(tmp, path, plen);
     memcpy(tmp + plen, ".tmp", 5);
     SF_INFO info;
@@ -230,7 +230,7 @@ int pg_synth_audio_write(const char *path, const int16_t *pcm, size_t n, pg_err 
     info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_16;
     SNDFILE *f = sf_open(tmp, SFM_WRITE, &info);
     if (!f) {
-        int rc = pg_fail(err, "%s: cannot create: %s", tmp, sf_strerror(NULL));
+        int rc = pg_err_fail(err, "%s: cannot create: %s", tmp, sf_strerror(NULL));
         free(tmp);
         return rc;
     }
@@ -239,10 +239,10 @@ int pg_synth_audio_write(const char *path, const int16_t *pcm, size_t n, pg_err 
     if (wrote != (sf_count_t)n || close_rc != 0) {
         remove(tmp);
         free(tmp);
-        return pg_fail(err, "%s: cannot write %zu samples (disk full?)", path, n);
+        return pg_err_fail(err, "%s: cannot write %zu samples (disk full?)", path, n);
     }
     if (rename(tmp, path) != 0) {
-        int rc = pg_fail(err, "%s: cannot rename into place: %s", path, strerror(errno));
+        int rc = pg_err_fail(err, "%s: cannot rename into place: %s", path, strerror(errno));
         remove(tmp);
         free(tmp);
         return rc;

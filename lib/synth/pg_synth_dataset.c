@@ -15,8 +15,8 @@
 #include "synth/pg_synth_rng.h"
 #include "synth/pg_synth_text.h"
 
-const char *const pg_synth_split_names[PG_SYNTH_NSPLITS] = {"trn", "val", "tst"};
-const char *const pg_synth_role_names[2] = {"main-agent", "interloctr"};
+const char *const pg_synth_dataset_split_names[PG_SYNTH_NSPLITS] = {"trn", "val", "tst"};
+const char *const pg_synth_dataset_role_names[2] = {"main-agent", "interloctr"};
 static const char *const kinds[3] = {"bvh", "wav", "tsv"};
 
 #define PATH_CAP 4096
@@ -38,7 +38,7 @@ static void speaker_pool(uint64_t seed, int ids[PG_SYNTH_POOL])
     }
 }
 
-int pg_synth_session_make(pg_synth_timeline *tl, const pg_synth_vocab *v, uint64_t seed,
+int pg_synth_dataset_session_make(pg_synth_timeline *tl, const pg_synth_vocab *v, uint64_t seed,
                           int split, size_t index, size_t frames, pg_err *err)
 {
     int ids[PG_SYNTH_POOL];
@@ -49,8 +49,8 @@ int pg_synth_session_make(pg_synth_timeline *tl, const pg_synth_vocab *v, uint64
     uint32_t b = (a + 1 + pg_synth_rng_below(&r, PG_SYNTH_POOL - 1)) % PG_SYNTH_POOL;
     uint64_t session_seed = pg_synth_rng_u64(&r);
     pg_synth_speaker sa, sb;
-    pg_synth_speaker_make(&sa, seed, ids[a]);
-    pg_synth_speaker_make(&sb, seed, ids[b]);
+    pg_synth_timeline_speaker_make(&sa, seed, ids[a]);
+    pg_synth_timeline_speaker_make(&sb, seed, ids[b]);
     return pg_synth_timeline_make(tl, v, session_seed, frames, &sa, &sb, err);
 }
 
@@ -59,7 +59,7 @@ static int mkdir_p(const char *path, pg_err *err)
     char buf[PATH_CAP];
     size_t n = strlen(path);
     if (n >= sizeof buf)
-        return pg_fail(err, "%s: path too long", path);
+        return pg_err_fail(err, "%s: path too long", path);
     memcpy(buf, path, n + 1);
     for (size_t i = 1; i <= n; i++) {
         if (buf[i] != '/' && buf[i] != '\0')
@@ -67,10 +67,10 @@ static int mkdir_p(const char *path, pg_err *err)
         char c = buf[i];
         buf[i] = '\0';
         if (mkdir(buf, 0777) != 0 && errno != EEXIST)
-            return pg_fail(err, "%s: cannot create folder: %s", buf, strerror(errno));
+            return pg_err_fail(err, "%s: cannot create folder: %s", buf, strerror(errno));
         struct stat st;
         if (stat(buf, &st) != 0 || !S_ISDIR(st.st_mode))
-            return pg_fail(err, "%s: exists and is not a folder", buf);
+            return pg_err_fail(err, "%s: exists and is not a folder", buf);
         buf[i] = c;
     }
     return 0;
@@ -84,13 +84,13 @@ static int empty_or_missing(const char *path, pg_err *err)
     if (stat(path, &st) != 0) {
         if (errno == ENOENT)
             return 1;
-        return pg_fail(err, "%s: %s", path, strerror(errno));
+        return pg_err_fail(err, "%s: %s", path, strerror(errno));
     }
     if (!S_ISDIR(st.st_mode))
-        return pg_fail(err, "%s: exists and is not a folder", path);
+        return pg_err_fail(err, "%s: exists and is not a folder", path);
     DIR *d = opendir(path);
     if (!d)
-        return pg_fail(err, "%s: cannot list: %s", path, strerror(errno));
+        return pg_err_fail(err, "%s: cannot list: %s", path, strerror(errno));
     struct dirent *e;
     int empty = 1;
     while ((e = readdir(d)) != NULL)
@@ -110,15 +110,15 @@ static int write_file(const char *path, const void *data, size_t n, pg_err *err)
     snprintf(tmp, sizeof tmp, "%s.tmp", path);
     FILE *f = fopen(tmp, "wb");
     if (!f)
-        return pg_fail(err, "%s: cannot create: %s", tmp, strerror(errno));
+        return pg_err_fail(err, "%s: cannot create: %s", tmp, strerror(errno));
     int ok = fwrite(data, 1, n, f) == n;
     ok &= fclose(f) == 0;
     if (!ok) {
         remove(tmp);
-        return pg_fail(err, "%s: cannot write %zu bytes (disk full?)", path, n);
+        return pg_err_fail(err, "%s: cannot write %zu bytes (disk full?)", path, n);
     }
     if (rename(tmp, path) != 0) {
-        int rc = pg_fail(err, "%s: cannot rename into place: %s", path, strerror(errno));
+        int rc = pg_err_fail(err, "%s: cannot rename into place: %s", path, strerror(errno));
         remove(tmp);
         return rc;
     }
@@ -144,10 +144,10 @@ static void done(writer *w, const char *path, size_t bytes)
 static int clip_path(char *out, const writer *w, int split, int role, int kind, size_t index)
 {
     int n = snprintf(out, PATH_CAP, "%s/%s/%s/%s/%s_2023_v0_%03zu_%s.%s", w->o->out,
-                     pg_synth_split_names[split], pg_synth_role_names[role], kinds[kind],
-                     pg_synth_split_names[split], index, pg_synth_role_names[role], kinds[kind]);
+                     pg_synth_dataset_split_names[split], pg_synth_dataset_role_names[role], kinds[kind],
+                     pg_synth_dataset_split_names[split], index, pg_synth_dataset_role_names[role], kinds[kind]);
     if (n < 0 || n >= PATH_CAP)
-        return pg_fail(w->err, "%s: output path too long", w->o->out);
+        return pg_err_fail(w->err, "%s: output path too long", w->o->out);
     return 0;
 }
 
@@ -155,7 +155,7 @@ static int write_session(writer *w, const pg_synth_vocab *v, const pg_bvh *skele
                          size_t index, pg_synth_speaker sp[2])
 {
     pg_synth_timeline tl;
-    if (pg_synth_session_make(&tl, v, w->o->seed, split, index, w->o->frames, w->err) != 0)
+    if (pg_synth_dataset_session_make(&tl, v, w->o->seed, split, index, w->o->frames, w->err) != 0)
         return -1;
     sp[0] = tl.speaker[0];
     sp[1] = tl.speaker[1];
@@ -164,7 +164,7 @@ static int write_session(writer *w, const pg_synth_vocab *v, const pg_bvh *skele
     int16_t *pcm = malloc(tl.samples * sizeof *pcm);
     if (!pcm) {
         pg_synth_timeline_free(&tl);
-        return pg_fail(w->err, "out of memory for %zu audio samples", tl.samples);
+        return pg_err_fail(w->err, "out of memory for %zu audio samples", tl.samples);
     }
     for (int role = 0; role < 2 && rc == 0; role++) {
         /* Audio. */
@@ -195,7 +195,7 @@ static int write_session(writer *w, const pg_synth_vocab *v, const pg_bvh *skele
         pg_bvh b;
         if ((rc = pg_synth_motion_make(&b, skeleton, &tl, role, w->err)) != 0)
             break;
-        rc = pg_bvh_format_digits(&b, 6, &text, &len, w->err);
+        rc = pg_bvh_write_format_digits(&b, 6, &text, &len, w->err);
         pg_bvh_free(&b);
         if (rc != 0)
             break;
@@ -218,14 +218,14 @@ static int remove_stale(writer *w, int split, int role, int kind, size_t count)
     if (split == 2 && role == PG_SYNTH_MAIN && kind == 0)
         return 0;
     char dir[PATH_CAP];
-    snprintf(dir, sizeof dir, "%s/%s/%s/%s", w->o->out, pg_synth_split_names[split],
-             pg_synth_role_names[role], kinds[kind]);
+    snprintf(dir, sizeof dir, "%s/%s/%s/%s", w->o->out, pg_synth_dataset_split_names[split],
+             pg_synth_dataset_role_names[role], kinds[kind]);
     DIR *d = opendir(dir);
     if (!d)
         return 0;
     char prefix[32], suffix[64];
-    snprintf(prefix, sizeof prefix, "%s_2023_v0_", pg_synth_split_names[split]);
-    snprintf(suffix, sizeof suffix, "_%s.%s", pg_synth_role_names[role], kinds[kind]);
+    snprintf(prefix, sizeof prefix, "%s_2023_v0_", pg_synth_dataset_split_names[split]);
+    snprintf(suffix, sizeof suffix, "_%s.%s", pg_synth_dataset_role_names[role], kinds[kind]);
     size_t pl = strlen(prefix), sl = strlen(suffix);
     struct dirent *e;
     int rc = 0;
@@ -243,7 +243,7 @@ static int remove_stale(writer *w, int split, int role, int kind, size_t count)
         char path[PATH_CAP * 2];
         snprintf(path, sizeof path, "%s/%s", dir, nm);
         if (unlink(path) != 0)
-            rc = pg_fail(w->err, "%s: cannot remove stale file: %s", path, strerror(errno));
+            rc = pg_err_fail(w->err, "%s: cannot remove stale file: %s", path, strerror(errno));
         else
             w->st->removed++;
     }
@@ -256,29 +256,29 @@ int pg_synth_dataset_write(const pg_synth_dataset_opts *o, pg_synth_report_fn re
 {
     memset(st, 0, sizeof *st);
     if (!o->out || !*o->out)
-        return pg_fail(err, "no output folder given");
+        return pg_err_fail(err, "no output folder given");
     if (strlen(o->out) > PATH_CAP - 128)
-        return pg_fail(err, "%s: output path too long", o->out);
+        return pg_err_fail(err, "%s: output path too long", o->out);
     if (o->frames < PG_SYNTH_FPS)
-        return pg_fail(err, "sessions must be at least %d frames (1 s), got %zu", PG_SYNTH_FPS,
+        return pg_err_fail(err, "sessions must be at least %d frames (1 s), got %zu", PG_SYNTH_FPS,
                        o->frames);
     for (int s = 0; s < PG_SYNTH_NSPLITS; s++)
         if (o->sessions[s] >= PG_SYNTH_MAX_SESSIONS)
-            return pg_fail(err, "%s: %zu sessions is more than the layout's 3-digit numbers allow "
-                           "(at most %d)", pg_synth_split_names[s], o->sessions[s],
+            return pg_err_fail(err, "%s: %zu sessions is more than the layout's 3-digit numbers allow "
+                           "(at most %d)", pg_synth_dataset_split_names[s], o->sessions[s],
                            PG_SYNTH_MAX_SESSIONS - 1);
     int e = empty_or_missing(o->out, err);
     if (e < 0)
         return -1;
     if (e == 0 && !o->force)
-        return pg_fail(err, "%s: folder is not empty (use --force to write into it)", o->out);
+        return pg_err_fail(err, "%s: folder is not empty (use --force to write into it)", o->out);
 
     writer w = {o, report, ctx, st, err};
     pg_synth_vocab v;
     if (pg_synth_vocab_init(&v, err) != 0)
         return -1;
     pg_bvh skel;
-    if (pg_synth_skeleton(&skel, err) != 0) {
+    if (pg_synth_motion_skeleton(&skel, err) != 0) {
         pg_synth_vocab_free(&v);
         return -1;
     }
@@ -289,8 +289,8 @@ int pg_synth_dataset_write(const pg_synth_dataset_opts *o, pg_synth_report_fn re
             for (int k = 0; k < 3 && rc == 0; k++) {
                 if (s == 2 && role == PG_SYNTH_MAIN && k == 0)
                     continue;
-                snprintf(path, sizeof path, "%s/%s/%s/%s", o->out, pg_synth_split_names[s],
-                         pg_synth_role_names[role], kinds[k]);
+                snprintf(path, sizeof path, "%s/%s/%s/%s", o->out, pg_synth_dataset_split_names[s],
+                         pg_synth_dataset_role_names[role], kinds[k]);
                 rc = mkdir_p(path, err);
             }
         if (rc != 0)
@@ -299,7 +299,7 @@ int pg_synth_dataset_write(const pg_synth_dataset_opts *o, pg_synth_report_fn re
         size_t cap = 128 + 64 * o->sessions[s];
         char *csv = malloc(cap);
         if (!csv) {
-            rc = pg_fail(err, "out of memory");
+            rc = pg_err_fail(err, "out of memory");
             break;
         }
         size_t n = (size_t)snprintf(csv, cap, "prefix,main-agent_id,main-agent_has_fingers,"
@@ -309,7 +309,7 @@ int pg_synth_dataset_write(const pg_synth_dataset_opts *o, pg_synth_report_fn re
             rc = write_session(&w, &v, &skel, s, i, sp);
             if (rc == 0) {
                 n += (size_t)snprintf(csv + n, cap - n, "%s_2023_v0_%03zu,%d,%s,%d,%s\n",
-                                      pg_synth_split_names[s], i, sp[0].id,
+                                      pg_synth_dataset_split_names[s], i, sp[0].id,
                                       sp[0].has_fingers ? "fingers_incl" : "fingers_excl",
                                       sp[1].id,
                                       sp[1].has_fingers ? "fingers_incl" : "fingers_excl");
@@ -317,7 +317,7 @@ int pg_synth_dataset_write(const pg_synth_dataset_opts *o, pg_synth_report_fn re
             }
         }
         if (rc == 0) {
-            snprintf(path, sizeof path, "%s/%s/metadata.csv", o->out, pg_synth_split_names[s]);
+            snprintf(path, sizeof path, "%s/%s/metadata.csv", o->out, pg_synth_dataset_split_names[s]);
             rc = write_file(path, csv, n, err);
             if (rc == 0)
                 done(&w, path, n);

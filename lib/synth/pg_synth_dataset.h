@@ -25,8 +25,8 @@
 #define PG_SYNTH_POOL 8
 #define PG_SYNTH_MAX_SESSIONS 1000 /* NNN has three digits */
 
-extern const char *const pg_synth_split_names[PG_SYNTH_NSPLITS]; /* trn val tst */
-extern const char *const pg_synth_role_names[2];                 /* main-agent interloctr */
+extern const char *const pg_synth_dataset_split_names[PG_SYNTH_NSPLITS]; /* trn val tst */
+extern const char *const pg_synth_dataset_role_names[2];                 /* main-agent interloctr */
 
 typedef struct pg_synth_dataset_opts {
     const char *out;                    /* root folder */
@@ -46,7 +46,7 @@ typedef void (*pg_synth_report_fn)(void *ctx, const char *path, size_t bytes);
 
 /* The two speakers and the timeline of session `index` of split `split`
  * (0 trn, 1 val, 2 tst); free the timeline with pg_synth_timeline_free. */
-int pg_synth_session_make(pg_synth_timeline *tl, const pg_synth_vocab *v, uint64_t seed,
+int pg_synth_dataset_session_make(pg_synth_timeline *tl, const pg_synth_vocab *v, uint64_t seed,
                           int split, size_t index, size_t frames, pg_err *err);
 
 /* Writes the whole dataset. Refuses a non-empty `out` unless force; with

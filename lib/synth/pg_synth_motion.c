@@ -15,7 +15,7 @@
 #define STROKE_W 0.1 /* half the rise of a stroke, s */
 #define STROKE_R 0.5 /* its return, s */
 
-double pg_synth_bump(double u)
+double pg_synth_motion_bump(double u)
 {
     if (u <= -1.0 || u >= 1.0)
         return 0.0;
@@ -23,14 +23,14 @@ double pg_synth_bump(double u)
     return a * a * a;
 }
 
-double pg_synth_stroke(double t)
+double pg_synth_motion_stroke(double t)
 {
     if (t <= STROKE_W)
-        return pg_synth_smoothstep((t + STROKE_W) / (2 * STROKE_W));
-    return 1.0 - pg_synth_smoothstep((t - STROKE_W) / STROKE_R);
+        return pg_synth_motion_smoothstep((t + STROKE_W) / (2 * STROKE_W));
+    return 1.0 - pg_synth_motion_smoothstep((t - STROKE_W) / STROKE_R);
 }
 
-double pg_synth_smoothstep(double u)
+double pg_synth_motion_smoothstep(double u)
 {
     if (u <= 0.0)
         return 0.0;
@@ -39,14 +39,14 @@ double pg_synth_smoothstep(double u)
     return u * u * u * (u * (6.0 * u - 15.0) + 10.0);
 }
 
-int pg_synth_skeleton(pg_bvh *b, pg_err *err)
+int pg_synth_motion_skeleton(pg_bvh *b, pg_err *err)
 {
     if (pg_bvh_parse(b, pg_genea_skeleton_bvh, pg_genea_skeleton_bvh_len, "built-in GENEA skeleton",
                      NULL, err) != 0)
         return -1;
     if (b->nframes < 1) {
         pg_bvh_free(b);
-        return pg_fail(err, "built-in GENEA skeleton: expected one rest frame");
+        return pg_err_fail(err, "built-in GENEA skeleton: expected one rest frame");
     }
     return 0;
 }
@@ -95,7 +95,7 @@ static void add_bump(double *x, size_t T, double c, double w, double amp)
     if (f1 > (double)T - 1)
         f1 = (double)T - 1;
     for (double f = f0; f <= f1; f++)
-        x[(size_t)f] += amp * pg_synth_bump((f / PG_SYNTH_FPS - c) / w);
+        x[(size_t)f] += amp * pg_synth_motion_bump((f / PG_SYNTH_FPS - c) / w);
 }
 
 /* Adds a stroke: amp times a fast C2 rise centred on c (from c - W to
@@ -109,7 +109,7 @@ static void add_stroke(double *x, size_t T, double c, double amp)
     if (f1 > (double)T - 1)
         f1 = (double)T - 1;
     for (double f = f0; f <= f1; f++)
-        x[(size_t)f] += amp * pg_synth_stroke(f / PG_SYNTH_FPS - c);
+        x[(size_t)f] += amp * pg_synth_motion_stroke(f / PG_SYNTH_FPS - c);
 }
 
 /* Multiplies prod by (1 - h) for a hold rising over [a0, a1] and falling
@@ -123,8 +123,8 @@ static void or_hold(double *prod, size_t T, double a0, double a1, double b0, dou
         f1 = (double)T - 1;
     for (double f = f0; f <= f1; f++) {
         double t = f / PG_SYNTH_FPS;
-        double h = pg_synth_smoothstep((t - a0) / (a1 - a0)) *
-                   (1.0 - pg_synth_smoothstep((t - b0) / (b1 - b0)));
+        double h = pg_synth_motion_smoothstep((t - a0) / (a1 - a0)) *
+                   (1.0 - pg_synth_motion_smoothstep((t - b0) / (b1 - b0)));
         prod[(size_t)f] *= 1.0 - h;
     }
 }
@@ -136,7 +136,7 @@ static int curves_make(curves *c, const pg_synth_timeline *tl, int role, pg_synt
     c->T = T;
     c->slab = calloc(9 * T, sizeof *c->slab);
     if (!c->slab)
-        return pg_fail(err, "out of memory for synthetic motion curves");
+        return pg_err_fail(err, "out of memory for synthetic motion curves");
     double **all[9] = {&c->hold[0], &c->hold[1], &c->stroke[0], &c->stroke[1], &c->accent,
                        &c->nod, &c->lnod, &c->jaw, &c->turn};
     for (int i = 0; i < 9; i++)
@@ -213,7 +213,7 @@ static long col(rig *r, const char *joint, enum pg_channel ch)
             }
     }
     if (!r->failed)
-        pg_fail(r->err, "skeleton lacks joint '%s' or one of its channels (a GENEA skeleton "
+        pg_err_fail(r->err, "skeleton lacks joint '%s' or one of its channels (a GENEA skeleton "
                 "expected)", joint);
     r->failed = 1;
     return -1;
@@ -228,7 +228,7 @@ static double *at(rig *r, size_t f, long c)
 static double round6(double v)
 {
     char buf[PG_NUMFMT_MAX + 1];
-    size_t n = pg_numfmt(buf, v, 6);
+    size_t n = pg_numparse_fmt(buf, v, 6);
     double out = v;
     pg_numparse(buf, buf + n, &out);
     return out;
@@ -250,7 +250,7 @@ int pg_synth_motion_make(pg_bvh *out, const pg_bvh *skeleton, const pg_synth_tim
     memset(&c, 0, sizeof c);
     if (!r.touched) {
         pg_bvh_free(out);
-        return pg_fail(err, "out of memory for synthetic motion");
+        return pg_err_fail(err, "out of memory for synthetic motion");
     }
     pg_synth_rng rng;
     pg_synth_rng_derive(&rng, tl->seed, 0x4d4f544e /* "MOTN" */, (uint64_t)role);

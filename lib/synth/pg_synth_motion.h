@@ -24,20 +24,20 @@
 
 /* The GENEA skeleton (83 joints, 6 channels each) with its one rest frame,
  * parsed from the built-in text. */
-int pg_synth_skeleton(pg_bvh *b, pg_err *err);
+int pg_synth_motion_skeleton(pg_bvh *b, pg_err *err);
 
 /* Fills out (a new pg_bvh, free with pg_bvh_free) with tl->frames frames of
- * role's motion. skeleton is what pg_synth_skeleton returns. */
+ * role's motion. skeleton is what pg_synth_motion_skeleton returns. */
 int pg_synth_motion_make(pg_bvh *out, const pg_bvh *skeleton, const pg_synth_timeline *tl,
                          int role, pg_err *err);
 
 /* The smooth bump (1 - u^2)^3 for |u| < 1, else 0: peak 1 at u = 0, C2. */
-double pg_synth_bump(double u);
+double pg_synth_motion_bump(double u);
 /* A stroke's shape over time t (s) from the stressed syllable's peak: a
  * C2 rise from 0 at t = -0.1 to 1 at t = +0.1 (fastest at t = 0), then a
  * C2 return to 0 at t = +0.6. */
-double pg_synth_stroke(double t);
+double pg_synth_motion_stroke(double t);
 /* The C2 smooth step 6u^5 - 15u^4 + 10u^3 on [0, 1], 0 below, 1 above. */
-double pg_synth_smoothstep(double u);
+double pg_synth_motion_smoothstep(double u);
 
 #endif

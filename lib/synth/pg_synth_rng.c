@@ -3,7 +3,7 @@
 
 #include <math.h>
 
-uint64_t pg_synth_mix64(uint64_t x)
+uint64_t pg_synth_rng_mix64(uint64_t x)
 {
     x ^= x >> 30;
     x *= 0xbf58476d1ce4e5b9ULL;
@@ -20,16 +20,16 @@ void pg_synth_rng_seed(pg_synth_rng *r, uint64_t seed)
 
 void pg_synth_rng_derive(pg_synth_rng *r, uint64_t seed, uint64_t a, uint64_t b)
 {
-    uint64_t h = pg_synth_mix64(seed ^ 0x5eedf00dcafe1234ULL);
-    h = pg_synth_mix64(h ^ (a * 0x9e3779b97f4a7c15ULL));
-    h = pg_synth_mix64(h ^ (b * 0xc2b2ae3d27d4eb4fULL));
+    uint64_t h = pg_synth_rng_mix64(seed ^ 0x5eedf00dcafe1234ULL);
+    h = pg_synth_rng_mix64(h ^ (a * 0x9e3779b97f4a7c15ULL));
+    h = pg_synth_rng_mix64(h ^ (b * 0xc2b2ae3d27d4eb4fULL));
     r->state = h;
 }
 
 uint64_t pg_synth_rng_u64(pg_synth_rng *r)
 {
     r->state += 0x9e3779b97f4a7c15ULL;
-    return pg_synth_mix64(r->state);
+    return pg_synth_rng_mix64(r->state);
 }
 
 double pg_synth_rng_unit(pg_synth_rng *r)

@@ -34,6 +34,6 @@ double pg_synth_rng_normal(pg_synth_rng *r);
 
 /* The splitmix64 finaliser: a 64-bit mixing function (also used to derive
  * per-word values from a word's hash). */
-uint64_t pg_synth_mix64(uint64_t x);
+uint64_t pg_synth_rng_mix64(uint64_t x);
 
 #endif

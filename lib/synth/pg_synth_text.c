@@ -46,12 +46,12 @@ static int sb_done(sbuf *s, char **out, size_t *len, pg_err *err, const char *wh
         free(s->p);
         *out = NULL;
         *len = 0;
-        return pg_fail(err, "out of memory writing %s", what);
+        return pg_err_fail(err, "out of memory writing %s", what);
     }
     if (!s->p) {
         s->p = malloc(1);
         if (!s->p)
-            return pg_fail(err, "out of memory writing %s", what);
+            return pg_err_fail(err, "out of memory writing %s", what);
         s->p[0] = '\0';
     }
     *out = s->p;
@@ -98,7 +98,7 @@ int pg_synth_text_tsv(const pg_synth_timeline *tl, int role, char **out, size_t 
     return sb_done(&s, out, len, err, "a synthetic transcript");
 }
 
-void pg_synth_token(const char *word, char *out, size_t cap)
+void pg_synth_text_token(const char *word, char *out, size_t cap)
 {
     if (cap == 0)
         return;
@@ -136,7 +136,7 @@ static void put_vector(sbuf *s, const char *token, int k)
         double v = 0.6 * pg_synth_rng_normal(&cr) + 0.45 * pg_synth_rng_normal(&wr);
         char buf[PG_NUMFMT_MAX + 2];
         buf[0] = ' ';
-        size_t n = pg_numfmt(buf + 1, v, 5);
+        size_t n = pg_numparse_fmt(buf + 1, v, 5);
         sb_put(s, buf, n + 1);
     }
     sb_put(s, "\n", 1);
@@ -149,7 +149,7 @@ int pg_synth_text_vectors(const pg_synth_vocab *v, char **out, size_t *len, pg_e
         nextra++;
     char (*seen)[PG_SYNTH_WORD_MAX] = malloc((v->n + nextra + 1) * sizeof *seen);
     if (!seen)
-        return pg_fail(err, "out of memory writing the synthetic vector file");
+        return pg_err_fail(err, "out of memory writing the synthetic vector file");
     size_t nseen = 0;
     sbuf s = {NULL, 0, 0, 0};
     for (size_t i = 0; i < v->n + nextra; i++) {
@@ -158,7 +158,7 @@ int pg_synth_text_vectors(const pg_synth_vocab *v, char **out, size_t *len, pg_e
         if (i < v->n) {
             if (!pg_synth_text_has_vector(&v->words[i]))
                 continue;
-            pg_synth_token(v->words[i].text, tok, sizeof tok);
+            pg_synth_text_token(v->words[i].text, tok, sizeof tok);
             k = (int)v->words[i].kind;
         } else {
             /* Extra words are written as they are (",", "'s" included). */

@@ -31,7 +31,7 @@ int pg_synth_text_tsv(const pg_synth_timeline *tl, int role, char **out, size_t 
  * trailing `: ? ; , ! .` dropped, then the last two characters if the
  * token is longer than 2 and its second-to-last is an apostrophe, then
  * lower case. Writes at most cap-1 bytes and a NUL. */
-void pg_synth_token(const char *word, char *out, size_t cap);
+void pg_synth_text_token(const char *word, char *out, size_t cap);
 
 /* 1 when the vector file has a vector for this vocabulary entry's token. */
 int pg_synth_text_has_vector(const pg_synth_vword *w);

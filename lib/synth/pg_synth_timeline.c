@@ -25,13 +25,13 @@ static int grow(builder *b, void **arr, size_t *cap, size_t n, size_t elem)
     size_t nc = *cap ? *cap * 2 : 64;
     void *p = realloc(*arr, nc * elem);
     if (!p)
-        return pg_fail(b->err, "out of memory building a synthetic timeline");
+        return pg_err_fail(b->err, "out of memory building a synthetic timeline");
     *arr = p;
     *cap = nc;
     return 0;
 }
 
-void pg_synth_speaker_make(pg_synth_speaker *s, uint64_t seed, int id)
+void pg_synth_timeline_speaker_make(pg_synth_speaker *s, uint64_t seed, int id)
 {
     pg_synth_rng r;
     pg_synth_rng_derive(&r, seed, 0x5350454b /* "SPEK" */, (uint64_t)id);
@@ -333,7 +333,7 @@ static int sort_phrases(builder *b)
         free(ph);
         free(wd);
         free(sy);
-        return pg_fail(b->err, "out of memory sorting a synthetic timeline");
+        return pg_err_fail(b->err, "out of memory sorting a synthetic timeline");
     }
     for (size_t i = 0; i < np; i++) {
         it[i].start = tl->phrases[i].start;
@@ -376,7 +376,7 @@ int pg_synth_timeline_make(pg_synth_timeline *tl, const pg_synth_vocab *v, uint6
 {
     memset(tl, 0, sizeof *tl);
     if (frames < PG_SYNTH_FPS)
-        return pg_fail(err, "a synthetic session needs at least %d frames, got %zu",
+        return pg_err_fail(err, "a synthetic session needs at least %d frames, got %zu",
                        PG_SYNTH_FPS, frames);
     tl->frames = frames;
     tl->samples = frames * PG_SYNTH_HOP;

@@ -108,7 +108,7 @@ typedef struct pg_synth_timeline {
 
 /* Traits of a speaker drawn from (seed, id): the same actor sounds and
  * moves the same in every session of a dataset. */
-void pg_synth_speaker_make(pg_synth_speaker *s, uint64_t seed, int id);
+void pg_synth_timeline_speaker_make(pg_synth_speaker *s, uint64_t seed, int id);
 
 /* Builds a session of `frames` frames (>= 30) between two speakers from
  * the session seed. The vocabulary must outlive nothing: word texts are

@@ -105,7 +105,7 @@ int pg_synth_vocab_init(pg_synth_vocab *v, pg_err *err)
     v->words = malloc(n * sizeof *v->words);
     if (!v->buf || !v->words) {
         pg_synth_vocab_free(v);
-        return pg_fail(err, "out of memory building the synthetic vocabulary");
+        return pg_err_fail(err, "out of memory building the synthetic vocabulary");
     }
     char *p = v->buf;
     int seen[PG_SYNTH_NKINDS] = {0};

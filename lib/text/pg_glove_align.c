@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-void pg_glove_tokens_free(char **tokens, size_t n)
+void pg_glove_align_tokens_free(char **tokens, size_t n)
 {
     if (!tokens)
         return;
@@ -15,18 +15,18 @@ void pg_glove_tokens_free(char **tokens, size_t n)
     free(tokens);
 }
 
-int pg_glove_tokens(const pg_tsv *t, char ***tokens, pg_err *err)
+int pg_glove_align_tokens(const pg_tsv *t, char ***tokens, pg_err *err)
 {
     *tokens = NULL;
     char **tk = calloc(t->n ? t->n : 1, sizeof *tk);
     if (!tk)
-        return pg_fail(err, "out of memory for %zu tokens", t->n);
+        return pg_err_fail(err, "out of memory for %zu tokens", t->n);
     for (size_t i = 0; i < t->n; i++) {
         /* str(NaN) == "nan", which then tokenises to itself. */
         const char *w = t->rows[i].missing ? "nan" : t->rows[i].word;
         tk[i] = pg_token_new(w, strlen(w), err);
         if (!tk[i]) {
-            pg_glove_tokens_free(tk, i);
+            pg_glove_align_tokens_free(tk, i);
             return -1;
         }
     }
@@ -45,14 +45,14 @@ int pg_glove_align(const pg_tsv *t, const pg_vocab *v, double fps, const char *n
 {
     memset(out, 0, sizeof *out);
     if (!(fps > 0) || fps > 1000)
-        return pg_fail(err, "frame rate %g out of range (0, 1000]", fps);
+        return pg_err_fail(err, "frame rate %g out of range (0, 1000]", fps);
     char **tk;
-    if (pg_glove_tokens(t, &tk, err))
+    if (pg_glove_align_tokens(t, &tk, err))
         return -1;
     out->rows = calloc(t->n ? t->n : 1, sizeof *out->rows);
     if (!out->rows) {
-        pg_glove_tokens_free(tk, t->n);
-        return pg_fail(err, "out of memory for %zu rows", t->n);
+        pg_glove_align_tokens_free(tk, t->n);
+        return pg_err_fail(err, "out of memory for %zu rows", t->n);
     }
     out->n = t->n;
     int64_t frames = t->n ? frame_of(fps, t->rows[t->n - 1].end) : 0;
@@ -84,26 +84,26 @@ int pg_glove_align(const pg_tsv *t, const pg_vocab *v, double fps, const char *n
                 frames = out->rows[i].end_frame;
     if (out->past_end) {
         const pg_tsv_row *r = &t->rows[first_past];
-        pg_warn("%s:%zu: row %zu ends at %g s, after the last row's end (%g s); the reference "
+        pg_err_warn(err, "%s:%zu: row %zu ends at %g s, after the last row's end (%g s); the reference "
                 "fails on this file and stores one zero row, here the %lld frames cover every "
                 "row (%zu rows end late)",
                 name ? name : "transcript", r->line, first_past, r->end,
                 t->rows[t->n - 1].end, (long long)frames, out->past_end);
     }
     if (frames > (int64_t)1 << 31) {
-        pg_glove_free(out);
-        return pg_fail(err, "%s: transcript of %lld frames is too long", name ? name : "transcript",
+        pg_glove_align_free(out);
+        return pg_err_fail(err, "%s: transcript of %lld frames is too long", name ? name : "transcript",
                        (long long)frames);
     }
     if (pg_mat_init(&out->frames, (size_t)frames, v->dim, err)) {
-        pg_glove_free(out);
+        pg_glove_align_free(out);
         return -1;
     }
     /* Which row owns each frame: the last one covering it (0 = padding). */
     size_t *owner = calloc(frames ? (size_t)frames : 1, sizeof *owner);
     if (!owner) {
-        pg_glove_free(out);
-        return pg_fail(err, "out of memory for %lld frames", (long long)frames);
+        pg_glove_align_free(out);
+        return pg_err_fail(err, "out of memory for %lld frames", (long long)frames);
     }
     for (size_t i = 0; i < t->n; i++)
         for (int64_t f = out->rows[i].start_frame; f < out->rows[i].end_frame && f < frames; f++)
@@ -125,7 +125,7 @@ int pg_glove_align(const pg_tsv *t, const pg_vocab *v, double fps, const char *n
     return 0;
 }
 
-void pg_glove_free(pg_glove *g)
+void pg_glove_align_free(pg_glove *g)
 {
     if (!g)
         return;

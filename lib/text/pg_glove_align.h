@@ -38,15 +38,15 @@ typedef struct pg_glove {
     size_t known;         /* rows whose token is in the vocabulary */
 } pg_glove;
 
-/* Tokens of every row, in order (n = t->n); free with pg_glove_tokens_free. */
-int pg_glove_tokens(const pg_tsv *t, char ***tokens, pg_err *err);
-void pg_glove_tokens_free(char **tokens, size_t n);
+/* Tokens of every row, in order (n = t->n); free with pg_glove_align_tokens_free. */
+int pg_glove_align_tokens(const pg_tsv *t, char ***tokens, pg_err *err);
+void pg_glove_align_tokens_free(char **tokens, size_t n);
 
 /* Aligns a transcript with a vocabulary at fps frames per second (30).
  * `name` (the TSV path) names rows in warnings. The vocabulary's indices
  * are used as they are (a store subset keeps the file's indices). */
 int pg_glove_align(const pg_tsv *t, const pg_vocab *v, double fps, const char *name,
                    pg_glove *out, pg_err *err);
-void pg_glove_free(pg_glove *g);
+void pg_glove_align_free(pg_glove *g);
 
 #endif

@@ -11,7 +11,7 @@ int pg_phrases(const pg_tsv *t, double pause, pg_phrase **out, size_t *n, pg_err
         return 0;
     pg_phrase *p = malloc(t->n * sizeof *p);
     if (!p)
-        return pg_fail(err, "out of memory for %zu phrases", t->n);
+        return pg_err_fail(err, "out of memory for %zu phrases", t->n);
     size_t k = 0;
     for (size_t i = 0; i < t->n; i++) {
         if (i == 0 || t->rows[i].start - t->rows[i - 1].end > pause) {

@@ -75,7 +75,7 @@ static const lower_range lower_table[] = {
     {0x1E900, 0x1E921, 1, 34},
 };
 
-uint32_t pg_lower_cp(uint32_t cp)
+uint32_t pg_token_lower_cp(uint32_t cp)
 {
     if (cp < 0x80)
         return (cp >= 'A' && cp <= 'Z') ? cp + 32 : cp;
@@ -159,7 +159,7 @@ static int is_cased(uint32_t cp)
         return (cp >= 'A' && cp <= 'Z') || (cp >= 'a' && cp <= 'z');
     if (cp >= RAW_BYTE || cp == 0xD7 || cp == 0xF7 || (cp >= 0x300 && cp <= 0x36F))
         return 0;
-    if (pg_lower_cp(cp) != cp)
+    if (pg_token_lower_cp(cp) != cp)
         return 1;
     return (cp >= 0xC0 && cp <= 0x24F) || (cp >= 0x370 && cp <= 0x3FF) ||
            (cp >= 0x400 && cp <= 0x52F) || (cp >= 0x1E00 && cp <= 0x1FFF);
@@ -197,7 +197,7 @@ char *pg_token_new(const char *word, size_t len, pg_err *err)
     if (!cp || !out) {
         free(cp);
         free(out);
-        pg_fail(err, "out of memory tokenising a word of %zu bytes", len);
+        pg_err_fail(err, "out of memory tokenising a word of %zu bytes", len);
         return NULL;
     }
     size_t n = decode((const unsigned char *)word, len, cp);
@@ -214,7 +214,7 @@ char *pg_token_new(const char *word, size_t len, pg_err *err)
         } else if (c == 0x3A3) {
             o += encode(final_sigma(cp, n, i) ? 0x3C2 : 0x3C3, out + o);
         } else {
-            o += encode(c >= RAW_BYTE ? c : pg_lower_cp(c), out + o);
+            o += encode(c >= RAW_BYTE ? c : pg_token_lower_cp(c), out + o);
         }
     }
     out[o] = '\0';

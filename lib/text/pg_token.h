@@ -21,6 +21,6 @@ char *pg_token_new(const char *word, size_t len, pg_err *err);
 
 /* Python's str.lower() of one code point when it maps to one code point
  * (everything but U+0130); cp itself when it has no lowercase mapping. */
-uint32_t pg_lower_cp(uint32_t cp);
+uint32_t pg_token_lower_cp(uint32_t cp);
 
 #endif

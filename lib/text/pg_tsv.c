@@ -59,7 +59,7 @@ static void on_field(void *data, size_t len, void *vctx)
         char *s = malloc(len + 1);
         if (!s) {
             c->failed = 1;
-            pg_fail(c->err, "%s:%zu: out of memory", c->name, c->line);
+            pg_err_fail(c->err, "%s:%zu: out of memory", c->name, c->line);
             return;
         }
         if (len)
@@ -86,36 +86,36 @@ static int parse_time(parse_ctx *c, const char *f, const char *what, double *out
     while (*p == ' ')
         p++;
     if (*p == '\0')
-        return pg_fail(c->err, "%s:%zu: missing %s time (expected start<TAB>end<TAB>word)",
+        return pg_err_fail(c->err, "%s:%zu: missing %s time (expected start<TAB>end<TAB>word)",
                        c->name, c->row_line, what);
     const char *q = p;
     if (*q == '+' || *q == '-')
         q++;
     if (!((*q >= '0' && *q <= '9') || (*q == '.' && q[1] >= '0' && q[1] <= '9'))) {
         if (!strncasecmp(q, "nan", 3) || !strncasecmp(q, "inf", 3))
-            return pg_fail(c->err, "%s:%zu: %s time '%.40s' is not a finite number of seconds",
+            return pg_err_fail(c->err, "%s:%zu: %s time '%.40s' is not a finite number of seconds",
                            c->name, c->row_line, what, f);
-        return pg_fail(c->err, "%s:%zu: expected the %s time in seconds (a number), found '%.40s'",
+        return pg_err_fail(c->err, "%s:%zu: expected the %s time in seconds (a number), found '%.40s'",
                        c->name, c->row_line, what, f);
     }
     if (q[0] == '0' && (q[1] == 'x' || q[1] == 'X'))
-        return pg_fail(c->err, "%s:%zu: expected the %s time in seconds (a decimal number), found '%.40s'",
+        return pg_err_fail(c->err, "%s:%zu: expected the %s time in seconds (a decimal number), found '%.40s'",
                        c->name, c->row_line, what, f);
     char *end;
     double v = strtod(p, &end);
     while (*end == ' ')
         end++;
     if (*end != '\0')
-        return pg_fail(c->err, "%s:%zu: expected the %s time in seconds (a number), found '%.40s'",
+        return pg_err_fail(c->err, "%s:%zu: expected the %s time in seconds (a number), found '%.40s'",
                        c->name, c->row_line, what, f);
     if (!isfinite(v))
-        return pg_fail(c->err, "%s:%zu: %s time '%.40s' is not a finite number of seconds",
+        return pg_err_fail(c->err, "%s:%zu: %s time '%.40s' is not a finite number of seconds",
                        c->name, c->row_line, what, f);
     if (v < 0)
-        return pg_fail(c->err, "%s:%zu: %s time %g is negative, expected seconds >= 0", c->name,
+        return pg_err_fail(c->err, "%s:%zu: %s time %g is negative, expected seconds >= 0", c->name,
                        c->row_line, what, v);
     if (v > PG_TSV_MAX_SECONDS)
-        return pg_fail(c->err, "%s:%zu: %s time %g s is beyond %g s (a day): expected seconds "
+        return pg_err_fail(c->err, "%s:%zu: %s time %g s is beyond %g s (a day): expected seconds "
                        "within a recording", c->name, c->row_line, what, v, PG_TSV_MAX_SECONDS);
     *out = v;
     return 0;
@@ -134,13 +134,13 @@ static void on_row(int term, void *vctx)
     }
     if (c->nfields > MAX_FIELDS) {
         c->failed = 1;
-        pg_fail(c->err, "%s:%zu: %zu tab-separated fields, expected 3 (start<TAB>end<TAB>word)",
+        pg_err_fail(c->err, "%s:%zu: %zu tab-separated fields, expected 3 (start<TAB>end<TAB>word)",
                 c->name, c->row_line, c->nfields);
         return;
     }
     if (c->nfields < 2) {
         c->failed = 1;
-        pg_fail(c->err, "%s:%zu: missing end time and word (expected start<TAB>end<TAB>word)",
+        pg_err_fail(c->err, "%s:%zu: missing end time and word (expected start<TAB>end<TAB>word)",
                 c->name, c->row_line);
         return;
     }
@@ -152,7 +152,7 @@ static void on_row(int term, void *vctx)
     }
     if (r.end < r.start) {
         c->failed = 1;
-        pg_fail(c->err, "%s:%zu: end time %g is before start time %g", c->name, c->row_line, r.end,
+        pg_err_fail(c->err, "%s:%zu: end time %g is before start time %g", c->name, c->row_line, r.end,
                 r.start);
         return;
     }
@@ -161,14 +161,14 @@ static void on_row(int term, void *vctx)
         r.word = calloc(1, 1);
         if (!r.word) {
             c->failed = 1;
-            pg_fail(c->err, "%s:%zu: out of memory", c->name, c->row_line);
+            pg_err_fail(c->err, "%s:%zu: out of memory", c->name, c->row_line);
             return;
         }
         r.missing = 1;
     } else {
         if (strpbrk(c->field[2], "\r\n")) {
             c->failed = 1;
-            pg_fail(c->err, "%s:%zu: a quoted word runs past the end of its line (a '\"' "
+            pg_err_fail(c->err, "%s:%zu: a quoted word runs past the end of its line (a '\"' "
                     "without its closing quote?)", c->name, c->row_line);
             return;
         }
@@ -182,7 +182,7 @@ static void on_row(int term, void *vctx)
         if (!nr) {
             free(r.word);
             c->failed = 1;
-            pg_fail(c->err, "%s:%zu: out of memory", c->name, c->row_line);
+            pg_err_fail(c->err, "%s:%zu: out of memory", c->name, c->row_line);
             return;
         }
         c->t->rows = nr;
@@ -235,11 +235,11 @@ static int check_text(const unsigned char *b, size_t len, const char *name, pg_e
             continue;
         }
         if (b[i] == 0)
-            return pg_fail(err, "%s:%zu: NUL byte at offset %zu: expected a text transcript, found binary data",
+            return pg_err_fail(err, "%s:%zu: NUL byte at offset %zu: expected a text transcript, found binary data",
                            name, line, i);
         size_t l = utf8_len(b + i, len - i);
         if (l == 0)
-            return pg_fail(err, "%s:%zu: invalid UTF-8 byte 0x%02x at offset %zu: expected a UTF-8 text transcript",
+            return pg_err_fail(err, "%s:%zu: invalid UTF-8 byte 0x%02x at offset %zu: expected a UTF-8 text transcript",
                            name, line, b[i], i);
         i += l;
     }
@@ -260,7 +260,7 @@ int pg_tsv_parse(pg_tsv *t, const char *buf, size_t len, const char *name, pg_er
 
     struct csv_parser p;
     if (csv_init(&p, CSV_APPEND_NULL) != 0)
-        return pg_fail(err, "%s: cannot initialise the TSV parser", name);
+        return pg_err_fail(err, "%s: cannot initialise the TSV parser", name);
     csv_set_delim(&p, CSV_TAB);
     csv_set_space_func(&p, no_space);
 
@@ -275,7 +275,7 @@ int pg_tsv_parse(pg_tsv *t, const char *buf, size_t len, const char *name, pg_er
         size_t chunk = nl ? (size_t)(nl - (b + pos)) + 1 : len - pos;
         if (csv_parse(&p, b + pos, chunk, on_field, on_row, &c) != chunk && !c.failed) {
             c.failed = 1;
-            pg_fail(err, "%s:%zu: %s", name, c.line, csv_strerror(csv_error(&p)));
+            pg_err_fail(err, "%s:%zu: %s", name, c.line, csv_strerror(csv_error(&p)));
         }
         pos += chunk;
         c.line++;
@@ -284,7 +284,7 @@ int pg_tsv_parse(pg_tsv *t, const char *buf, size_t len, const char *name, pg_er
         c.line = c.line > 1 ? c.line - 1 : 1;
         if (csv_fini(&p, on_field, on_row, &c) != 0 && !c.failed) {
             c.failed = 1;
-            pg_fail(err, "%s:%zu: %s", name, c.line, csv_strerror(csv_error(&p)));
+            pg_err_fail(err, "%s:%zu: %s", name, c.line, csv_strerror(csv_error(&p)));
         }
     }
     csv_free(&p);

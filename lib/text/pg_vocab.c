@@ -22,7 +22,7 @@ int pg_vocab_init(pg_vocab *v, size_t dim, pg_err *err)
 {
     memset(v, 0, sizeof *v);
     if (dim == 0 || dim > PG_VOCAB_MAX_DIM)
-        return pg_fail(err, "vector dimension %zu out of range (1..%d)", dim, PG_VOCAB_MAX_DIM);
+        return pg_err_fail(err, "vector dimension %zu out of range (1..%d)", dim, PG_VOCAB_MAX_DIM);
     v->dim = dim;
     return 0;
 }
@@ -45,7 +45,7 @@ static int reserve_words(pg_vocab *v, size_t want, pg_err *err)
     if (want <= v->cap)
         return 0;
     if (want > ((size_t)1 << 31) || want > (size_t)-1 / sizeof(float) / v->dim)
-        return pg_fail(err, "vocabulary of %zu words is too large", want);
+        return pg_err_fail(err, "vocabulary of %zu words is too large", want);
     int64_t *ni = realloc(v->index, want * sizeof *ni);
     if (ni) v->index = ni;
     float *nv = ni ? realloc(v->vec, want * v->dim * sizeof *nv) : NULL;
@@ -55,7 +55,7 @@ static int reserve_words(pg_vocab *v, size_t want, pg_err *err)
     uint32_t *nl = no ? realloc(v->len, want * sizeof *nl) : NULL;
     if (nl) v->len = nl;
     if (!nl)
-        return pg_fail(err, "out of memory for a vocabulary of %zu words of %zu values", want,
+        return pg_err_fail(err, "out of memory for a vocabulary of %zu words of %zu values", want,
                        v->dim);
     v->cap = want;
     return 0;
@@ -74,7 +74,7 @@ static int rehash(pg_vocab *v, size_t nslot, pg_err *err)
 {
     uint64_t *ns = calloc(nslot, sizeof *ns);
     if (!ns)
-        return pg_fail(err, "out of memory for a hash table of %zu slots", nslot);
+        return pg_err_fail(err, "out of memory for a hash table of %zu slots", nslot);
     for (size_t i = 0; i < v->n; i++) {
         uint64_t hv = pg_hash64(v->text + v->off[i], v->len[i], 0);
         size_t h = (size_t)hv & (nslot - 1);
@@ -124,7 +124,7 @@ static int add_row(pg_vocab *v, const char *word, size_t len, uint64_t h, int64_
                    pg_err *err)
 {
     if (len > UINT32_MAX / 2)
-        return pg_fail(err, "word of %zu bytes is too long", len);
+        return pg_err_fail(err, "word of %zu bytes is too long", len);
     long pos = -1;
     size_t slot = v->nslot ? probe(v, word, len, h, &pos) : 0;
     if (pos >= 0) {
@@ -142,7 +142,7 @@ static int add_row(pg_vocab *v, const char *word, size_t len, uint64_t h, int64_
             nc *= 2;
         char *nt = realloc(v->text, nc);
         if (!nt)
-            return pg_fail(err, "out of memory for vocabulary words");
+            return pg_err_fail(err, "out of memory for vocabulary words");
         v->text = nt;
         v->text_cap = nc;
     }
@@ -162,7 +162,7 @@ int pg_vocab_add(pg_vocab *v, const char *word, size_t len, int64_t index, const
                  pg_err *err)
 {
     if (len > UINT32_MAX / 2)
-        return pg_fail(err, "word of %zu bytes is too long", len);
+        return pg_err_fail(err, "word of %zu bytes is too long", len);
     if (pg_vocab_find(v, word, len) >= 0) {
         v->duplicates++;
         return 1;
@@ -357,7 +357,7 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
         size_t nl = 1;
         for (const char *c = buf; c < nul; c++)
             nl += *c == '\n';
-        return pg_fail(err, "%s:%zu: NUL byte at offset %zu: expected a text vector file, found "
+        return pg_err_fail(err, "%s:%zu: NUL byte at offset %zu: expected a text vector file, found "
                        "binary data", name, nl, (size_t)(nul - buf));
     }
 
@@ -382,7 +382,7 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
                 if (hd == 0 || hd > PG_VOCAB_MAX_DIM)
                     goto fail_dim_header;
                 if (dim && dim != hd) {
-                    pg_fail(err, "%s:%zu: the header gives dimension %zu, expected %zu", name,
+                    pg_err_fail(err, "%s:%zu: the header gives dimension %zu, expected %zu", name,
                             line, hd, dim);
                     goto fail;
                 }
@@ -395,7 +395,7 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
                 continue;
             }
             if (nf < 2) {
-                pg_fail(err, "%s:%zu: expected `word v1 ... vD`, found a word without values", name,
+                pg_err_fail(err, "%s:%zu: expected `word v1 ... vD`, found a word without values", name,
                         line);
                 goto fail;
             }
@@ -446,7 +446,7 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
         if (vr == VALUES_TOO_MANY) {
             const char *fa, *fae, *fb, *fbe;
             size_t more = count_fields(at, eol, &fa, &fae, &fb, &fbe);
-            pg_fail(err, "%s:%zu: %zu values for '%.*s', expected %zu", name, line, dim + more,
+            pg_err_fail(err, "%s:%zu: %zu values for '%.*s', expected %zu", name, line, dim + more,
                     (int)(wlen > 60 ? 60 : wlen), w, dim);
             goto fail;
         }
@@ -454,12 +454,12 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
             const char *ve = at;
             while (ve < eol && !is_space(*ve))
                 ve++;
-            pg_fail(err, "%s:%zu: value %zu of '%.*s' is not a finite number: '%.*s'", name, line,
+            pg_err_fail(err, "%s:%zu: value %zu of '%.*s' is not a finite number: '%.*s'", name, line,
                     k + 1, (int)(wlen > 60 ? 60 : wlen), w, (int)(ve - at > 40 ? 40 : ve - at), at);
             goto fail;
         }
         if (k != dim) {
-            pg_fail(err, "%s:%zu: %zu values for '%.*s', expected %zu", name, line, k,
+            pg_err_fail(err, "%s:%zu: %zu values for '%.*s', expected %zu", name, line, k,
                     (int)(wlen > 60 ? 60 : wlen), w, dim);
             goto fail;
         }
@@ -471,7 +471,7 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
         if (rc == 1) {
             if (dup_warned < MAX_DUP_WARNINGS) {
                 long firstpos = pg_vocab_find(v, w, wlen);
-                pg_warn("%s:%zu: duplicate word '%.*s' (first at index %lld); keeping the first "
+                pg_err_warn(err, "%s:%zu: duplicate word '%.*s' (first at index %lld); keeping the first "
                         "occurrence (the reference would shift every later index)",
                         name, line, (int)(wlen > 60 ? 60 : wlen), w,
                         (long long)v->index[firstpos]);
@@ -484,7 +484,7 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
     }
     if (first) {
         if (!dim) {
-            pg_fail(err, "%s: no word vectors (empty file)", name);
+            pg_err_fail(err, "%s: no word vectors (empty file)", name);
             return -1;
         }
         if (pg_vocab_init(v, dim, err))
@@ -492,19 +492,19 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
     }
     if (v->n == 0) {
         pg_vocab_free(v);
-        return pg_fail(err, "%s: no word vectors (only a header)", name);
+        return pg_err_fail(err, "%s: no word vectors (only a header)", name);
     }
     if (dup_warned > MAX_DUP_WARNINGS)
-        pg_warn("%s: %zu duplicate words in all; the first occurrence of each is kept", name,
+        pg_err_warn(err, "%s: %zu duplicate words in all; the first occurrence of each is kept", name,
                 dup_warned);
     if (header_count && header_count != v->n + v->duplicates)
-        pg_warn("%s: the header announces %zu words, the file has %zu", name, header_count,
+        pg_err_warn(err, "%s: the header announces %zu words, the file has %zu", name, header_count,
                 v->n + v->duplicates);
     v->header_count = header_count;
     return 0;
 
 fail_dim_header:
-    pg_fail(err, "%s:%zu: header dimension out of range (1..%d)", name, line, PG_VOCAB_MAX_DIM);
+    pg_err_fail(err, "%s:%zu: header dimension out of range (1..%d)", name, line, PG_VOCAB_MAX_DIM);
 fail:
     pg_vocab_free(v);
     return -1;

@@ -15,28 +15,28 @@ int pg_file_read(pg_file *f, const char *path, size_t max_bytes, pg_err *err)
     f->size = 0;
     int fd = open(path, O_RDONLY);
     if (fd < 0)
-        return pg_fail(err, "%s: cannot open: %s", path, strerror(errno));
+        return pg_err_fail(err, "%s: cannot open: %s", path, strerror(errno));
     struct stat st;
     if (fstat(fd, &st) != 0) {
         close(fd);
-        return pg_fail(err, "%s: cannot stat: %s", path, strerror(errno));
+        return pg_err_fail(err, "%s: cannot stat: %s", path, strerror(errno));
     }
     if (S_ISDIR(st.st_mode)) {
         close(fd);
-        return pg_fail(err, "%s: is a directory, expected a file", path);
+        return pg_err_fail(err, "%s: is a directory, expected a file", path);
     }
     /* Regular files are read at their size; anything else (pipes) grows
      * geometrically up to max_bytes. */
     size_t cap = S_ISREG(st.st_mode) ? (size_t)st.st_size + 1 : 65536;
     if (cap - 1 > max_bytes) {
         close(fd);
-        return pg_fail(err, "%s: %zu bytes is larger than the limit of %zu bytes", path,
+        return pg_err_fail(err, "%s: %zu bytes is larger than the limit of %zu bytes", path,
                        cap - 1, max_bytes);
     }
     char *buf = malloc(cap);
     if (!buf) {
         close(fd);
-        return pg_fail(err, "%s: out of memory reading %zu bytes", path, cap);
+        return pg_err_fail(err, "%s: out of memory reading %zu bytes", path, cap);
     }
     size_t n = 0;
     for (;;) {
@@ -44,14 +44,14 @@ int pg_file_read(pg_file *f, const char *path, size_t max_bytes, pg_err *err)
             if (cap - 1 >= max_bytes) {
                 free(buf);
                 close(fd);
-                return pg_fail(err, "%s: larger than the limit of %zu bytes", path, max_bytes);
+                return pg_err_fail(err, "%s: larger than the limit of %zu bytes", path, max_bytes);
             }
             size_t ncap = cap * 2 > max_bytes + 1 ? max_bytes + 1 : cap * 2;
             char *nb = realloc(buf, ncap);
             if (!nb) {
                 free(buf);
                 close(fd);
-                return pg_fail(err, "%s: out of memory", path);
+                return pg_err_fail(err, "%s: out of memory", path);
             }
             buf = nb;
             cap = ncap;
@@ -63,7 +63,7 @@ int pg_file_read(pg_file *f, const char *path, size_t max_bytes, pg_err *err)
             int e = errno;
             free(buf);
             close(fd);
-            return pg_fail(err, "%s: read error: %s", path, strerror(e));
+            return pg_err_fail(err, "%s: read error: %s", path, strerror(e));
         }
         if (r == 0)
             break;
@@ -80,11 +80,11 @@ int pg_file_check_input(const char *path, const char *expected, pg_err *err)
 {
     struct stat st;
     if (stat(path, &st) != 0)
-        return pg_fail(err, "%s: cannot read: expected %s (%s)", path, expected, strerror(errno));
+        return pg_err_fail(err, "%s: cannot read: expected %s (%s)", path, expected, strerror(errno));
     if (S_ISDIR(st.st_mode))
-        return pg_fail(err, "%s: cannot read: expected %s (it is a directory)", path, expected);
+        return pg_err_fail(err, "%s: cannot read: expected %s (it is a directory)", path, expected);
     if (!S_ISREG(st.st_mode))
-        return pg_fail(err, "%s: cannot read: expected %s (not a regular file)", path, expected);
+        return pg_err_fail(err, "%s: cannot read: expected %s (not a regular file)", path, expected);
     return 0; /* permissions are reported by the read itself ("cannot open: ...") */
 }
 
@@ -124,12 +124,12 @@ static int write_in_place(const char *path, const void *data, size_t size, pg_er
 {
     int fd = open(path, O_WRONLY);
     if (fd < 0)
-        return pg_fail(err, "%s: cannot open for writing: %s", path, strerror(errno));
+        return pg_err_fail(err, "%s: cannot open for writing: %s", path, strerror(errno));
     int e = write_all(fd, data, size);
     if (close(fd) != 0 && e == 0)
         e = errno;
     if (e)
-        return pg_fail(err, "%s: write error: %s", path, strerror(e));
+        return pg_err_fail(err, "%s: write error: %s", path, strerror(e));
     return 0;
 }
 
@@ -138,7 +138,7 @@ int pg_file_write_atomic(const char *path, const void *data, size_t size, pg_err
     struct stat st;
     if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
         if (S_ISDIR(st.st_mode))
-            return pg_fail(err, "%s: is a directory, expected a file to write", path);
+            return pg_err_fail(err, "%s: is a directory, expected a file to write", path);
         return write_in_place(path, data, size, err);
     }
     /* A symlink to a regular file: replace its target, keep the link. */
@@ -156,32 +156,32 @@ static int write_atomic_regular(const char *path, const void *data, size_t size,
     size_t len = strlen(path);
     char *tmp = malloc(len + 16);
     if (!tmp)
-        return pg_fail(err, "%s: out of memory", path);
+        return pg_err_fail(err, "%s: out of memory", path);
     snprintf(tmp, len + 16, "%s.tmpXXXXXX", path);
     int fd = mkstemp(tmp);
     if (fd < 0) {
         int e = errno;
         free(tmp);
-        return pg_fail(err, "%s: cannot create: %s", path, strerror(e));
+        return pg_err_fail(err, "%s: cannot create: %s", path, strerror(e));
     }
     int we = write_all(fd, data, size);
     if (we) {
         close(fd);
         unlink(tmp);
         free(tmp);
-        return pg_fail(err, "%s: write error: %s", path, strerror(we));
+        return pg_err_fail(err, "%s: write error: %s", path, strerror(we));
     }
     if (fchmod(fd, 0644) != 0 || fsync(fd) != 0 || close(fd) != 0) {
         int e = errno;
         unlink(tmp);
         free(tmp);
-        return pg_fail(err, "%s: write error: %s", path, strerror(e));
+        return pg_err_fail(err, "%s: write error: %s", path, strerror(e));
     }
     if (rename(tmp, path) != 0) {
         int e = errno;
         unlink(tmp);
         free(tmp);
-        return pg_fail(err, "%s: cannot rename into place: %s", path, strerror(e));
+        return pg_err_fail(err, "%s: cannot rename into place: %s", path, strerror(e));
     }
     free(tmp);
     return 0;

@@ -111,15 +111,15 @@ void pg_json_kv_int(pg_json *j, const char *k, long long v) { pg_json_key(j, k);
 int pg_json_finish(pg_json *j, pg_err *err)
 {
     if (j->oom)
-        return pg_fail(err, "out of memory building JSON");
+        return pg_err_fail(err, "out of memory building JSON");
     if (!j->buf)
         put(j, "", 0);
     if (j->oom || !j->buf)
-        return pg_fail(err, "out of memory building JSON");
+        return pg_err_fail(err, "out of memory building JSON");
     return 0;
 }
 
-int pg_json_from_labels(const pg_labels *l, char **out, pg_err *err)
+int pg_json_from_labels(const pg_mat_labels *l, char **out, pg_err *err)
 {
     pg_json j;
     pg_json_init(&j);
@@ -182,7 +182,7 @@ static int read_string(const char **pp, char *out, size_t cap)
     return 0;
 }
 
-int pg_json_to_labels(const char *text, pg_labels *l, pg_err *err)
+int pg_json_to_labels(const char *text, pg_mat_labels *l, pg_err *err)
 {
     l->n = 0;
     l->names = NULL;
@@ -190,13 +190,13 @@ int pg_json_to_labels(const char *text, pg_labels *l, pg_err *err)
     while (*p == ' ')
         p++;
     if (*p != '[')
-        return pg_fail(err, "labels: expected a JSON array");
+        return pg_err_fail(err, "labels: expected a JSON array");
     /* Count strings first: the number of top-level quotes / 2 bounds it. */
     size_t count = 0;
     for (const char *q = p; *q; q++)
         if (*q == '"' && (q == p || q[-1] != '\\'))
             count++;
-    if (pg_labels_init(l, count / 2 + 1, err) != 0)
+    if (pg_mat_labels_init(l, count / 2 + 1, err) != 0)
         return -1;
     size_t n = 0;
     p++;
@@ -207,13 +207,13 @@ int pg_json_to_labels(const char *text, pg_labels *l, pg_err *err)
         if (*p == ']')
             break;
         if (read_string(&p, buf, sizeof buf) != 0 || n >= l->n) {
-            pg_labels_free(l);
-            return pg_fail(err, "labels: malformed JSON array of strings");
+            pg_mat_labels_free(l);
+            return pg_err_fail(err, "labels: malformed JSON array of strings");
         }
         l->names[n] = strdup(buf);
         if (!l->names[n]) {
-            pg_labels_free(l);
-            return pg_fail(err, "out of memory");
+            pg_mat_labels_free(l);
+            return pg_err_fail(err, "out of memory");
         }
         n++;
     }

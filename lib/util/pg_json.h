@@ -38,8 +38,8 @@ void pg_json_kv_int(pg_json *j, const char *key, long long v);
 int pg_json_finish(pg_json *j, pg_err *err);
 
 /* Labels <-> JSON array of strings. */
-int pg_json_from_labels(const pg_labels *l, char **out, pg_err *err);
-int pg_json_to_labels(const char *text, pg_labels *l, pg_err *err);
+int pg_json_from_labels(const pg_mat_labels *l, char **out, pg_err *err);
+int pg_json_to_labels(const char *text, pg_mat_labels *l, pg_err *err);
 
 /* Finds "key": value in a flat JSON object and copies the value's text
  * (strings unquoted and unescaped) into out. 0 found, 1 absent, -1 malformed. */

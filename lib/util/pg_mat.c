@@ -15,10 +15,10 @@ int pg_mat_init(pg_mat *m, size_t rows, size_t cols, pg_err *err)
     if (rows == 0 || cols == 0)
         return 0;
     if (rows > PG_MAT_MAX_BYTES / sizeof(float) / cols)
-        return pg_fail(err, "matrix of %zu x %zu values is too large", rows, cols);
+        return pg_err_fail(err, "matrix of %zu x %zu values is too large", rows, cols);
     m->data = calloc(rows * cols, sizeof(float));
     if (!m->data)
-        return pg_fail(err, "out of memory allocating a %zu x %zu matrix", rows, cols);
+        return pg_err_fail(err, "out of memory allocating a %zu x %zu matrix", rows, cols);
     return 0;
 }
 
@@ -31,7 +31,7 @@ void pg_mat_free(pg_mat *m)
     m->rows = m->cols = 0;
 }
 
-int pg_labels_init(pg_labels *l, size_t n, pg_err *err)
+int pg_mat_labels_init(pg_mat_labels *l, size_t n, pg_err *err)
 {
     l->n = n;
     l->names = NULL;
@@ -39,11 +39,11 @@ int pg_labels_init(pg_labels *l, size_t n, pg_err *err)
         return 0;
     l->names = calloc(n, sizeof *l->names);
     if (!l->names)
-        return pg_fail(err, "out of memory allocating %zu labels", n);
+        return pg_err_fail(err, "out of memory allocating %zu labels", n);
     return 0;
 }
 
-int pg_labels_setf(pg_labels *l, size_t i, pg_err *err, const char *fmt, ...)
+int pg_mat_labels_setf(pg_mat_labels *l, size_t i, pg_err *err, const char *fmt, ...)
 {
     char buf[256];
     va_list ap;
@@ -52,13 +52,13 @@ int pg_labels_setf(pg_labels *l, size_t i, pg_err *err, const char *fmt, ...)
     va_end(ap);
     char *s = strdup(buf);
     if (!s)
-        return pg_fail(err, "out of memory");
+        return pg_err_fail(err, "out of memory");
     free(l->names[i]);
     l->names[i] = s;
     return 0;
 }
 
-void pg_labels_free(pg_labels *l)
+void pg_mat_labels_free(pg_mat_labels *l)
 {
     if (!l)
         return;
@@ -69,7 +69,7 @@ void pg_labels_free(pg_labels *l)
     l->n = 0;
 }
 
-long pg_labels_find(const pg_labels *l, const char *name)
+long pg_mat_labels_find(const pg_mat_labels *l, const char *name)
 {
     for (size_t i = 0; i < l->n; i++)
         if (l->names[i] && strcmp(l->names[i], name) == 0)

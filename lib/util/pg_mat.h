@@ -23,17 +23,17 @@ void pg_mat_free(pg_mat *m);
 static inline float *pg_mat_row(const pg_mat *m, size_t r) { return m->data + r * m->cols; }
 
 /* A list of column labels owned by the list. */
-typedef struct pg_labels {
+typedef struct pg_mat_labels {
     size_t n;
     char **names;
-} pg_labels;
+} pg_mat_labels;
 
-int pg_labels_init(pg_labels *l, size_t n, pg_err *err);
+int pg_mat_labels_init(pg_mat_labels *l, size_t n, pg_err *err);
 /* Sets label i to a printf-formatted string. */
-int pg_labels_setf(pg_labels *l, size_t i, pg_err *err, const char *fmt, ...)
+int pg_mat_labels_setf(pg_mat_labels *l, size_t i, pg_err *err, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
-void pg_labels_free(pg_labels *l);
+void pg_mat_labels_free(pg_mat_labels *l);
 /* Index of a label, or -1. */
-long pg_labels_find(const pg_labels *l, const char *name);
+long pg_mat_labels_find(const pg_mat_labels *l, const char *name);
 
 #endif

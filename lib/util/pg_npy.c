@@ -25,7 +25,7 @@ int pg_npy_parse(pg_npy *a, const void *buf, size_t len, const char *name, pg_er
     a->rows = a->cols = 0;
     a->data = NULL;
     if (len < 10 || memcmp(b, "\x93NUMPY", 6) != 0)
-        return pg_fail(err, "%s: expected a .npy file (magic \\x93NUMPY)", name);
+        return pg_err_fail(err, "%s: expected a .npy file (magic \\x93NUMPY)", name);
     int major = b[6];
     size_t hlen, hoff;
     if (major == 1) {
@@ -33,17 +33,17 @@ int pg_npy_parse(pg_npy *a, const void *buf, size_t len, const char *name, pg_er
         hoff = 10;
     } else if (major == 2 || major == 3) {
         if (len < 12)
-            return pg_fail(err, "%s: truncated .npy header", name);
+            return pg_err_fail(err, "%s: truncated .npy header", name);
         hlen = (size_t)b[8] | ((size_t)b[9] << 8) | ((size_t)b[10] << 16) | ((size_t)b[11] << 24);
         hoff = 12;
     } else {
-        return pg_fail(err, "%s: unsupported .npy version %d", name, major);
+        return pg_err_fail(err, "%s: unsupported .npy version %d", name, major);
     }
     if (hlen > len - hoff || hlen > 65536)
-        return pg_fail(err, "%s: truncated .npy header", name);
+        return pg_err_fail(err, "%s: truncated .npy header", name);
     char *h = malloc(hlen + 1);
     if (!h)
-        return pg_fail(err, "%s: out of memory", name);
+        return pg_err_fail(err, "%s: out of memory", name);
     memcpy(h, b + hoff, hlen);
     h[hlen] = '\0';
 
@@ -52,19 +52,19 @@ int pg_npy_parse(pg_npy *a, const void *buf, size_t len, const char *name, pg_er
     const char *fo = find_key(h, "'fortran_order'");
     const char *sh = find_key(h, "'shape'");
     if (!d || !fo || !sh) {
-        pg_fail(err, "%s: .npy header lacks descr, fortran_order or shape", name);
+        pg_err_fail(err, "%s: .npy header lacks descr, fortran_order or shape", name);
         goto out;
     }
     /* Fortran order (numpy writes it for transposed arrays): read, then
      * transpose into row-major below. */
     int fortran = strncmp(fo, "True", 4) == 0;
     if (!fortran && strncmp(fo, "False", 5) != 0) {
-        pg_fail(err, "%s: malformed fortran_order in the .npy header", name);
+        pg_err_fail(err, "%s: malformed fortran_order in the .npy header", name);
         goto out;
     }
     char descr[8] = {0};
     if (*d != '\'' || sscanf(d + 1, "%7[^']", descr) != 1) {
-        pg_fail(err, "%s: cannot read the .npy dtype", name);
+        pg_err_fail(err, "%s: cannot read the .npy dtype", name);
         goto out;
     }
     size_t esz;
@@ -75,11 +75,11 @@ int pg_npy_parse(pg_npy *a, const void *buf, size_t len, const char *name, pg_er
     else if (!strcmp(descr, "<i4")) { esz = 4; kind = 'i'; }
     else if (!strcmp(descr, "|u1") || !strcmp(descr, "|b1")) { esz = 1; kind = 'u'; }
     else {
-        pg_fail(err, "%s: unsupported dtype '%s' (expected <f4, <f8, <i4, <i8, |u1)", name, descr);
+        pg_err_fail(err, "%s: unsupported dtype '%s' (expected <f4, <f8, <i4, <i8, |u1)", name, descr);
         goto out;
     }
     if (*sh != '(') {
-        pg_fail(err, "%s: malformed shape", name);
+        pg_err_fail(err, "%s: malformed shape", name);
         goto out;
     }
     size_t dims[3];
@@ -93,14 +93,14 @@ int pg_npy_parse(pg_npy *a, const void *buf, size_t len, const char *name, pg_er
         char *endp;
         unsigned long long v = strtoull(p, &endp, 10);
         if (endp == p || nd == 3) {
-            pg_fail(err, "%s: malformed or more than 2-D shape", name);
+            pg_err_fail(err, "%s: malformed or more than 2-D shape", name);
             goto out;
         }
         dims[nd++] = (size_t)v;
         p = endp;
     }
     if (nd > 2) {
-        pg_fail(err, "%s: %d-D arrays are not supported (expected 1-D or 2-D)", name, nd);
+        pg_err_fail(err, "%s: %d-D arrays are not supported (expected 1-D or 2-D)", name, nd);
         goto out;
     }
     a->ndim = nd == 0 ? 1 : nd;
@@ -108,17 +108,17 @@ int pg_npy_parse(pg_npy *a, const void *buf, size_t len, const char *name, pg_er
     a->cols = nd == 2 ? dims[1] : 1;
     size_t n = a->rows * a->cols;
     if (a->cols && a->rows > ((size_t)1 << 40) / a->cols) {
-        pg_fail(err, "%s: shape too large", name);
+        pg_err_fail(err, "%s: shape too large", name);
         goto out;
     }
     size_t doff = hoff + hlen;
     if (n > (len - doff) / esz) {
-        pg_fail(err, "%s: truncated data: expected %zu values of %zu bytes", name, n, esz);
+        pg_err_fail(err, "%s: truncated data: expected %zu values of %zu bytes", name, n, esz);
         goto out;
     }
     a->data = malloc((n ? n : 1) * sizeof(double));
     if (!a->data) {
-        pg_fail(err, "%s: out of memory", name);
+        pg_err_fail(err, "%s: out of memory", name);
         goto out;
     }
     const unsigned char *src = b + doff;
@@ -134,7 +134,7 @@ int pg_npy_parse(pg_npy *a, const void *buf, size_t len, const char *name, pg_er
     if (fortran && a->rows > 1 && a->cols > 1) {
         double *t = malloc(n * sizeof(double));
         if (!t) {
-            pg_fail(err, "%s: out of memory", name);
+            pg_err_fail(err, "%s: out of memory", name);
             goto out;
         }
         for (size_t c = 0; c < a->cols; c++)
@@ -191,7 +191,7 @@ static int encode(void **out, size_t *out_len, const char *descr, size_t esz, in
     size_t len = 10 + hlen + n * esz;
     unsigned char *b = malloc(len);
     if (!b)
-        return pg_fail(err, "out of memory encoding .npy");
+        return pg_err_fail(err, "out of memory encoding .npy");
     memcpy(b, "\x93NUMPY\x01\x00", 8);
     b[8] = (unsigned char)(hlen & 0xff);
     b[9] = (unsigned char)(hlen >> 8);

@@ -243,7 +243,7 @@ static int scaled_round(uint64_t f, int e2, int k, uint64_t *M)
 }
 #endif
 
-size_t pg_numfmt(char *buf, double v, int digits)
+size_t pg_numparse_fmt(char *buf, double v, int digits)
 {
     if (digits < 1)
         digits = 1;

@@ -23,13 +23,13 @@
  * be NUL-terminated. */
 const char *pg_numparse(const char *p, const char *end, double *out);
 
-/* Longest text pg_numfmt writes (sign, 17 digits, point, "e-308"), without
+/* Longest text pg_numparse_fmt writes (sign, 17 digits, point, "e-308"), without
  * the terminating NUL. */
 #define PG_NUMFMT_MAX 32
 
 /* Writes v like printf("%.*g", digits, v) into buf (at least PG_NUMFMT_MAX+1
  * bytes; digits is clamped to 1..17) and returns the number of characters
  * written (a NUL follows them). NaN and Inf are written as printf does. */
-size_t pg_numfmt(char *buf, double v, int digits);
+size_t pg_numparse_fmt(char *buf, double v, int digits);
 
 #endif

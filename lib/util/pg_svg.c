@@ -282,7 +282,7 @@ int pg_svg_finish(pg_svg *s, pg_err *err)
         s->finished = 1;
     }
     if (s->oom || !s->buf)
-        return pg_fail(err, "svg: out of memory while building the picture");
+        return pg_err_fail(err, "svg: out of memory while building the picture");
     return 0;
 }
 

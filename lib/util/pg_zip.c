@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-uint32_t pg_crc32(const void *data, size_t len)
+uint32_t pg_zip_crc32(const void *data, size_t len)
 {
     /* Bytewise CRC-32 (IEEE); a table would be faster, but archives are
      * written once per export and the computation is not the bottleneck. */
@@ -40,7 +40,7 @@ static int reserve(pg_zip *z, size_t more, pg_err *err)
         cap *= 2;
     unsigned char *b = realloc(z->buf, cap);
     if (!b)
-        return pg_fail(err, "out of memory building a zip archive");
+        return pg_err_fail(err, "out of memory building a zip archive");
     z->buf = b;
     z->cap = cap;
     return 0;
@@ -69,19 +69,19 @@ int pg_zip_add(pg_zip *z, const char *name, const void *data, size_t size, pg_er
 {
     size_t nl = strlen(name);
     if (size > 0xfffffffful || z->len + size > 0xfffffffful || z->nentries >= 0xffff)
-        return pg_fail(err, "zip member %s: archive would exceed 4 GiB or 65535 members", name);
+        return pg_err_fail(err, "zip member %s: archive would exceed 4 GiB or 65535 members", name);
     pg_zip_entry *ne = realloc(z->entries, (z->nentries + 1) * sizeof *ne);
     if (!ne)
-        return pg_fail(err, "out of memory");
+        return pg_err_fail(err, "out of memory");
     z->entries = ne;
     if (reserve(z, 30 + nl + size, err) != 0)
         return -1;
     pg_zip_entry *e = &z->entries[z->nentries];
     e->name = strdup(name);
     if (!e->name)
-        return pg_fail(err, "out of memory");
+        return pg_err_fail(err, "out of memory");
     z->nentries++;
-    e->crc = pg_crc32(data, size);
+    e->crc = pg_zip_crc32(data, size);
     e->size = size;
     e->offset = z->len;
     put32(z, 0x04034b50);
@@ -149,7 +149,7 @@ int pg_zip_find(const void *buf, size_t len, const char *member, const void **da
 {
     const unsigned char *b = buf;
     if (len < 22)
-        return pg_fail(err, "%s: too short to be a zip archive", name);
+        return pg_err_fail(err, "%s: too short to be a zip archive", name);
     /* The end record is within the last 22 + 65535 bytes. */
     size_t lo = len > 22 + 65535 ? len - 22 - 65535 : 0, eocd = (size_t)-1;
     for (size_t i = len - 22 + 1; i-- > lo;)
@@ -158,26 +158,26 @@ int pg_zip_find(const void *buf, size_t len, const char *member, const void **da
             break;
         }
     if (eocd == (size_t)-1)
-        return pg_fail(err, "%s: not a zip archive (no end of central directory)", name);
+        return pg_err_fail(err, "%s: not a zip archive (no end of central directory)", name);
     size_t count = rd16(b + eocd + 10), cd = rd32(b + eocd + 16);
     size_t ml = strlen(member);
     for (size_t k = 0; k < count; k++) {
         if (cd + 46 > len || rd32(b + cd) != 0x02014b50)
-            return pg_fail(err, "%s: damaged zip central directory", name);
+            return pg_err_fail(err, "%s: damaged zip central directory", name);
         size_t method = rd16(b + cd + 10), csize = rd32(b + cd + 20), usize = rd32(b + cd + 24);
         size_t nl = rd16(b + cd + 28), xl = rd16(b + cd + 30), cl = rd16(b + cd + 32);
         size_t off = rd32(b + cd + 42);
         if (cd + 46 + nl > len)
-            return pg_fail(err, "%s: damaged zip central directory", name);
+            return pg_err_fail(err, "%s: damaged zip central directory", name);
         if (nl == ml && memcmp(b + cd + 46, member, ml) == 0) {
             if (method != 0 || csize != usize)
-                return pg_fail(err, "%s: member %s is compressed; only stored members are read",
+                return pg_err_fail(err, "%s: member %s is compressed; only stored members are read",
                                name, member);
             if (off + 30 > len || rd32(b + off) != 0x04034b50)
-                return pg_fail(err, "%s: damaged local header of %s", name, member);
+                return pg_err_fail(err, "%s: damaged local header of %s", name, member);
             size_t start = off + 30 + rd16(b + off + 26) + rd16(b + off + 28);
             if (start > len || usize > len - start)
-                return pg_fail(err, "%s: member %s runs past the end of the file", name, member);
+                return pg_err_fail(err, "%s: member %s runs past the end of the file", name, member);
             *data = b + start;
             *size = usize;
             return 0;

@@ -28,7 +28,7 @@ int pg_zip_add(pg_zip *z, const char *name, const void *data, size_t size, pg_er
 int pg_zip_finish(pg_zip *z, const char *path, pg_err *err);
 void pg_zip_free(pg_zip *z);
 
-uint32_t pg_crc32(const void *data, size_t len);
+uint32_t pg_zip_crc32(const void *data, size_t len);
 
 
 

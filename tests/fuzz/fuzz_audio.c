@@ -9,7 +9,7 @@
 FUZZ_TARGET(audio)
 {
     pg_audio a;
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_audio_opts o;
     pg_audio_opts_default(&o);
     o.expected_rate = 0;

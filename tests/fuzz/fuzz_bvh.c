@@ -14,8 +14,8 @@ static void check_round_trip(const pg_bvh *b)
 {
     char *text = NULL;
     size_t len = 0;
-    pg_err e = {{0}};
-    if (pg_bvh_format_digits(b, 17, &text, &len, &e) != 0)
+    pg_err e = {0};
+    if (pg_bvh_write_format_digits(b, 17, &text, &len, &e) != 0)
         return; /* e.g. a name the writer refuses; not a parser defect */
     pg_bvh c;
     int rc = pg_bvh_parse(&c, text, len, "round-trip", NULL, &e);
@@ -37,9 +37,9 @@ static void check_round_trip(const pg_bvh *b)
 static void run_motion(const pg_bvh *b)
 {
     pg_jointsets js;
-    pg_err e = {{0}};
+    pg_err e = {0};
     static const char all[] = "[positions]\n*\n[rotations]\n*\n[vq]\n*\n";
-    if (pg_jointsets_parse(&js, all, sizeof all - 1, "fuzz", &e) != 0) {
+    if (pg_motion_jointsets_parse(&js, all, sizeof all - 1, "fuzz", &e) != 0) {
         fprintf(stderr, "%s\n", e.msg);
         abort();
     }
@@ -50,13 +50,13 @@ static void run_motion(const pg_bvh *b)
     memset(&m, 0, sizeof m);
     if (pg_motion_compute(&m, b, "fuzz.bvh", &o, &e) == 0)
         pg_motion_free(&m);
-    pg_jointsets_free(&js);
+    pg_motion_jointsets_free(&js);
 }
 
 FUZZ_TARGET(bvh)
 {
     pg_bvh b;
-    pg_err e = {{0}};
+    pg_err e = {0};
     /* The last byte chooses the tolerant mode for frame-count mismatches. */
     pg_bvh_opts o = {size && (data[size - 1] & 1), 0, 0};
     if (pg_bvh_parse(&b, (const char *)data, size, "fuzz.bvh", &o, &e) != 0) {

@@ -1,4 +1,4 @@
-/* fuzz_joints: joints files (pg_jointsets_parse, `pg-motion -j`) on
+/* fuzz_joints: joints files (pg_motion_jointsets_parse, `pg-motion -j`) on
  * arbitrary bytes. */
 #include "fuzz_target.h"
 #include "motion/pg_motion.h"
@@ -8,8 +8,8 @@
 FUZZ_TARGET(joints)
 {
     pg_jointsets js;
-    pg_err e = {{0}};
-    if (pg_jointsets_parse(&js, (const char *)data, size, "fuzz.joints", &e) != 0) {
+    pg_err e = {0};
+    if (pg_motion_jointsets_parse(&js, (const char *)data, size, "fuzz.joints", &e) != 0) {
         FUZZ_ASSERT(e.msg[0] != '\0');
         return 0;
     }
@@ -17,6 +17,6 @@ FUZZ_TARGET(joints)
     for (int k = 0; k < 3; k++)
         for (size_t i = 0; i < sets[k]->n; i++)
             FUZZ_ASSERT(sets[k]->names[i] && sets[k]->names[i][0]);
-    pg_jointsets_free(&js);
+    pg_motion_jointsets_free(&js);
     return 0;
 }

@@ -6,7 +6,7 @@
 FUZZ_TARGET(metadata)
 {
     pg_metadata m;
-    pg_err e = {{0}};
+    pg_err e = {0};
     if (pg_metadata_parse(&m, (const char *)data, size, "metadata.csv", &e) != 0) {
         FUZZ_ASSERT(e.msg[0] != '\0');
         return 0;

@@ -6,7 +6,7 @@
 
 FUZZ_TARGET(npy)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     pg_npy a;
     if (pg_npy_parse(&a, data, size, "fuzz.npy", &e) == 0) {
         FUZZ_ASSERT(a.ndim == 1 || a.ndim == 2);

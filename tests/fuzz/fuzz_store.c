@@ -4,6 +4,7 @@
  * read: clips, sources, stage state, every feature with its labels and
  * every stored vocabulary. Nothing may crash, leak or allocate without
  * bound, whatever the bytes; errors are fine. */
+#include "store/pg_store_sql.h"
 #include "fuzz_target.h"
 #include "util/pg_mat.h"
 #include "store/pg_store.h"
@@ -36,7 +37,7 @@ static void remove_store(const char *path)
 
 static void read_everything(pg_store *s)
 {
-    pg_err e = {{0}};
+    pg_err e = {0};
     sqlite3_stmt *st;
     if (pg_store_prepare(s, &st, "SELECT id FROM clip LIMIT 64", &e) == 0) {
         while (sqlite3_step(st) == SQLITE_ROW) {
@@ -59,11 +60,11 @@ static void read_everything(pg_store *s)
             char nm[128];
             snprintf(nm, sizeof nm, "%s", name ? (const char *)name : "");
             pg_mat m;
-            pg_labels l;
+            pg_mat_labels l;
             if (pg_store_get_matrix(s, id, nm, &m, &l, &e) == 0) {
                 FUZZ_ASSERT(l.n == m.cols);
                 pg_mat_free(&m);
-                pg_labels_free(&l);
+                pg_mat_labels_free(&l);
             }
         }
         sqlite3_finalize(st);
@@ -97,7 +98,7 @@ FUZZ_TARGET(store)
         if (write_image(path, data, size) != 0)
             abort();
         pg_store s;
-        pg_err e = {{0}};
+        pg_err e = {0};
         if (pg_store_open(&s, path, ro ? PG_STORE_READONLY : 0, &e) == 0) {
             read_everything(&s);
             pg_store_close(&s);

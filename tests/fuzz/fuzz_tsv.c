@@ -13,7 +13,7 @@
 FUZZ_TARGET(tsv)
 {
     pg_tsv t;
-    pg_err e = {{0}};
+    pg_err e = {0};
     if (pg_tsv_parse(&t, (const char *)data, size, "fuzz.tsv", &e) != 0) {
         FUZZ_ASSERT(e.msg[0] != '\0');
         return 0;
@@ -24,15 +24,15 @@ FUZZ_TARGET(tsv)
         FUZZ_ASSERT(t.rows[i].word != NULL);
     }
     char **tokens = NULL;
-    if (pg_glove_tokens(&t, &tokens, &e) == 0)
-        pg_glove_tokens_free(tokens, t.n);
+    if (pg_glove_align_tokens(&t, &tokens, &e) == 0)
+        pg_glove_align_tokens_free(tokens, t.n);
     pg_vocab v;
     static const char vectors[] = "the 1 2\nyes 3 4\n";
     if (pg_vocab_parse(&v, vectors, sizeof vectors - 1, "fuzz-vocab", 0, &e) != 0)
         abort();
     pg_glove g;
     if (pg_glove_align(&t, &v, 30.0, "fuzz.tsv", &g, &e) == 0)
-        pg_glove_free(&g);
+        pg_glove_align_free(&g);
     pg_vocab_free(&v);
     pg_phrase *ph = NULL;
     size_t nph = 0;

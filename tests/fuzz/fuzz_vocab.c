@@ -10,7 +10,7 @@
 FUZZ_TARGET(vocab)
 {
     pg_vocab v;
-    pg_err e = {{0}};
+    pg_err e = {0};
     if (pg_vocab_parse(&v, (const char *)data, size, "fuzz.txt", 0, &e) != 0) {
         FUZZ_ASSERT(e.msg[0] != '\0');
         return 0;

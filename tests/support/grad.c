@@ -10,9 +10,9 @@
 double *grad_dalloc(size_t n) { return calloc(n ? n : 1, sizeof(double)); }
 float *grad_falloc(size_t n) { return calloc(n ? n : 1, sizeof(float)); }
 
-void grad_dfill(pg_rng *r, double *x, size_t n, double lo, double hi)
+void grad_dfill(nn_rng *r, double *x, size_t n, double lo, double hi)
 {
-    for (size_t i = 0; i < n; i++) x[i] = pg_rng_range(r, lo, hi);
+    for (size_t i = 0; i < n; i++) x[i] = nn_rng_range(r, lo, hi);
 }
 
 float *grad_to_float(double *d, size_t n)

@@ -15,7 +15,7 @@
 double *grad_dalloc(size_t n);
 float *grad_falloc(size_t n);
 /* Uniform values in [lo, hi). */
-void grad_dfill(pg_rng *r, double *x, size_t n, double lo, double hi);
+void grad_dfill(nn_rng *r, double *x, size_t n, double lo, double hi);
 /* Rounds a double tensor to float and back, so both sides see the same
  * values; returns the float copy. */
 float *grad_to_float(double *d, size_t n);

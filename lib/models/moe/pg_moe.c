@@ -88,7 +88,7 @@ static void carve(const slab_table *t, float *mem)
     }
 }
 
-static void param_table(const pg_moe_config *c, const pg_gru_shape *g, pg_moe_params *p,
+static void param_table(const pg_moe_config *c, const nn_gru_shape *g, pg_moe_params *p,
                         slab_table *t)
 {
     size_t E = (size_t)c->enc_width, W = (size_t)c->window, E2 = 2 * E;
@@ -101,7 +101,7 @@ static void param_table(const pg_moe_config *c, const pg_gru_shape *g, pg_moe_pa
         add(t, &p->enc_bn_w[l], W);
         add(t, &p->enc_bn_b[l], W);
     }
-    add(t, &p->gru, pg_gru_param_floats(g));
+    add(t, &p->gru, nn_gru_param_floats(g));
     add(t, &p->bn_w, E2);
     add(t, &p->bn_b, E2);
     add(t, &p->out_w, (size_t)c->xc * E2);
@@ -129,7 +129,7 @@ static void stat_table(const pg_moe_config *c, pg_moe_stats *s, slab_table *t)
     add(t, &s->var, 2 * (size_t)c->enc_width);
 }
 
-static void act_table(const pg_moe_config *c, const pg_gru_shape *g, size_t B, pg_moe_acts *a,
+static void act_table(const pg_moe_config *c, const nn_gru_shape *g, size_t B, pg_moe_acts *a,
                       slab_table *t)
 {
     size_t E = (size_t)c->enc_width, W = (size_t)c->window, R = B * W, E2 = 2 * E;
@@ -147,7 +147,7 @@ static void act_table(const pg_moe_config *c, const pg_gru_shape *g, size_t B, p
     add(t, &a->frame_lin, (B + W - 1) * E);
     add(t, &a->bn_scale, W);
     add(t, &a->bn_shift, W);
-    add(t, &a->gru_cache, pg_gru_cache_floats(g, (int)B));
+    add(t, &a->gru_cache, nn_gru_cache_floats(g, (int)B));
     add(t, &a->gru_out, B * E2);
     add(t, &a->mid_mean, E2);
     add(t, &a->mid_rstd, E2);
@@ -179,7 +179,7 @@ static void act_table(const pg_moe_config *c, const pg_gru_shape *g, size_t B, p
 
 /* The small per-sample gradients come first, up to d->xa (zeroed by every
  * backward), then the scratch and the big encoder ones (zeroed where needed). */
-static void dact_table(const pg_moe_config *c, const pg_gru_shape *g, size_t B, pg_moe_dacts *d,
+static void dact_table(const pg_moe_config *c, const nn_gru_shape *g, size_t B, pg_moe_dacts *d,
                        slab_table *t)
 {
     size_t E = (size_t)c->enc_width, W = (size_t)c->window, R = B * W, E2 = 2 * E;
@@ -209,7 +209,7 @@ static void dact_table(const pg_moe_config *c, const pg_gru_shape *g, size_t B, 
     add(t, &d->xa, B * K * xa_in);
     add(t, &d->enc, R * E);
     add(t, &d->lin, R * E);
-    add(t, &d->gru_scratch, pg_gru_scratch_floats(g, (int)B));
+    add(t, &d->gru_scratch, nn_gru_scratch_floats(g, (int)B));
 }
 
 /* --------------------------------------------------------- init and free */
@@ -217,7 +217,7 @@ static void dact_table(const pg_moe_config *c, const pg_gru_shape *g, size_t B, 
 static int check_dim(pg_err *err, const char *what, int v)
 {
     if (v < 1 || v > MOE_MAX_DIM)
-        return pg_fail(err, "moe: %s %d (expected 1..%d)", what, v, MOE_MAX_DIM);
+        return pg_err_fail(err, "moe: %s %d (expected 1..%d)", what, v, MOE_MAX_DIM);
     return 0;
 }
 
@@ -233,19 +233,19 @@ int pg_moe_init(pg_moe *m, const pg_moe_config *cfg, int batch_max, pg_err *err)
         check_dim(err, "output width", c->output))
         return -1;
     if (c->window % 2 == 0)
-        return pg_fail(err, "moe: window of %d frames (expected an odd number)", c->window);
+        return pg_err_fail(err, "moe: window of %d frames (expected an odd number)", c->window);
     if (c->gru_layers < 1 || c->gru_layers > PG_GRU_MAX_LAYERS)
-        return pg_fail(err, "moe: %d GRU layers (expected 1..%d)", c->gru_layers,
+        return pg_err_fail(err, "moe: %d GRU layers (expected 1..%d)", c->gru_layers,
                        PG_GRU_MAX_LAYERS);
     if (!(c->enc_dropout >= 0.0f && c->enc_dropout < 1.0f) ||
         !(c->dropout >= 0.0f && c->dropout < 1.0f))
-        return pg_fail(err, "moe: dropout %g / %g (expected each in [0, 1))",
+        return pg_err_fail(err, "moe: dropout %g / %g (expected each in [0, 1))",
                        (double)c->enc_dropout, (double)c->dropout);
     if (batch_max < 1 || batch_max > MOE_MAX_BATCH)
-        return pg_fail(err, "moe: batch of %d (expected 1..%d)", batch_max, MOE_MAX_BATCH);
+        return pg_err_fail(err, "moe: batch of %d (expected 1..%d)", batch_max, MOE_MAX_BATCH);
     m->cfg = *c;
     m->batch_max = batch_max;
-    m->gru = (pg_gru_shape){.in = c->enc_width, .hid = c->enc_width, .layers = c->gru_layers,
+    m->gru = (nn_gru_shape){.in = c->enc_width, .hid = c->enc_width, .layers = c->gru_layers,
                             .dirs = 2, .steps = c->window, .t_out = c->window / 2};
 
     slab_table tp, ts, ta, td;
@@ -261,7 +261,7 @@ int pg_moe_init(pg_moe *m, const pg_moe_config *cfg, int batch_max, pg_err *err)
     double total = 2.0 * (double)m->n_params + (double)m->n_stats + (double)m->n_acts +
                    (double)m->n_dacts;
     if (total * sizeof(float) > (double)MOE_MAX_BYTES)
-        return pg_fail(err, "moe: %.0f MiB of buffers for these sizes (limit %zu MiB)",
+        return pg_err_fail(err, "moe: %.0f MiB of buffers for these sizes (limit %zu MiB)",
                        total * sizeof(float) / 1048576.0, MOE_MAX_BYTES >> 20);
     m->params_mem = calloc(m->n_params, sizeof(float));
     m->grads_mem = calloc(m->n_params, sizeof(float));
@@ -270,7 +270,7 @@ int pg_moe_init(pg_moe *m, const pg_moe_config *cfg, int batch_max, pg_err *err)
     m->dacts_mem = calloc(m->n_dacts, sizeof(float));
     if (!m->params_mem || !m->grads_mem || !m->stats_mem || !m->acts_mem || !m->dacts_mem) {
         pg_moe_free(m);
-        return pg_fail(err, "moe: out of memory (%.0f MiB)", total * sizeof(float) / 1048576.0);
+        return pg_err_fail(err, "moe: out of memory (%.0f MiB)", total * sizeof(float) / 1048576.0);
     }
     carve(&tp, m->params_mem);
     param_table(c, &m->gru, &m->grads, &tp);
@@ -300,14 +300,14 @@ static void fill(float *x, size_t n, float v)
     for (size_t i = 0; i < n; i++) x[i] = v;
 }
 
-static void init_linear(float *w, float *b, int in, int out, pg_rng *rng)
+static void init_linear(float *w, float *b, int in, int out, nn_rng *rng)
 {
     float k = (float)(1.0 / sqrt((double)in));
-    pg_rng_fill_uniform(rng, w, (size_t)in * out, -k, k);
-    pg_rng_fill_uniform(rng, b, (size_t)out, -k, k);
+    nn_rng_fill_uniform(rng, w, (size_t)in * out, -k, k);
+    nn_rng_fill_uniform(rng, b, (size_t)out, -k, k);
 }
 
-void pg_moe_init_params(pg_moe *m, pg_rng *rng)
+void pg_moe_init_params(pg_moe *m, nn_rng *rng)
 {
     const pg_moe_config *c = &m->cfg;
     pg_moe_params *p = &m->params;
@@ -317,7 +317,7 @@ void pg_moe_init_params(pg_moe *m, pg_rng *rng)
         fill(p->enc_bn_w[l], (size_t)W, 1.0f);
         fill(p->enc_bn_b[l], (size_t)W, 0.0f);
     }
-    pg_gru_init(p->gru, &m->gru, rng);
+    nn_gru_init(p->gru, &m->gru, rng);
     fill(p->bn_w, 2 * (size_t)E, 1.0f);
     fill(p->bn_b, 2 * (size_t)E, 0.0f);
     init_linear(p->out_w, p->out_b, 2 * E, c->xc, rng);
@@ -325,7 +325,7 @@ void pg_moe_init_params(pg_moe *m, pg_rng *rng)
     int gout[3] = {c->gating_hidden, c->gating_hidden, K};
     for (int l = 0; l < 3; l++) init_linear(p->gate_w[l], p->gate_b[l], gin[l], gout[l], rng);
     int ein[3] = {c->state + c->xc, HID, HID}, eout[3] = {HID, HID, c->output};
-    for (int l = 0; l < 3; l++) pg_expert_init(p->exp_w[l], p->exp_b[l], K, ein[l], eout[l], rng);
+    for (int l = 0; l < 3; l++) nn_expert_init(p->exp_w[l], p->exp_b[l], K, ein[l], eout[l], rng);
     for (int l = 0; l < PG_MOE_ENC_LAYERS; l++) {
         fill(m->stats.enc_mean[l], (size_t)W, 0.0f);
         fill(m->stats.enc_var[l], (size_t)W, 1.0f);
@@ -350,7 +350,7 @@ static void relu_inplace(float *x, size_t n)
 }
 
 /* a->control → a->xc for B windows. */
-static void encoder_forward(pg_moe *m, int B, int training, pg_rng *rng)
+static void encoder_forward(pg_moe *m, int B, int training, nn_rng *rng)
 {
     const pg_moe_config *c = &m->cfg;
     pg_moe_acts *a = &m->acts;
@@ -361,26 +361,26 @@ static void encoder_forward(pg_moe *m, int B, int training, pg_rng *rng)
     const float *x = a->control;
     int in = c->control;
     for (int l = 0; l < PG_MOE_ENC_LAYERS; l++) {
-        pg_linear_forward(a->lin[l], x, p->enc_w[l], p->enc_b[l], R, in, E);
-        pg_batchnorm_forward(a->enc[l], a->bn_mean[l], a->bn_rstd[l], st->enc_mean[l],
+        nn_linear_forward(a->lin[l], x, p->enc_w[l], p->enc_b[l], R, in, E);
+        nn_batchnorm_forward(a->enc[l], a->bn_mean[l], a->bn_rstd[l], st->enc_mean[l],
                              st->enc_var[l], a->lin[l], p->enc_bn_w[l], p->enc_bn_b[l], B, W, E,
                              PG_BN_EPS, PG_BN_MOMENTUM, training);
         relu_inplace(a->enc[l], nRE);
-        pg_dropout_forward(a->enc[l], a->enc_mask[l], a->enc[l], nRE, c->enc_dropout, training,
+        nn_dropout_forward(a->enc[l], a->enc_mask[l], a->enc[l], nRE, c->enc_dropout, training,
                            rng);
         x = a->enc[l];
         in = E;
     }
-    pg_gru_forward(a->gru_out, a->gru_cache, a->enc[PG_MOE_ENC_LAYERS - 1], p->gru, &m->gru, B);
-    pg_batchnorm_forward(a->mid, a->mid_mean, a->mid_rstd, st->mean, st->var, a->gru_out,
+    nn_gru_forward(a->gru_out, a->gru_cache, a->enc[PG_MOE_ENC_LAYERS - 1], p->gru, &m->gru, B);
+    nn_batchnorm_forward(a->mid, a->mid_mean, a->mid_rstd, st->mean, st->var, a->gru_out,
                          p->bn_w, p->bn_b, B, 2 * E, 1, PG_BN_EPS, PG_BN_MOMENTUM, training);
     relu_inplace(a->mid, nBE2);
-    pg_dropout_forward(a->mid, a->mid_mask, a->mid, nBE2, c->enc_dropout, training, rng);
-    pg_linear_forward(a->xc, a->mid, p->out_w, p->out_b, B, 2 * E, c->xc);
+    nn_dropout_forward(a->mid, a->mid_mask, a->mid, nBE2, c->enc_dropout, training, rng);
+    nn_linear_forward(a->xc, a->mid, p->out_w, p->out_b, B, 2 * E, c->xc);
 }
 
 /* state, a->xc, a->phase → a->e_out[2] for B samples. */
-static void head_forward(pg_moe *m, const float *state, int B, int training, pg_rng *rng)
+static void head_forward(pg_moe *m, const float *state, int B, int training, nn_rng *rng)
 {
     const pg_moe_config *c = &m->cfg;
     pg_moe_acts *a = &m->acts;
@@ -397,24 +397,24 @@ static void head_forward(pg_moe *m, const float *state, int B, int training, pg_
     int gin[3] = {GI, GH, GH}, gout[3] = {GH, GH, K};
     const float *g = a->phase;
     for (int l = 0; l < 3; l++) {
-        pg_dropout_forward(a->g_in[l], a->g_mask[l], g, nB * gin[l], q, training, rng);
-        pg_linear_forward(a->g_lin[l], a->g_in[l], p->gate_w[l], p->gate_b[l], B, gin[l],
+        nn_dropout_forward(a->g_in[l], a->g_mask[l], g, nB * gin[l], q, training, rng);
+        nn_linear_forward(a->g_lin[l], a->g_in[l], p->gate_w[l], p->gate_b[l], B, gin[l],
                           gout[l]);
         if (l < 2) {
-            pg_elu_forward(a->g_elu[l], a->g_lin[l], nB * GH);
+            nn_act_elu_forward(a->g_elu[l], a->g_lin[l], nB * GH);
             g = a->g_elu[l];
         }
     }
-    pg_softmax_forward(a->alpha, a->g_lin[2], B, K);
+    nn_act_softmax_forward(a->alpha, a->g_lin[2], B, K);
     /* motion network */
     int ein[3] = {SX, HID, HID}, eout[3] = {HID, HID, OUT};
     const float *x = a->xin;
     for (int l = 0; l < 3; l++) {
-        pg_dropout_forward(a->e_in[l], a->e_mask[l], x, nB * ein[l], q, training, rng);
-        pg_expert_forward(a->e_out[l], a->e_xa[l], a->e_in[l], a->alpha, p->exp_w[l],
+        nn_dropout_forward(a->e_in[l], a->e_mask[l], x, nB * ein[l], q, training, rng);
+        nn_expert_forward(a->e_out[l], a->e_xa[l], a->e_in[l], a->alpha, p->exp_w[l],
                           p->exp_b[l], B, K, ein[l], eout[l]);
         if (l < 2) {
-            pg_elu_forward(a->e_elu[l], a->e_out[l], nB * HID);
+            nn_act_elu_forward(a->e_elu[l], a->e_out[l], nB * HID);
             x = a->e_elu[l];
         }
     }
@@ -427,7 +427,7 @@ static int clamp_batch(const pg_moe *m, int B)
 }
 
 float pg_moe_forward(pg_moe *m, const float *state, const float *control, const float *phase,
-                     const float *target, int B, int training, pg_rng *rng)
+                     const float *target, int B, int training, nn_rng *rng)
 {
     const pg_moe_config *c = &m->cfg;
     pg_moe_acts *a = &m->acts;
@@ -443,7 +443,7 @@ float pg_moe_forward(pg_moe *m, const float *state, const float *control, const 
     m->loss = 0.0f;
     if (target) {
         memcpy(a->target, target, sizeof(float) * nOut);
-        m->loss = pg_mse_forward(a->e_out[2], a->target, nOut);
+        m->loss = nn_loss_mse_forward(a->e_out[2], a->target, nOut);
     }
     return m->loss;
 }
@@ -484,52 +484,52 @@ void pg_moe_backward(pg_moe *m)
     size_t nB = (size_t)B, nRE = (size_t)R * E;
 
     memset(m->dacts_mem, 0, sizeof(float) * (size_t)(d->xa - m->dacts_mem));
-    pg_mse_backward(d->pred, a->e_out[2], a->target, nB * OUT, 1.0f);
+    nn_loss_mse_backward(d->pred, a->e_out[2], a->target, nB * OUT, 1.0f);
     /* motion network; every expert layer adds to dα */
     int ein[3] = {SX, HID, HID}, eout[3] = {HID, HID, OUT};
     const float *dy = d->pred;
     for (int l = 2; l >= 0; l--) {
-        pg_expert_backward(d->e_in[l], d->alpha, g->exp_w[l], g->exp_b[l], d->xa, dy, a->e_in[l],
+        nn_expert_backward(d->e_in[l], d->alpha, g->exp_w[l], g->exp_b[l], d->xa, dy, a->e_in[l],
                            a->e_xa[l], a->alpha, p->exp_w[l], p->exp_b[l], B, K, ein[l],
                            eout[l]);
         if (l > 0) {
-            pg_dropout_backward(d->e_elu[l - 1], d->e_in[l], a->e_mask[l], nB * HID, tr);
-            pg_elu_backward(d->e_out[l - 1], d->e_elu[l - 1], a->e_elu[l - 1], nB * HID);
+            nn_dropout_backward(d->e_elu[l - 1], d->e_in[l], a->e_mask[l], nB * HID, tr);
+            nn_act_elu_backward(d->e_out[l - 1], d->e_elu[l - 1], a->e_elu[l - 1], nB * HID);
             dy = d->e_out[l - 1];
         }
     }
-    pg_dropout_backward(d->xin, d->e_in[0], a->e_mask[0], nB * SX, tr);
+    nn_dropout_backward(d->xin, d->e_in[0], a->e_mask[0], nB * SX, tr);
     /* gating network (the phases need no gradient) */
     int gin[3] = {GI, GH, GH}, gout[3] = {GH, GH, K};
-    pg_softmax_backward(d->g_lin[2], d->alpha, a->alpha, B, K);
+    nn_act_softmax_backward(d->g_lin[2], d->alpha, a->alpha, B, K);
     for (int l = 2; l >= 0; l--) {
-        pg_linear_backward(d->g_in[l], g->gate_w[l], g->gate_b[l], d->g_lin[l], a->g_in[l],
+        nn_linear_backward(d->g_in[l], g->gate_w[l], g->gate_b[l], d->g_lin[l], a->g_in[l],
                            p->gate_w[l], B, gin[l], gout[l]);
         if (l > 0) {
-            pg_dropout_backward(d->g_elu[l - 1], d->g_in[l], a->g_mask[l], nB * GH, tr);
-            pg_elu_backward(d->g_lin[l - 1], d->g_elu[l - 1], a->g_elu[l - 1], nB * GH);
+            nn_dropout_backward(d->g_elu[l - 1], d->g_in[l], a->g_mask[l], nB * GH, tr);
+            nn_act_elu_backward(d->g_lin[l - 1], d->g_elu[l - 1], a->g_elu[l - 1], nB * GH);
         }
     }
     /* X^C back into the control encoder */
     for (int b = 0; b < B; b++)
         memcpy(d->xc + (size_t)b * XC, d->xin + (size_t)b * SX + S, sizeof(float) * (size_t)XC);
-    pg_linear_backward(d->mid, g->out_w, g->out_b, d->xc, a->mid, p->out_w, B, 2 * E, XC);
+    nn_linear_backward(d->mid, g->out_w, g->out_b, d->xc, a->mid, p->out_w, B, 2 * E, XC);
     relu_dropout_backward_inplace(d->mid, a->mid_mask, a->mid, nB * 2 * E, tr);
-    pg_batchnorm_backward(d->gru_out, g->bn_w, g->bn_b, d->mid, a->gru_out, a->mid_mean,
+    nn_batchnorm_backward(d->gru_out, g->bn_w, g->bn_b, d->mid, a->gru_out, a->mid_mean,
                           a->mid_rstd, p->bn_w, B, 2 * E, 1, tr);
     memset(d->enc, 0, sizeof(float) * nRE);
-    pg_gru_backward(d->enc, g->gru, d->gru_scratch, d->gru_out, a->gru_cache, p->gru, &m->gru, B);
+    nn_gru_backward(d->enc, g->gru, d->gru_scratch, d->gru_out, a->gru_cache, p->gru, &m->gru, B);
     for (int l = PG_MOE_ENC_LAYERS - 1; l >= 0; l--) {
         relu_dropout_backward_inplace(d->enc, a->enc_mask[l], a->enc[l], nRE, tr);
         memset(d->lin, 0, sizeof(float) * nRE);
-        pg_batchnorm_backward(d->lin, g->enc_bn_w[l], g->enc_bn_b[l], d->enc, a->lin[l],
+        nn_batchnorm_backward(d->lin, g->enc_bn_w[l], g->enc_bn_b[l], d->enc, a->lin[l],
                               a->bn_mean[l], a->bn_rstd[l], p->enc_bn_w[l], B, W, E, tr);
         if (l > 0) {
             memset(d->enc, 0, sizeof(float) * nRE);
-            pg_linear_backward(d->enc, g->enc_w[l], g->enc_b[l], d->lin, a->enc[l - 1],
+            nn_linear_backward(d->enc, g->enc_w[l], g->enc_b[l], d->lin, a->enc[l - 1],
                                p->enc_w[l], R, E, E);
         } else {
-            pg_linear_backward(NULL, g->enc_w[0], g->enc_b[0], d->lin, a->control, p->enc_w[0],
+            nn_linear_backward(NULL, g->enc_w[0], g->enc_b[0], d->lin, a->control, p->enc_w[0],
                                R, c->control, E);
         }
     }
@@ -591,11 +591,11 @@ static void encode_frames(pg_moe *m, const float *feat, int T, int i0, int n)
     int f0 = lo < 0 ? 0 : lo, f1 = hi > T - 1 ? T - 1 : hi;
     float *lin0 = a->frame_lin;
     if (f1 >= f0)
-        pg_linear_forward(lin0, feat + (size_t)f0 * Cc, p->enc_w[0], p->enc_b[0], f1 - f0 + 1, Cc,
+        nn_linear_forward(lin0, feat + (size_t)f0 * Cc, p->enc_w[0], p->enc_b[0], f1 - f0 + 1, Cc,
                           E);
     float *scale = a->bn_scale, *shift = a->bn_shift;
     for (int l = 0; l < PG_MOE_ENC_LAYERS; l++) {
-        pg_batchnorm_affine(scale, shift, st->enc_mean[l], st->enc_var[l], p->enc_bn_w[l],
+        nn_batchnorm_affine(scale, shift, st->enc_mean[l], st->enc_var[l], p->enc_bn_w[l],
                             p->enc_bn_b[l], W, PG_BN_EPS);
         if (l == 0) {
             for (int k = 0; k < n; k++)
@@ -605,15 +605,15 @@ static void encode_frames(pg_moe *m, const float *feat, int T, int i0, int n)
                     memcpy(a->enc[0] + ((size_t)k * W + w) * E, src, sizeof(float) * (size_t)E);
                 }
         } else {
-            pg_linear_forward(a->enc[l], a->enc[l - 1], p->enc_w[l], p->enc_b[l], n * W, E, E);
+            nn_linear_forward(a->enc[l], a->enc[l - 1], p->enc_w[l], p->enc_b[l], n * W, E, E);
         }
         bn_relu_rows(a->enc[l], scale, shift, n, W, E);
     }
-    pg_gru_forward(a->gru_out, a->gru_cache, a->enc[PG_MOE_ENC_LAYERS - 1], p->gru, &m->gru, n);
-    pg_batchnorm_forward(a->mid, a->mid_mean, a->mid_rstd, st->mean, st->var, a->gru_out,
+    nn_gru_forward(a->gru_out, a->gru_cache, a->enc[PG_MOE_ENC_LAYERS - 1], p->gru, &m->gru, n);
+    nn_batchnorm_forward(a->mid, a->mid_mean, a->mid_rstd, st->mean, st->var, a->gru_out,
                          p->bn_w, p->bn_b, n, 2 * E, 1, PG_BN_EPS, PG_BN_MOMENTUM, 0);
     relu_inplace(a->mid, (size_t)n * 2 * E);
-    pg_linear_forward(a->xc, a->mid, p->out_w, p->out_b, n, 2 * E, c->xc);
+    nn_linear_forward(a->xc, a->mid, p->out_w, p->out_b, n, 2 * E, c->xc);
 }
 
 void pg_moe_encode_clip(pg_moe *m, float *xc, const float *feat, int T)

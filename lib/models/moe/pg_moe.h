@@ -96,7 +96,7 @@ typedef struct pg_moe_acts {
     float *enc_mask[PG_MOE_ENC_LAYERS];    /* [R][E] */
     float *frame_lin;                      /* [B+W−1][E] inference: first Linear per frame */
     float *bn_scale, *bn_shift;            /* [W] inference: BatchNorm as an affine map */
-    float *gru_cache;                      /* pg_gru_cache_floats */
+    float *gru_cache;                      /* nn_gru_cache_floats */
     float *gru_out;                        /* [B][2E] the centre step */
     float *mid_mean, *mid_rstd;            /* [2E] */
     float *mid;                            /* [B][2E] BatchNorm → ReLU → Dropout, in place */
@@ -139,7 +139,7 @@ typedef struct pg_moe_dacts {
 
 typedef struct pg_moe {
     pg_moe_config cfg;
-    pg_gru_shape gru;       /* the encoder's GRU (t_out = W/2) */
+    nn_gru_shape gru;       /* the encoder's GRU (t_out = W/2) */
     int batch_max;          /* samples per forward at most */
     int batch;              /* samples in the last forward (0: none yet) */
     int training;           /* mode of the last forward */
@@ -166,14 +166,14 @@ void pg_moe_free(pg_moe *m);
 /* PyTorch's / the reference's initialisation: linear weights and biases
  * uniform in ±1/√fan_in, batch norms 1 and 0, GRU ±1/√E, experts per
  * nn_expert.h; running statistics reset to 0 and 1. */
-void pg_moe_init_params(pg_moe *m, pg_rng *rng);
+void pg_moe_init_params(pg_moe *m, nn_rng *rng);
 
 /* One batch: state[B][S], control[B][W][Cc], phase[B][GI] (1 <= B <=
  * batch_max; copied), target[B][OUT] or NULL. training = 1: dropout masks
  * from rng and batch statistics (the running statistics move); 0: inference
  * mode (rng unused, may be NULL). Returns the MSE loss (0 without target). */
 float pg_moe_forward(pg_moe *m, const float *state, const float *control, const float *phase,
-                     const float *target, int B, int training, pg_rng *rng);
+                     const float *target, int B, int training, nn_rng *rng);
 void pg_moe_zero_grad(pg_moe *m);
 /* Accumulates d loss / d params of the last forward (which had a target)
  * into m->grads. */

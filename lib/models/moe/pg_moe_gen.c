@@ -11,10 +11,10 @@ int pg_moe_generate(pg_moe *m, const pg_moe_norm *norm, pg_moe_gen_clip *clips, 
     size_t S = (size_t)c->state, XC = (size_t)c->xc, GI = (size_t)c->gating_in;
     size_t OUT = (size_t)c->output, P = (size_t)norm->P, pad = PG_MOE_PHASE_PAD;
     if (n == 0 || n > (size_t)m->batch_max)
-        return pg_fail(err, "%zu clips at once: expected 1..%d", n, m->batch_max);
+        return pg_err_fail(err, "%zu clips at once: expected 1..%d", n, m->batch_max);
     if (GI != PG_MOE_PHASE_SAMPLES * P || OUT != S + PG_MOE_FUTURES * 2 * P ||
         (size_t)norm->S != S)
-        return pg_fail(err, "the model's sizes (state %zu, gating %zu, output %zu) do not fit "
+        return pg_err_fail(err, "the model's sizes (state %zu, gating %zu, output %zu) do not fit "
                             "%zu phase channels", S, GI, OUT, P);
     float **xcs = calloc(n, sizeof *xcs), **tracks = calloc(n, sizeof *tracks);
     float *state = malloc(n * S * sizeof(float)), *xc = malloc(n * XC * sizeof(float));
@@ -46,7 +46,7 @@ int pg_moe_generate(pg_moe *m, const pg_moe_norm *norm, pg_moe_gen_clip *clips, 
             else
                 memset(state + B * S, 0, S * sizeof(float));
             memcpy(xc + B * XC, xcs[k] + i * XC, XC * sizeof(float));
-            pg_moe_phase_window(ph + B * GI, tracks[k], g->T + pad + 1, (int)P, (long)i);
+            pg_moe_data_phase_window(ph + B * GI, tracks[k], g->T + pad + 1, (int)P, (long)i);
             which[B++] = k;
         }
         pg_moe_predict(m, out, state, xc, ph, (int)B);
@@ -57,7 +57,7 @@ int pg_moe_generate(pg_moe *m, const pg_moe_norm *norm, pg_moe_gen_clip *clips, 
             for (int f = 0; f < PG_MOE_FUTURES; f++) {
                 const float *th = o + S + (size_t)f * 2 * P, *dv = th + P;
                 const float *prev = ph + b * GI + (size_t)(mid + f) * P; /* Θ(i + 5f) */
-                float *dst = tracks[k] + (i + 1 + (size_t)pg_moe_phase_offset(mid + f)) * P;
+                float *dst = tracks[k] + (i + 1 + (size_t)pg_moe_data_phase_offset(mid + f)) * P;
                 for (size_t p = 0; p < P; p++) {
                     double theta = (double)th[p] * ps[p] + pm[p];
                     double delta = (double)dv[p] * vs[p] + vm[p];
@@ -71,7 +71,7 @@ int pg_moe_generate(pg_moe *m, const pg_moe_norm *norm, pg_moe_gen_clip *clips, 
     rc = 0;
     goto out;
 oom:
-    pg_fail(err, "out of memory generating %zu clips", n);
+    pg_err_fail(err, "out of memory generating %zu clips", n);
 out:
     for (size_t k = 0; k < n && xcs && tracks; k++)
         free(xcs[k]), free(tracks[k]);

@@ -100,20 +100,20 @@ int pg_pae_init(pg_pae *m, const pg_pae_config *cfg, int batch_max, pg_err *err)
     if (c->in_channels < 1 || c->in_channels > PAE_MAX_DIM || c->hidden_channels < 1 ||
         c->hidden_channels > PAE_MAX_DIM || c->phase_channels < 1 ||
         c->phase_channels > PAE_MAX_DIM)
-        return pg_fail(err, "pae: channels %d/%d/%d (expected each in 1..%d)", c->in_channels,
+        return pg_err_fail(err, "pae: channels %d/%d/%d (expected each in 1..%d)", c->in_channels,
                        c->hidden_channels, c->phase_channels, PAE_MAX_DIM);
     if (c->frames < 2 || c->frames > PAE_MAX_DIM)
-        return pg_fail(err, "pae: %d frames per window (expected 2..%d)", c->frames, PAE_MAX_DIM);
+        return pg_err_fail(err, "pae: %d frames per window (expected 2..%d)", c->frames, PAE_MAX_DIM);
     if (c->kernel < 1 || c->kernel % 2 == 0 || c->kernel > 2 * c->frames - 1)
-        return pg_fail(err, "pae: kernel %d (expected odd, 1..%d)", c->kernel, 2 * c->frames - 1);
+        return pg_err_fail(err, "pae: kernel %d (expected odd, 1..%d)", c->kernel, 2 * c->frames - 1);
     if (c->phase_mode != PG_PHASE_SHARED && c->phase_mode != PG_PHASE_PER_CHANNEL)
-        return pg_fail(err, "pae: phase mode %d (expected 0 shared or 1 per channel)",
+        return pg_err_fail(err, "pae: phase mode %d (expected 0 shared or 1 per channel)",
                        c->phase_mode);
     if (batch_max < 1 || batch_max > PAE_MAX_BATCH)
-        return pg_fail(err, "pae: batch of %d (expected 1..%d)", batch_max, PAE_MAX_BATCH);
+        return pg_err_fail(err, "pae: batch of %d (expected 1..%d)", batch_max, PAE_MAX_BATCH);
     m->cfg = *c;
     m->batch_max = batch_max;
-    if (pg_spectral_init(&m->spec, c->frames, c->window, err) != 0) return pg_err_prefix(err, "pae");
+    if (nn_spectral_init(&m->spec, c->frames, c->window, err) != 0) return pg_err_prefix(err, "pae");
 
     size_t psz[PG_PAE_NPARAMS], asz[PG_PAE_NACTS];
     param_sizes(c, psz);
@@ -129,7 +129,7 @@ int pg_pae_init(pg_pae *m, const pg_pae_config *cfg, int batch_max, pg_err *err)
         conv_dims(c, l, &ic, &oc);
         wt_sz[l] = m->expanded ? (size_t)oc * T * (size_t)ic * T : 0;
         if (wt_sz[l] > dwt) dwt = wt_sz[l];
-        size_t s = m->expanded ? 0 : pg_conv1d_scratch_floats(ic, oc, c->frames, c->kernel);
+        size_t s = m->expanded ? 0 : nn_conv1d_scratch_floats(ic, oc, c->frames, c->kernel);
         if (s > scratch) scratch = s;
         work += wt_sz[l];
     }
@@ -139,7 +139,7 @@ int pg_pae_init(pg_pae *m, const pg_pae_config *cfg, int batch_max, pg_err *err)
     size_t total = 2 * m->n_params + 2 * m->n_acts + work;
     if (total > PAE_MAX_BYTES / sizeof(float)) {
         pg_pae_free(m);
-        return pg_fail(err, "pae: %zu MiB of buffers for these sizes (limit %zu MiB)",
+        return pg_err_fail(err, "pae: %zu MiB of buffers for these sizes (limit %zu MiB)",
                        total * sizeof(float) >> 20, PAE_MAX_BYTES >> 20);
     }
     m->params_mem = calloc(m->n_params, sizeof(float));
@@ -149,7 +149,7 @@ int pg_pae_init(pg_pae *m, const pg_pae_config *cfg, int batch_max, pg_err *err)
     m->work_mem = calloc(work, sizeof(float));
     if (!m->params_mem || !m->grads_mem || !m->acts_mem || !m->dacts_mem || !m->work_mem) {
         pg_pae_free(m);
-        return pg_fail(err, "pae: out of memory (%zu MiB)", total * sizeof(float) >> 20);
+        return pg_err_fail(err, "pae: out of memory (%zu MiB)", total * sizeof(float) >> 20);
     }
     float **pp[PG_PAE_NPARAMS], **pa[PG_PAE_NACTS];
     param_ptrs(&m->params, pp);
@@ -180,7 +180,7 @@ void pg_pae_free(pg_pae *m)
     free(m->acts_mem);
     free(m->dacts_mem);
     free(m->work_mem);
-    pg_spectral_free(&m->spec);
+    nn_spectral_free(&m->spec);
     memset(m, 0, sizeof *m);
 }
 
@@ -198,7 +198,7 @@ float *pg_pae_param(pg_pae *m, int i, int grads)
     return *pp[i];
 }
 
-void pg_pae_init_params(pg_pae *m, pg_rng *rng)
+void pg_pae_init_params(pg_pae *m, nn_rng *rng)
 {
     const pg_pae_config *c = &m->cfg;
     pg_pae_params *p = &m->params;
@@ -208,13 +208,13 @@ void pg_pae_init_params(pg_pae *m, pg_rng *rng)
         int ic, oc;
         conv_dims(c, l, &ic, &oc);
         float bound = (float)(1.0 / sqrt((double)ic * c->kernel));
-        pg_rng_fill_uniform(rng, cw[l], (size_t)oc * ic * c->kernel, -bound, bound);
-        pg_rng_fill_uniform(rng, cb[l], (size_t)oc, -bound, bound);
+        nn_rng_fill_uniform(rng, cw[l], (size_t)oc * ic * c->kernel, -bound, bound);
+        nn_rng_fill_uniform(rng, cb[l], (size_t)oc, -bound, bound);
     }
     size_t L = c->phase_mode == PG_PHASE_PER_CHANNEL ? (size_t)c->phase_channels : 1;
     float bound = (float)(1.0 / sqrt((double)c->frames));
-    pg_rng_fill_uniform(rng, p->fc_w, L * 2 * (size_t)c->frames, -bound, bound);
-    pg_rng_fill_uniform(rng, p->fc_b, L * 2, -bound, bound);
+    nn_rng_fill_uniform(rng, p->fc_w, L * 2 * (size_t)c->frames, -bound, bound);
+    nn_rng_fill_uniform(rng, p->fc_b, L * 2, -bound, bound);
     for (int t = 0; t < c->frames; t++) {
         p->norm1_alpha[t] = p->denorm1_alpha[t] = 1.0f;
         p->norm1_beta[t] = p->denorm1_beta[t] = 0.0f;
@@ -227,9 +227,9 @@ static void conv_forward(pg_pae *m, int l, float *out, const float *inp, const f
     int ic, oc;
     conv_dims(&m->cfg, l, &ic, &oc);
     if (m->expanded)
-        pg_conv1d_forward_expanded(out, inp, m->wt[l], b, B, ic, oc, m->cfg.frames);
+        nn_conv1d_forward_expanded(out, inp, m->wt[l], b, B, ic, oc, m->cfg.frames);
     else
-        pg_conv1d_forward(out, inp, w, b, B, ic, oc, m->cfg.frames, m->cfg.kernel,
+        nn_conv1d_forward(out, inp, w, b, B, ic, oc, m->cfg.frames, m->cfg.kernel,
                           m->conv_scratch);
 }
 
@@ -239,10 +239,10 @@ static void conv_backward(pg_pae *m, int l, float *dinp, float *dw, float *db, c
     int ic, oc;
     conv_dims(&m->cfg, l, &ic, &oc);
     if (m->expanded)
-        pg_conv1d_backward_expanded(dinp, dw, db, m->dwt, dout, inp, m->wt[l], B, ic, oc,
+        nn_conv1d_backward_expanded(dinp, dw, db, m->dwt, dout, inp, m->wt[l], B, ic, oc,
                                     m->cfg.frames, m->cfg.kernel);
     else
-        pg_conv1d_backward(dinp, dw, db, dout, inp, w, B, ic, oc, m->cfg.frames, m->cfg.kernel,
+        nn_conv1d_backward(dinp, dw, db, dout, inp, w, B, ic, oc, m->cfg.frames, m->cfg.kernel,
                            m->conv_scratch);
 }
 
@@ -262,27 +262,27 @@ float pg_pae_forward(pg_pae *m, const float *x, int B)
         for (int l = 0; l < 4; l++) {
             int ic, oc;
             conv_dims(c, l, &ic, &oc);
-            pg_conv1d_expand(m->wt[l], w[l], ic, oc, T, c->kernel);
+            nn_conv1d_expand(m->wt[l], w[l], ic, oc, T, c->kernel);
         }
     }
     /* encoder */
     conv_forward(m, 0, a->conv1, a->inp, p->conv1_w, p->conv1_b, B);
-    pg_lnv2_forward(a->norm1, a->norm1_mean, a->norm1_rstd, a->conv1, p->norm1_alpha,
+    nn_lnv2_forward(a->norm1, a->norm1_mean, a->norm1_rstd, a->conv1, p->norm1_alpha,
                     p->norm1_beta, (int)nBH, T, PG_LNV2_EPS);
-    pg_elu_forward(a->elu1, a->norm1, nBH * T);
+    nn_act_elu_forward(a->elu1, a->norm1, nBH * T);
     conv_forward(m, 1, a->latent, a->elu1, p->conv2_w, p->conv2_b, B);
     /* phase parameters and the parametrised signal */
-    pg_spectral_forward(a->amp, a->freq, a->offset, a->dft, a->latent, &m->spec, (int)nBP);
-    pg_phase_forward(a->phase, a->phase_v, a->latent, p->fc_w, p->fc_b, (int)nBP, P, &m->spec,
+    nn_spectral_forward(a->amp, a->freq, a->offset, a->dft, a->latent, &m->spec, (int)nBP);
+    nn_spectral_phase_forward(a->phase, a->phase_v, a->latent, p->fc_w, p->fc_b, (int)nBP, P, &m->spec,
                      c->phase_mode);
-    pg_sinusoid_forward(a->signal, a->amp, a->freq, a->phase, a->offset, &m->spec, (int)nBP);
+    nn_spectral_sinusoid_forward(a->signal, a->amp, a->freq, a->phase, a->offset, &m->spec, (int)nBP);
     /* decoder */
     conv_forward(m, 2, a->deconv1, a->signal, p->deconv1_w, p->deconv1_b, B);
-    pg_lnv2_forward(a->denorm1, a->denorm1_mean, a->denorm1_rstd, a->deconv1, p->denorm1_alpha,
+    nn_lnv2_forward(a->denorm1, a->denorm1_mean, a->denorm1_rstd, a->deconv1, p->denorm1_alpha,
                     p->denorm1_beta, (int)nBH, T, PG_LNV2_EPS);
-    pg_elu_forward(a->elu2, a->denorm1, nBH * T);
+    nn_act_elu_forward(a->elu2, a->denorm1, nBH * T);
     conv_forward(m, 3, a->out, a->elu2, p->deconv2_w, p->deconv2_b, B);
-    m->loss = pg_mse_forward(a->out, a->inp, (size_t)B * C * T);
+    m->loss = nn_loss_mse_forward(a->out, a->inp, (size_t)B * C * T);
     return m->loss;
 }
 
@@ -299,25 +299,25 @@ void pg_pae_backward(pg_pae *m)
     size_t nBH = (size_t)B * H, nBP = (size_t)B * P;
 
     memset(m->dacts_mem, 0, sizeof(float) * m->n_acts);
-    pg_mse_backward(d->out, a->out, a->inp, (size_t)B * C * T, 1.0f);
+    nn_loss_mse_backward(d->out, a->out, a->inp, (size_t)B * C * T, 1.0f);
     /* decoder */
     conv_backward(m, 3, d->elu2, g->deconv2_w, g->deconv2_b, d->out, a->elu2, p->deconv2_w, B);
-    pg_elu_backward(d->denorm1, d->elu2, a->elu2, nBH * T);
-    pg_lnv2_backward(d->deconv1, g->denorm1_alpha, g->denorm1_beta, d->denorm1, a->deconv1,
+    nn_act_elu_backward(d->denorm1, d->elu2, a->elu2, nBH * T);
+    nn_lnv2_backward(d->deconv1, g->denorm1_alpha, g->denorm1_beta, d->denorm1, a->deconv1,
                      a->denorm1_mean, a->denorm1_rstd, p->denorm1_alpha, (int)nBH, T);
     conv_backward(m, 2, d->signal, g->deconv1_w, g->deconv1_b, d->deconv1, a->signal,
                   p->deconv1_w, B);
     /* through the signal to the four parameters, then to the latent curves */
-    pg_sinusoid_backward(d->amp, d->freq, d->phase, d->offset, d->signal, a->amp, a->freq,
+    nn_spectral_sinusoid_backward(d->amp, d->freq, d->phase, d->offset, d->signal, a->amp, a->freq,
                          a->phase, &m->spec, (int)nBP);
-    pg_spectral_backward(d->latent, m->ddft, d->amp, d->freq, d->offset, a->dft, a->freq,
+    nn_spectral_backward(d->latent, m->ddft, d->amp, d->freq, d->offset, a->dft, a->freq,
                          &m->spec, (int)nBP);
-    pg_phase_backward(d->latent, g->fc_w, g->fc_b, d->phase, a->phase_v, a->latent, p->fc_w,
+    nn_spectral_phase_backward(d->latent, g->fc_w, g->fc_b, d->phase, a->phase_v, a->latent, p->fc_w,
                       (int)nBP, P, &m->spec, c->phase_mode);
     /* encoder; the input needs no gradient */
     conv_backward(m, 1, d->elu1, g->conv2_w, g->conv2_b, d->latent, a->elu1, p->conv2_w, B);
-    pg_elu_backward(d->norm1, d->elu1, a->elu1, nBH * T);
-    pg_lnv2_backward(d->conv1, g->norm1_alpha, g->norm1_beta, d->norm1, a->conv1, a->norm1_mean,
+    nn_act_elu_backward(d->norm1, d->elu1, a->elu1, nBH * T);
+    nn_lnv2_backward(d->conv1, g->norm1_alpha, g->norm1_beta, d->norm1, a->conv1, a->norm1_mean,
                      a->norm1_rstd, p->norm1_alpha, (int)nBH, T);
     conv_backward(m, 0, NULL, g->conv1_w, g->conv1_b, d->conv1, a->inp, p->conv1_w, B);
 }

@@ -99,7 +99,7 @@ typedef struct pg_pae {
     float *dwt;            /* expanded-gradient scratch */
     float *ddft;           /* [B·P][2(T/2+1)] scratch */
     float *conv_scratch;   /* im2col scratch */
-    pg_spectral spec;
+    nn_spectral spec;
 } pg_pae;
 
 /* Checks the config and allocates everything for batches up to batch_max.
@@ -109,7 +109,7 @@ void pg_pae_free(pg_pae *m);
 
 /* PyTorch's default initialisation: conv and linear weights and biases
  * uniform in ±1/√fan_in (fan_in = in_channels·K, or T), norms 1 and 0. */
-void pg_pae_init_params(pg_pae *m, pg_rng *rng);
+void pg_pae_init_params(pg_pae *m, nn_rng *rng);
 
 /* Runs x[B][C][T] (1 <= B <= batch_max; copied) and returns the MSE loss. */
 float pg_pae_forward(pg_pae *m, const float *x, int B);

@@ -11,42 +11,42 @@ void pg_pae_phases_free(pg_pae_phases *p)
     pg_mat_free(&p->phase);
     pg_mat_free(&p->phase_vel);
     pg_mat_free(&p->params);
-    pg_labels_free(&p->phase_labels);
-    pg_labels_free(&p->vel_labels);
-    pg_labels_free(&p->params_labels);
+    pg_mat_labels_free(&p->phase_labels);
+    pg_mat_labels_free(&p->vel_labels);
+    pg_mat_labels_free(&p->params_labels);
 }
 
 static int make_labels(pg_pae_phases *o, int P, pg_err *err)
 {
     static const char *const prm[4] = {"amp", "freq", "offset", "phase"};
-    if (pg_labels_init(&o->phase_labels, (size_t)2 * P, err) != 0 ||
-        pg_labels_init(&o->vel_labels, (size_t)2 * P, err) != 0 ||
-        pg_labels_init(&o->params_labels, (size_t)4 * P, err) != 0)
+    if (pg_mat_labels_init(&o->phase_labels, (size_t)2 * P, err) != 0 ||
+        pg_mat_labels_init(&o->vel_labels, (size_t)2 * P, err) != 0 ||
+        pg_mat_labels_init(&o->params_labels, (size_t)4 * P, err) != 0)
         return -1;
     for (int i = 0; i < P; i++) {
         for (int k = 0; k < 2; k++) {
             const char *sc = k ? "cos" : "sin";
-            if (pg_labels_setf(&o->phase_labels, (size_t)(2 * i + k), err, "p%d.%s", i, sc) != 0 ||
-                pg_labels_setf(&o->vel_labels, (size_t)(2 * i + k), err, "p%d.%s", i, sc) != 0)
+            if (pg_mat_labels_setf(&o->phase_labels, (size_t)(2 * i + k), err, "p%d.%s", i, sc) != 0 ||
+                pg_mat_labels_setf(&o->vel_labels, (size_t)(2 * i + k), err, "p%d.%s", i, sc) != 0)
                 return -1;
         }
         for (int k = 0; k < 4; k++)
-            if (pg_labels_setf(&o->params_labels, (size_t)(4 * i + k), err, "p%d.%s", i, prm[k]) != 0)
+            if (pg_mat_labels_setf(&o->params_labels, (size_t)(4 * i + k), err, "p%d.%s", i, prm[k]) != 0)
                 return -1;
     }
     return 0;
 }
 
-int pg_pae_clip_phases(pg_pae *m, const pg_mat *vel, const pg_butter *filter, pg_pae_phases *out,
+int pg_pae_phase_clip(pg_pae *m, const pg_mat *vel, const pg_butter *filter, pg_pae_phases *out,
                        pg_err *err)
 {
     memset(out, 0, sizeof *out);
     const pg_pae_config *c = &m->cfg;
     int P = c->phase_channels, T = c->frames;
     if (vel->rows == 0)
-        return pg_fail(err, "velocities have no frames");
+        return pg_err_fail(err, "velocities have no frames");
     if (vel->cols != (size_t)c->in_channels)
-        return pg_fail(err, "velocities have %zu columns, the model reads %d", vel->cols,
+        return pg_err_fail(err, "velocities have %zu columns, the model reads %d", vel->cols,
                        c->in_channels);
     size_t rows = vel->rows, per = (size_t)c->in_channels * (size_t)T;
     size_t bmax = (size_t)m->batch_max;
@@ -56,7 +56,7 @@ int pg_pae_clip_phases(pg_pae *m, const pg_mat *vel, const pg_butter *filter, pg
     double *d = malloc(rows * (size_t)2 * P * sizeof *d);
     int rc = -1;
     if (!x || !amp || !freq || !off || !ph || !d) {
-        pg_fail(err, "phases: out of memory for %zu frames", rows);
+        pg_err_fail(err, "phases: out of memory for %zu frames", rows);
         goto done;
     }
     if (make_labels(out, P, err) != 0 || pg_mat_init(&out->phase, rows, (size_t)2 * P, err) != 0 ||
@@ -66,7 +66,7 @@ int pg_pae_clip_phases(pg_pae *m, const pg_mat *vel, const pg_butter *filter, pg
     for (size_t f0 = 0; f0 < rows; f0 += bmax) {
         size_t B = rows - f0 < bmax ? rows - f0 : bmax;
         for (size_t b = 0; b < B; b++)
-            pg_pae_window_fill(x + b * per, vel->data, rows, vel->cols, f0 + b, T);
+            pg_pae_windows_fill(x + b * per, vel->data, rows, vel->cols, f0 + b, T);
         pg_pae_forward(m, x, (int)B);
         pg_pae_phase_params(m, amp, freq, off, ph);
         for (size_t b = 0; b < B; b++) {

@@ -21,12 +21,12 @@
 
 typedef struct pg_pae_phases {
     pg_mat phase, phase_vel, params;
-    pg_labels phase_labels, vel_labels, params_labels;
+    pg_mat_labels phase_labels, vel_labels, params_labels;
 } pg_pae_phases;
 
 /* vel: the clip's velocities (rows = frames >= 1, cols = the model's input
  * channels). filter smooths phase_vel. Uses batches of m->batch_max. */
-int pg_pae_clip_phases(pg_pae *m, const pg_mat *vel, const pg_butter *filter, pg_pae_phases *out,
+int pg_pae_phase_clip(pg_pae *m, const pg_mat *vel, const pg_butter *filter, pg_pae_phases *out,
                        pg_err *err);
 void pg_pae_phases_free(pg_pae_phases *p);
 

@@ -8,12 +8,12 @@ int pg_pae_windows_init(pg_pae_windows *w, int frames, pg_err *err)
 {
     memset(w, 0, sizeof *w);
     if (frames < 1 || frames % 2 == 0)
-        return pg_fail(err, "pae windows: %d frames per window (expected an odd number >= 1)",
+        return pg_err_fail(err, "pae windows: %d frames per window (expected an odd number >= 1)",
                        frames);
     w->frames = frames;
     w->first = calloc(1, sizeof *w->first);
     if (!w->first)
-        return pg_fail(err, "pae windows: out of memory");
+        return pg_err_fail(err, "pae windows: out of memory");
     return 0;
 }
 
@@ -29,19 +29,19 @@ void pg_pae_windows_free(pg_pae_windows *w)
 int pg_pae_windows_add(pg_pae_windows *w, pg_mat *m, const char *name, pg_err *err)
 {
     if (m->rows == 0)
-        return pg_fail(err, "clip %s: no frames (expected at least one row)", name);
+        return pg_err_fail(err, "clip %s: no frames (expected at least one row)", name);
     if (w->nclips > 0 && m->cols != w->cols)
-        return pg_fail(err, "clip %s: %zu channels, the clips before it have %zu", name, m->cols,
+        return pg_err_fail(err, "clip %s: %zu channels, the clips before it have %zu", name, m->cols,
                        w->cols);
     if (w->nclips == w->cap) {
         size_t cap = w->cap ? 2 * w->cap : 16;
         pg_mat *nc = realloc(w->clips, cap * sizeof *nc);
         if (!nc)
-            return pg_fail(err, "pae windows: out of memory");
+            return pg_err_fail(err, "pae windows: out of memory");
         w->clips = nc;
         size_t *nf = realloc(w->first, (cap + 1) * sizeof *nf);
         if (!nf)
-            return pg_fail(err, "pae windows: out of memory");
+            return pg_err_fail(err, "pae windows: out of memory");
         w->first = nf;
         w->cap = cap;
     }
@@ -68,7 +68,7 @@ void pg_pae_windows_locate(const pg_pae_windows *w, size_t i, size_t *clip, size
     *frame = i - w->first[lo];
 }
 
-void pg_pae_window_fill(float *x, const float *data, size_t rows, size_t cols, size_t frame,
+void pg_pae_windows_fill(float *x, const float *data, size_t rows, size_t cols, size_t frame,
                         int frames)
 {
     long half = frames / 2, last = (long)rows - 1;
@@ -88,6 +88,6 @@ void pg_pae_windows_batch(const pg_pae_windows *w, const size_t *idx, size_t B, 
         size_t clip, frame;
         pg_pae_windows_locate(w, idx[b], &clip, &frame);
         const pg_mat *m = &w->clips[clip];
-        pg_pae_window_fill(x + b * per, m->data, m->rows, m->cols, frame, w->frames);
+        pg_pae_windows_fill(x + b * per, m->data, m->rows, m->cols, frame, w->frames);
     }
 }

@@ -41,7 +41,7 @@ static inline size_t pg_pae_windows_count(const pg_pae_windows *w)
 void pg_pae_windows_locate(const pg_pae_windows *w, size_t i, size_t *clip, size_t *frame);
 
 /* One window: x[C][T] from rows data[rows][cols], centred on frame. */
-void pg_pae_window_fill(float *x, const float *data, size_t rows, size_t cols, size_t frame,
+void pg_pae_windows_fill(float *x, const float *data, size_t rows, size_t cols, size_t frame,
                         int frames);
 
 /* x[B][C][T] for samples idx[0..B-1]. */

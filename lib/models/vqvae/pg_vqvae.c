@@ -119,26 +119,26 @@ static int check_config(const pg_vqvae_config *c, int batch_max, pg_err *err)
 {
     if (c->in_channels < 1 || c->in_channels > VQ_MAX_DIM || c->hidden < 1 ||
         c->hidden > VQ_MAX_DIM)
-        return pg_fail(err, "vqvae: channels %d/%d (expected each in 1..%d)", c->in_channels,
+        return pg_err_fail(err, "vqvae: channels %d/%d (expected each in 1..%d)", c->in_channels,
                        c->hidden, VQ_MAX_DIM);
     if (c->frames < 1 || c->frames > VQ_MAX_DIM)
-        return pg_fail(err, "vqvae: %d frames per block (expected 1..%d)", c->frames, VQ_MAX_DIM);
+        return pg_err_fail(err, "vqvae: %d frames per block (expected 1..%d)", c->frames, VQ_MAX_DIM);
     if (c->kernel < 1 || c->kernel % 2 == 0 || c->kernel > 2 * c->frames - 1)
-        return pg_fail(err, "vqvae: kernel %d (expected odd, 1..%d)", c->kernel,
+        return pg_err_fail(err, "vqvae: kernel %d (expected odd, 1..%d)", c->kernel,
                        2 * c->frames - 1);
     if (c->codes < 1 || c->codes > VQ_MAX_DIM || c->dim < 1 || c->dim > VQ_MAX_DIM)
-        return pg_fail(err, "vqvae: codebook %d x %d (expected each in 1..%d)", c->codes, c->dim,
+        return pg_err_fail(err, "vqvae: codebook %d x %d (expected each in 1..%d)", c->codes, c->dim,
                        VQ_MAX_DIM);
     if (!(c->beta >= 0 && c->beta <= 1e6))
-        return pg_fail(err, "vqvae: beta %g (expected 0..1e6)", c->beta);
+        return pg_err_fail(err, "vqvae: beta %g (expected 0..1e6)", c->beta);
     if (!(c->decay >= 0 && c->decay < 1))
-        return pg_fail(err, "vqvae: EMA decay %g (expected 0 <= decay < 1)", c->decay);
+        return pg_err_fail(err, "vqvae: EMA decay %g (expected 0 <= decay < 1)", c->decay);
     if (!(c->epsilon > 0 && c->epsilon <= 1))
-        return pg_fail(err, "vqvae: EMA smoothing %g (expected 0 < epsilon <= 1)", c->epsilon);
+        return pg_err_fail(err, "vqvae: EMA smoothing %g (expected 0 < epsilon <= 1)", c->epsilon);
     if (!(c->reset_count >= 0 && c->reset_count <= 1e9))
-        return pg_fail(err, "vqvae: reset count %g (expected 0..1e9)", c->reset_count);
+        return pg_err_fail(err, "vqvae: reset count %g (expected 0..1e9)", c->reset_count);
     if (batch_max < 1 || batch_max > VQ_MAX_BATCH)
-        return pg_fail(err, "vqvae: batch of %d (expected 1..%d)", batch_max, VQ_MAX_BATCH);
+        return pg_err_fail(err, "vqvae: batch of %d (expected 1..%d)", batch_max, VQ_MAX_BATCH);
     return 0;
 }
 
@@ -161,10 +161,10 @@ int pg_vqvae_init(pg_vqvae *m, const pg_vqvae_config *cfg, int batch_max, pg_err
     for (int l = 0; l < 4; l++) {
         int ic, oc;
         enc_dims(c, l, &ic, &oc);
-        size_t s = pg_conv1d_scratch_floats(ic, oc, c->frames, c->kernel);
+        size_t s = nn_conv1d_scratch_floats(ic, oc, c->frames, c->kernel);
         if (s > scratch) scratch = s;
         dec_dims(c, l, &ic, &oc);
-        s = pg_conv1d_scratch_floats(ic, oc, c->frames, c->kernel);
+        s = nn_conv1d_scratch_floats(ic, oc, c->frames, c->kernel);
         if (s > scratch) scratch = s;
     }
     /* the gradient of a ReLU's input, [B][max(H, C)·T] */
@@ -175,7 +175,7 @@ int pg_vqvae_init(pg_vqvae *m, const pg_vqvae_config *cfg, int batch_max, pg_err
     size_t bytes_other = N * (sizeof(int64_t) + 1 + sizeof(double) * (D + 1)) + B * sizeof(int);
     if (total > (VQ_MAX_BYTES - bytes_other) / sizeof(float)) {
         pg_vqvae_free(m);
-        return pg_fail(err, "vqvae: %zu MiB of buffers for these sizes (limit %zu MiB)",
+        return pg_err_fail(err, "vqvae: %zu MiB of buffers for these sizes (limit %zu MiB)",
                        (total * sizeof(float) + bytes_other) >> 20, VQ_MAX_BYTES >> 20);
     }
     m->params_mem = calloc(m->n_params, sizeof(float));
@@ -190,7 +190,7 @@ int pg_vqvae_init(pg_vqvae *m, const pg_vqvae_config *cfg, int batch_max, pg_err
     if (!m->params_mem || !m->grads_mem || !m->acts_mem || !m->dacts_mem || !m->work_mem ||
         !m->idx || !m->counts || !m->disabled || !m->ema_acc) {
         pg_vqvae_free(m);
-        return pg_fail(err, "vqvae: out of memory (%zu MiB)",
+        return pg_err_fail(err, "vqvae: out of memory (%zu MiB)",
                        (total * sizeof(float) + bytes_other) >> 20);
     }
     float **pp[PG_VQVAE_NPARAMS], **pa[PG_VQVAE_NACTS];
@@ -258,7 +258,7 @@ void pg_vqvae_ema_from_codebook(pg_vqvae *m)
     memset(m->ema_size, 0, sizeof(float) * N);
 }
 
-void pg_vqvae_init_params(pg_vqvae *m, pg_rng *rng)
+void pg_vqvae_init_params(pg_vqvae *m, nn_rng *rng)
 {
     const pg_vqvae_config *c = &m->cfg;
     pg_vqvae_params *p = &m->params;
@@ -266,32 +266,32 @@ void pg_vqvae_init_params(pg_vqvae *m, pg_rng *rng)
         int ic, oc;
         enc_dims(c, l, &ic, &oc);
         float bound = (float)(1.0 / sqrt((double)ic * c->kernel));
-        pg_rng_fill_uniform(rng, p->enc_w[l], (size_t)oc * ic * c->kernel, -bound, bound);
-        pg_rng_fill_uniform(rng, p->enc_b[l], (size_t)oc, -bound, bound);
+        nn_rng_fill_uniform(rng, p->enc_w[l], (size_t)oc * ic * c->kernel, -bound, bound);
+        nn_rng_fill_uniform(rng, p->enc_b[l], (size_t)oc, -bound, bound);
     }
     size_t HT = (size_t)c->hidden * c->frames, D = (size_t)c->dim;
     float bound = (float)(1.0 / sqrt((double)HT));
-    pg_rng_fill_uniform(rng, p->enc_fc_w, D * HT, -bound, bound);
-    pg_rng_fill_uniform(rng, p->enc_fc_b, D, -bound, bound);
+    nn_rng_fill_uniform(rng, p->enc_fc_w, D * HT, -bound, bound);
+    nn_rng_fill_uniform(rng, p->enc_fc_b, D, -bound, bound);
     bound = (float)(1.0 / sqrt((double)D));
-    pg_rng_fill_uniform(rng, p->dec_fc_w, HT * D, -bound, bound);
-    pg_rng_fill_uniform(rng, p->dec_fc_b, HT, -bound, bound);
+    nn_rng_fill_uniform(rng, p->dec_fc_w, HT * D, -bound, bound);
+    nn_rng_fill_uniform(rng, p->dec_fc_b, HT, -bound, bound);
     for (int l = 0; l < 4; l++) {
         int ic, oc;
         dec_dims(c, l, &ic, &oc);
         /* PyTorch's fan_in of a ConvTranspose1d weight [IC][OC][K] is OC·K */
         bound = (float)(1.0 / sqrt((double)oc * c->kernel));
-        pg_rng_fill_uniform(rng, p->dec_w[l], (size_t)ic * oc * c->kernel, -bound, bound);
-        pg_rng_fill_uniform(rng, p->dec_b[l], (size_t)oc, -bound, bound);
+        nn_rng_fill_uniform(rng, p->dec_w[l], (size_t)ic * oc * c->kernel, -bound, bound);
+        nn_rng_fill_uniform(rng, p->dec_b[l], (size_t)oc, -bound, bound);
     }
     pg_vqvae_draw_fresh(m, rng, p->codebook);
     pg_vqvae_ema_from_codebook(m);
 }
 
-void pg_vqvae_draw_fresh(const pg_vqvae *m, pg_rng *rng, float *fresh)
+void pg_vqvae_draw_fresh(const pg_vqvae *m, nn_rng *rng, float *fresh)
 {
     float r = (float)(1.0 / m->cfg.codes);
-    pg_rng_fill_uniform(rng, fresh, (size_t)m->cfg.codes * m->cfg.dim, -r, r);
+    nn_rng_fill_uniform(rng, fresh, (size_t)m->cfg.codes * m->cfg.dim, -r, r);
 }
 
 void pg_vqvae_nearest(pg_vqvae *m, const float *z, int B, int *idx)
@@ -333,11 +333,11 @@ static void encoder_forward(pg_vqvae *m, int B)
     for (int l = 0; l < 4; l++) {
         int ic, oc;
         enc_dims(c, l, &ic, &oc);
-        pg_conv1d_forward(a->enc[l], l ? a->enc[l - 1] : a->inp, p->enc_w[l], p->enc_b[l], B, ic,
+        nn_conv1d_forward(a->enc[l], l ? a->enc[l - 1] : a->inp, p->enc_w[l], p->enc_b[l], B, ic,
                           oc, c->frames, c->kernel, m->conv_scratch);
-        pg_relu_forward(a->enc[l], a->enc[l], (size_t)B * HT);
+        nn_act_relu_forward(a->enc[l], a->enc[l], (size_t)B * HT);
     }
-    pg_linear_forward(a->z, a->enc[3], p->enc_fc_w, p->enc_fc_b, B, (int)HT, c->dim);
+    nn_linear_forward(a->z, a->enc[3], p->enc_fc_w, p->enc_fc_b, B, (int)HT, c->dim);
 }
 
 void pg_vqvae_encode(pg_vqvae *m, const float *x, int B, int *idx, float *zq)
@@ -373,17 +373,17 @@ float pg_vqvae_forward(pg_vqvae *m, const float *x, int B, int train)
     }
     q /= (double)nD;
     /* decoder */
-    pg_linear_forward(a->dfc, a->zst, p->dec_fc_w, p->dec_fc_b, B, c->dim, (int)HT);
+    nn_linear_forward(a->dfc, a->zst, p->dec_fc_w, p->dec_fc_b, B, c->dim, (int)HT);
     for (int l = 0; l < 4; l++) {
         int ic, oc;
         dec_dims(c, l, &ic, &oc);
         float *out = l < 3 ? a->dec[l] : a->out;
-        pg_convt1d_forward(out, l ? a->dec[l - 1] : a->dfc, p->dec_w[l], p->dec_b[l], B, ic, oc,
+        nn_conv1d_transposed_forward(out, l ? a->dec[l - 1] : a->dfc, p->dec_w[l], p->dec_b[l], B, ic, oc,
                            c->frames, c->kernel, m->conv_scratch);
-        if (l < 3) pg_relu_forward(out, out, (size_t)B * HT);
+        if (l < 3) nn_act_relu_forward(out, out, (size_t)B * HT);
     }
     m->batch = B;
-    m->recon = pg_mse_forward(a->out, a->inp, (size_t)B * CT);
+    m->recon = nn_loss_mse_forward(a->out, a->inp, (size_t)B * CT);
     m->qloss = (float)(q + c->beta * q);
     m->loss = m->recon + m->qloss;
     if (train) {
@@ -399,7 +399,7 @@ void pg_vqvae_zero_grad(pg_vqvae *m) { memset(m->grads_mem, 0, sizeof(float) * m
 static float *relu_grad(pg_vqvae *m, const float *dout, const float *out, size_t n)
 {
     memset(m->dpre, 0, sizeof(float) * n);
-    pg_relu_backward(m->dpre, dout, out, n);
+    nn_act_relu_backward(m->dpre, dout, out, n);
     return m->dpre;
 }
 
@@ -413,17 +413,17 @@ void pg_vqvae_backward(pg_vqvae *m)
     size_t CT = (size_t)c->in_channels * T, HT = (size_t)c->hidden * T, nD = (size_t)B * D;
 
     memset(m->dacts_mem, 0, sizeof(float) * m->n_acts);
-    pg_mse_backward(d->out, a->out, a->inp, (size_t)B * CT, 1.0f);
+    nn_loss_mse_backward(d->out, a->out, a->inp, (size_t)B * CT, 1.0f);
     /* decoder, last conv first */
     for (int l = 3; l >= 0; l--) {
         int ic, oc;
         dec_dims(c, l, &ic, &oc);
         const float *dy = l == 3 ? d->out : relu_grad(m, d->dec[l], a->dec[l], (size_t)B * HT);
-        pg_convt1d_backward(l ? d->dec[l - 1] : d->dfc, g->dec_w[l], g->dec_b[l], dy,
+        nn_conv1d_transposed_backward(l ? d->dec[l - 1] : d->dfc, g->dec_w[l], g->dec_b[l], dy,
                             l ? a->dec[l - 1] : a->dfc, p->dec_w[l], B, ic, oc, T, K,
                             m->conv_scratch);
     }
-    pg_linear_backward(d->zst, g->dec_fc_w, g->dec_fc_b, d->dfc, a->zst, p->dec_fc_w, B, D,
+    nn_linear_backward(d->zst, g->dec_fc_w, g->dec_fc_b, d->dfc, a->zst, p->dec_fc_w, B, D,
                        (int)HT);
     /* straight through to z, plus the commitment term mean((sg(z_q) - z)²);
      * the codebook term β·mean((z_q - sg(z))²) reaches the chosen rows. */
@@ -437,13 +437,13 @@ void pg_vqvae_backward(pg_vqvae *m)
             gc[j] += sb * diff;
         }
     }
-    pg_linear_backward(d->enc[3], g->enc_fc_w, g->enc_fc_b, d->z, a->enc[3], p->enc_fc_w, B,
+    nn_linear_backward(d->enc[3], g->enc_fc_w, g->enc_fc_b, d->z, a->enc[3], p->enc_fc_w, B,
                        (int)HT, D);
     for (int l = 3; l >= 0; l--) {
         int ic, oc;
         enc_dims(c, l, &ic, &oc);
         const float *dy = relu_grad(m, d->enc[l], a->enc[l], (size_t)B * HT);
-        pg_conv1d_backward(l ? d->enc[l - 1] : NULL, g->enc_w[l], g->enc_b[l], dy,
+        nn_conv1d_backward(l ? d->enc[l - 1] : NULL, g->enc_w[l], g->enc_b[l], dy,
                            l ? a->enc[l - 1] : a->inp, p->enc_w[l], B, ic, oc, T, K,
                            m->conv_scratch);
     }

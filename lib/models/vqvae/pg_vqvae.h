@@ -118,7 +118,7 @@ void pg_vqvae_free(pg_vqvae *m);
 /* PyTorch's default initialisation (weights and biases uniform in
  * ±1/√fan_in; fan_in = IC·K for Conv1d, OC·K for ConvTranspose1d, in for
  * Linear), the codebook uniform in ±1/N, then pg_vqvae_ema_from_codebook. */
-void pg_vqvae_init_params(pg_vqvae *m, pg_rng *rng);
+void pg_vqvae_init_params(pg_vqvae *m, nn_rng *rng);
 /* EMA statistics from the current codebook: sums = codebook, sizes 0. */
 void pg_vqvae_ema_from_codebook(pg_vqvae *m);
 
@@ -149,7 +149,7 @@ void pg_vqvae_zero_usage(pg_vqvae *m);
  * fresh·reset_count and size reset_count. Returns the number of codes reset. */
 int pg_vqvae_reset_unused(pg_vqvae *m, const float *fresh);
 /* fresh[N][D] uniform in ±1/N from rng, for pg_vqvae_reset_unused. */
-void pg_vqvae_draw_fresh(const pg_vqvae *m, pg_rng *rng, float *fresh);
+void pg_vqvae_draw_fresh(const pg_vqvae *m, nn_rng *rng, float *fresh);
 
 /* Floats in parameter tensor i (0 <= i < PG_VQVAE_NPARAMS). */
 size_t pg_vqvae_param_size(const pg_vqvae *m, int i);
