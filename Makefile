@@ -32,7 +32,8 @@ ALL_CFLAGS = $(WARN) $(DEFS) $(CFLAGS) -Ilib -Itests/support -I$(BUILD)/gen $(PK
 LDLIBS     = $(PKG_LIBS) -lcsv -lm -lpthread
 
 LIB_SRC   := $(sort $(shell find lib -name "*.c"))
-LIB_OBJ   := $(patsubst lib/%.c,$(BUILD)/obj/lib/%.o,$(LIB_SRC)) $(BUILD)/obj/gen/pg_schemas.o
+GEN_SRC   := pg_schemas pg_genea_skeleton
+LIB_OBJ   := $(patsubst lib/%.c,$(BUILD)/obj/lib/%.o,$(LIB_SRC)) $(GEN_SRC:%=$(BUILD)/obj/gen/%.o)
 LIB_A     := $(BUILD)/libphasegest.a
 PROG_SRC  := $(wildcard extract/*.c dataset/*.c train/*.c generate/*.c evaluate/*.c)
 PROGS     := $(foreach s,$(PROG_SRC),$(BUILD)/bin/pg-$(basename $(notdir $(s))))
@@ -60,7 +61,13 @@ $(BUILD)/gen/pg_schemas.c: $(SCHEMAS) scripts/embed-sql.sh
 	@mkdir -p $(@D)
 	sh scripts/embed-sql.sh $@ $(SCHEMAS)
 
-$(BUILD)/obj/gen/pg_schemas.o: $(BUILD)/gen/pg_schemas.c | $(DEPS_STAMP)
+# The GENEA skeleton is data (a BVH file), compiled in so that pg-gendata
+# works from an installed binary.
+$(BUILD)/gen/pg_genea_skeleton.c: lib/motion/genea2023_skeleton.bvh scripts/embed-skeleton.sh
+	@mkdir -p $(@D)
+	sh scripts/embed-skeleton.sh $@ lib/motion/genea2023_skeleton.bvh
+
+$(BUILD)/obj/gen/%.o: $(BUILD)/gen/%.c | $(DEPS_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 

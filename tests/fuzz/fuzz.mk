@@ -29,7 +29,8 @@ CFLAGS_F = -std=c11 -g -O1 -Wall -Wextra -Wno-unused-parameter -D_DEFAULT_SOURCE
 LIBS_F   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcsv -lm -lpthread
 
 LIB_SRC  := $(sort $(shell find lib -name "*.c"))
-LIB_OBJ  := $(patsubst lib/%.c,$(FUZZ_BUILD)/obj/%.o,$(LIB_SRC)) $(FUZZ_BUILD)/obj/pg_schemas.o
+LIB_OBJ  := $(patsubst lib/%.c,$(FUZZ_BUILD)/obj/%.o,$(LIB_SRC)) $(FUZZ_BUILD)/obj/pg_schemas.o \
+            $(FUZZ_BUILD)/obj/pg_genea_skeleton.o
 FUZZERS  := $(foreach t,$(FUZZ_TARGETS),$(FUZZ_BUILD)/fuzz_$(t))
 SCHEMAS  := $(sort $(wildcard schemas/[0-9]*.sql))
 
@@ -54,6 +55,14 @@ build: $(FUZZERS)
 $(FUZZ_BUILD)/gen/pg_schemas.c: $(SCHEMAS) scripts/embed-sql.sh
 	@mkdir -p $(@D)
 	sh scripts/embed-sql.sh $@ $(SCHEMAS)
+
+$(FUZZ_BUILD)/gen/pg_genea_skeleton.c: lib/motion/genea2023_skeleton.bvh scripts/embed-skeleton.sh
+	@mkdir -p $(@D)
+	sh scripts/embed-skeleton.sh $@ lib/motion/genea2023_skeleton.bvh
+
+$(FUZZ_BUILD)/obj/pg_genea_skeleton.o: $(FUZZ_BUILD)/gen/pg_genea_skeleton.c
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(CFLAGS_F) -fsanitize=fuzzer-no-link -c $< -o $@
 
 $(FUZZ_BUILD)/obj/pg_schemas.o: $(FUZZ_BUILD)/gen/pg_schemas.c
 	@mkdir -p $(@D)
