@@ -194,8 +194,8 @@ $(PAE_STAMP): $(filter $(STAMPS)/motion/trn_% $(STAMPS)/motion/val_%,$(MOTION_ST
 # Phases per clip with motion, from the trained model (skipped in the store
 # when the model's weights and the clip's velocities are unchanged).
 define phases_rule
-$(call stamp,phases,$(1)): $(call stamp,motion,$(1)) $(PAE_STAMP) $(BIN)/pg-pae $(OUT)/params/phases.opts
-	$(BIN)/pg-pae phases --store $(STORE) --model $(PAE_MODEL) $(FAIL_OPT) $(PHASES_OPTS) --clip $(basename $(notdir $(1)))
+$(call stamp,phases,$(1)): $(call stamp,motion,$(1)) $(PAE_STAMP) $(BIN)/pg-phases $(OUT)/params/phases.opts
+	$(BIN)/pg-phases --store $(STORE) --model $(PAE_MODEL) $(FAIL_OPT) $(PHASES_OPTS) --clip $(basename $(notdir $(1)))
 	@mkdir -p $$(@D) && touch $$@
 endef
 # The VQ-VAE's training key (options, training and validation data, parent),

@@ -1,16 +1,14 @@
-/* pg-pae: the periodic autoencoder (DeepPhase, SPEC §7) over the store.
+/* pg-pae: training of the periodic autoencoder (DeepPhase, SPEC §7) over
+ * the store.
  *
  *   train   trains a PAE on the smoothed joint velocities of a split, with
  *           a checkpoint in the store after every epoch (parameters, AdamW
  *           state, trainer state, log), resumable bit for bit; --init-from
  *           starts from an earlier model (incremental retraining).
- *   phases  the phase features of clips (a stage: skipped when the model's
- *           weights and the clip's velocities are unchanged).
- *   plot    an SVG of a clip's phase channels, or of the training loss.
  *
- * Windows are gathered per batch from the clips' matrices (pg_pae_windows);
+ * The phases of a trained model are pg-phases' (generate/phases.c), its
+ * pictures pg-plot's (evaluate/plot.c). Windows are gathered per batch from the clips' matrices (pg_pae_windows);
  * inputs are raw velocities, as in the reference (no normalisation). */
-#include "store/pg_store_sql.h"
 #include "cli/pg_cli.h"
 #include "nn/nn_optim.h"
 #include "models/pae/pg_pae.h"
@@ -20,11 +18,8 @@
 #include "util/pg_json.h"
 #include "cli/pg_opt.h"
 #include "store/pg_pae_ckpt.h"
-#include "models/pae/pg_pae_phase.h"
-#include "models/pae/pg_pae_windows.h"
-#include "store/pg_stage.h"
+#include "store/pg_pae_data.h"
 #include "store/pg_store.h"
-#include "util/pg_svg.h"
 #include "cli/pg_train_opts.h"
 #include "cli/pg_trainer.h"
 
@@ -38,15 +33,10 @@
 
 static const char *prog = "pg-pae";
 
-#define PHASES_CODE_VERSION "phases/1"
-
 static void usage(FILE *f)
 {
     fprintf(f,
         "Usage: pg-pae train  --store STORE --name NAME [options]\n"
-        "       pg-pae phases --store STORE --model NAME [--clip NAME]... [--split SPLIT] [options]\n"
-        "       pg-pae plot   --store STORE --model NAME --clip NAME [--start S] [--seconds S] -o FILE.svg\n"
-        "       pg-pae plot   --store STORE --model NAME --loss -o FILE.svg\n"
         "\n"
         "train: the periodic autoencoder on the velocities of a split; a checkpoint in the store\n"
         "after every epoch. Defaults are the paper's/reference's.\n"
@@ -84,28 +74,10 @@ static void usage(FILE *f)
         "      --replace            delete an existing model NAME first\n"
         "      --init-from MODEL    start from MODEL's weights (incremental retraining; the\n"
         "                           new model records MODEL as its parent)\n"
-        "\n"
-        "phases: phase (T x 2P), phase_vel (T x 2P) and phase_params (T x 4P) per clip.\n"
-        "  -m, --model NAME         the trained model\n"
-        "  -c, --clip NAME          a clip (repeatable); default: every clip with the feature\n"
-        "      --split SPLIT        only clips of this split\n"
-        "      --role ROLE          only clips of this role\n"
-        "      --weights W          final (the last checkpoint, default) or best (lowest\n"
-        "                           validation loss)\n"
-        "      --batch N            windows per forward (512)\n"
-        "      --threads N          OpenBLAS threads (1)\n"
-        "      --smooth-cutoff HZ   Butterworth cut-off for phase_vel (3.25)\n"
-        "      --force              recompute even when up to date\n"
-        "      --record-failure     record a failed clip in the store (stage_run)\n"
-        "\n"
-        "plot: an SVG picture.\n"
-        "  -o, --out FILE.svg       the picture\n"
-        "      --loss               the training and validation loss per epoch\n"
-        "      --clip NAME          the phase channels of this clip\n"
-        "      --start S            first second shown (0)\n"
-        "      --seconds S          seconds shown (10)\n"
         "  -h, --help               show this help\n"
-        "Exit status: 0 done, 1 failure (bad input, a clip failed), 2 usage error.\n");
+        "\n"
+        "The phases of a trained model: pg-phases; its pictures: pg-plot.\n"
+        "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");
 }
 
 /* ---------------------------------------------------------------- options */
@@ -145,8 +117,7 @@ enum {
     /* the shared options first, in pg_train_opts.h's order */
     O_SPLIT = PG_TRAIN_O_SPLIT, O_VAL, O_ROLE, O_FEATURE, O_EPOCHS, O_BATCH, O_LR, O_SEED,
     O_THREADS, O_EARLY, O_MAXB, O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT, O_PRINTKEY,
-    O_LRMIN, O_WD, O_PERIOD, O_MULT, O_PMODE, O_PHASES, O_HIDDEN, O_WINDOW, O_FPS, O_KERNEL,
-    O_WEIGHTS, O_CUTOFF, O_FORCE, O_RECORD, O_LOSS, O_START, O_SECONDS
+    O_LRMIN, O_WD, O_PERIOD, O_MULT, O_PMODE, O_PHASES, O_HIDDEN, O_WINDOW, O_FPS, O_KERNEL
 };
 
 static const struct option train_lopts[] = {
@@ -296,76 +267,6 @@ static int opts_from_json(void *opts, const char *json, pg_err *e)
     return pg_train_opts_config_get_seed(json, &o->c.seed, e);
 }
 
-/* -------------------------------------------------------------- data */
-
-typedef struct split_data {
-    pg_pae_windows w;
-    uint64_t key;       /* hash of the clips' names and data hashes */
-    size_t skipped;     /* clips of the split without the feature */
-} split_data;
-
-static int load_split(pg_store *s, const train_opts *o, const char *split, split_data *d, pg_err *e)
-{
-    memset(d, 0, sizeof *d);
-    if (pg_pae_windows_init(&d->w, o->frames, e) != 0)
-        return -1;
-    const char *role = o->c.role[0] ? o->c.role : NULL;
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st,
-                         "SELECT c.id, c.name, c.fps, f.data_hash FROM clip c JOIN feature f "
-                         "ON f.clip_id = c.id AND f.name = ?3 WHERE c.split = ?1 "
-                         "AND (?2 IS NULL OR c.role = ?2) ORDER BY c.name", e) != 0)
-        return -1;
-    sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
-    if (role) sqlite3_bind_text(st, 2, role, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 3, o->c.feature, -1, SQLITE_TRANSIENT);
-    int r, rc = 0;
-    uint64_t key = 0x73706c6974ull;
-    while (rc == 0 && (r = sqlite3_step(st)) == SQLITE_ROW) {
-        int64_t id = sqlite3_column_int64(st, 0);
-        char name[256];
-        snprintf(name, sizeof name, "%s", (const char *)sqlite3_column_text(st, 1));
-        double fps = sqlite3_column_double(st, 2);
-        const char *h = (const char *)sqlite3_column_text(st, 3);
-        key = pg_hash64(name, strlen(name) + 1, key);
-        key = pg_hash64(h ? h : "", h ? strlen(h) : 0, key);
-        if (fps > 0 && fabs(fps - o->fps) > 1e-3) {
-            rc = pg_err_fail(e, "clip %s is at %g fps, the model's window is %d frames at %g fps "
-                            "(pass --fps, or resample the motion)", name, fps, o->frames, o->fps);
-            break;
-        }
-        pg_mat m;
-        if (pg_store_get_matrix(s, id, o->c.feature, &m, NULL, e) != 0) {
-            rc = -1;
-            break;
-        }
-        if (pg_pae_windows_add(&d->w, &m, name, e) != 0) {
-            pg_mat_free(&m);
-            rc = -1;
-        }
-    }
-    if (rc == 0 && r != SQLITE_DONE)
-        rc = pg_store_fail(s, e, "cannot list clips");
-    sqlite3_finalize(st);
-    if (rc != 0)
-        return -1;
-    d->key = key;
-    if (pg_store_prepare(s, &st,
-                         "SELECT count(*) FROM clip c WHERE c.split = ?1 AND (?2 IS NULL OR c.role = ?2) "
-                         "AND NOT EXISTS (SELECT 1 FROM feature f WHERE f.clip_id = c.id AND f.name = ?3)",
-                         e) != 0)
-        return -1;
-    sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
-    if (role) sqlite3_bind_text(st, 2, role, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 3, o->c.feature, -1, SQLITE_TRANSIENT);
-    if (sqlite3_step(st) == SQLITE_ROW)
-        d->skipped = (size_t)sqlite3_column_int64(st, 0);
-    sqlite3_finalize(st);
-    return 0;
-}
-
-static void split_free(split_data *d) { pg_pae_windows_free(&d->w); }
-
 /* -------------------------------------------------------------- training */
 
 typedef struct trainer {
@@ -379,7 +280,7 @@ typedef struct trainer {
     /* the run, for pg_trainer's callbacks */
     pg_store *s;
     const train_opts *o;
-    const split_data *trn, *val;
+    const pg_pae_data *trn, *val;
     nn_optim_cosine_wr sched;
     double lr, lr0, wd0;   /* the last batch's rate; the epoch's first rate and decay */
     int64_t parent_id;
@@ -436,15 +337,6 @@ static double validate(trainer *t, const pg_pae_windows *w, int batch)
     return sum / (double)n;
 }
 
-/* Loads a model's parameters (prefix "param/" or "best/") into m. */
-static int load_params(pg_store *s, int64_t id, pg_pae *m, const char *prefix, pg_err *e)
-{
-    pg_pae_tensors tt;
-    memset(&tt, 0, sizeof tt);
-    pg_pae_ckpt_tensors_add(&tt, m, prefix, m->params_mem);
-    return pg_ckpt_load_prefix(s, id, tt.t, tt.n, prefix, e);
-}
-
 /* pg_trainer's callbacks over a trainer. */
 
 static int cb_fresh(void *p, pg_err *e)
@@ -453,7 +345,7 @@ static int cb_fresh(void *p, pg_err *e)
     nn_rng_seed(&t->st.rng, (uint64_t)t->o->c.seed);
     pg_pae_init_params(&t->m, &t->st.rng);
     if (t->parent_id > 0) {
-        if (load_params(t->s, t->parent_id, &t->m, "param/", e) != 0)
+        if (pg_pae_ckpt_load_params(t->s, t->parent_id, &t->m, "param/", e) != 0)
             return -1;
         if (pg_pae_ckpt_params_hash(&t->m) != t->parent_hash)
             return pg_err_fail(e, "the parent model's weights changed since this run started; start "
@@ -533,7 +425,7 @@ static const pg_trainer_ops pae_ops = {cb_fresh, cb_restore, cb_step, cb_validat
  * 0) to o->c.epochs, a checkpoint after each. */
 static int train_run(pg_store *s, const train_opts *o, const pg_model_info *info, int resume,
                      int64_t parent_id, uint64_t parent_hash, const char *keyhex,
-                     const split_data *trn, const split_data *val, pg_err *e)
+                     const pg_pae_data *trn, const pg_pae_data *val, pg_err *e)
 {
     trainer t;
     size_t n = pg_pae_windows_count(&trn->w);
@@ -608,7 +500,7 @@ static int cmd_train(int argc, char **argv)
     pg_model_info info, parent;
     memset(&info, 0, sizeof info);
     memset(&parent, 0, sizeof parent);
-    split_data trn, val;
+    pg_pae_data trn, val;
     memset(&trn, 0, sizeof trn);
     memset(&val, 0, sizeof val);
     uint64_t parent_hash = 0;
@@ -649,7 +541,8 @@ static int cmd_train(int argc, char **argv)
 
     /* the data */
     int validate_on = strcmp(o.c.val_split, "none") != 0;
-    if (load_split(&s, &o, o.c.split, &trn, &e) != 0)
+    const char *role = o.c.role[0] ? o.c.role : NULL;
+    if (pg_pae_data_load(&s, o.c.split, role, o.c.feature, o.fps, o.frames, &trn, &e) != 0)
         goto fail;
     if (pg_pae_windows_count(&trn.w) == 0) {
         pg_err_fail(&e, "%s: no clip of split %s%s%s has feature '%s' (run the motion stage first)",
@@ -660,7 +553,7 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: %zu clip%s of split %s without '%s' left out\n", prog, trn.skipped,
                 trn.skipped > 1 ? "s" : "", o.c.split, o.c.feature);
     if (validate_on) {
-        if (load_split(&s, &o, o.c.val_split, &val, &e) != 0)
+        if (pg_pae_data_load(&s, o.c.val_split, role, o.c.feature, o.fps, o.frames, &val, &e) != 0)
             goto fail;
         if (pg_pae_windows_count(&val.w) == 0) {
             pg_err_fail(&e, "%s: no clip of validation split %s has feature '%s' (run the motion "
@@ -700,7 +593,7 @@ static int cmd_train(int argc, char **argv)
         pg_pae tmp;
         if (pg_pae_init(&tmp, &pc, 1, &e) != 0)
             goto fail;
-        if (load_params(&s, parent.id, &tmp, "param/", &e) != 0) {
+        if (pg_pae_ckpt_load_params(&s, parent.id, &tmp, "param/", &e) != 0) {
             pg_pae_free(&tmp);
             pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.c.init_from);
             goto fail;
@@ -756,607 +649,18 @@ fail:
     fprintf(stderr, "%s: %s\n", prog, e.msg);
     rc = 1;
 out:
-    split_free(&trn);
-    split_free(&val);
+    pg_pae_data_free(&trn);
+    pg_pae_data_free(&val);
     pg_model_info_free(&info);
     pg_model_info_free(&parent);
     pg_store_close(&s);
     return rc;
 }
 
-/* ------------------------------------------------------------ the model */
-
-typedef struct loaded_model {
-    pg_pae m;
-    pg_model_info info;
-    char hash[17];       /* of the weights in use */
-    char feature[64];    /* its input feature */
-    double fps;
-} loaded_model;
-
-static void loaded_free(loaded_model *lm)
-{
-    pg_pae_free(&lm->m);
-    pg_model_info_free(&lm->info);
-}
-
-static int load_model(pg_store *s, const char *name, const char *weights, int batch,
-                      loaded_model *lm, pg_err *e)
-{
-    memset(lm, 0, sizeof *lm);
-    int r = pg_model_find(s, name, &lm->info, e);
-    if (r != 0) {
-        if (r == 1)
-            pg_err_prefix(e, "--model");
-        return -1;
-    }
-    if (strcmp(lm->info.kind, "pae") != 0)
-        return pg_err_fail(e, "model '%s' is a %s model, not a pae", name, lm->info.kind);
-    if (lm->info.epoch == 0)
-        return pg_err_fail(e, "model '%s' has no checkpoint yet (its training has not finished an "
-                          "epoch)", name);
-    pg_pae_config c;
-    if (pg_pae_ckpt_config_parse(&c, lm->info.config_json, e) != 0)
-        return pg_err_prefix(e, "model '%s'", name);
-    char buf[64];
-    if (pg_json_get(lm->info.config_json, "feature", lm->feature, sizeof lm->feature) != 0)
-        snprintf(lm->feature, sizeof lm->feature, "velocities");
-    lm->fps = pg_json_get(lm->info.config_json, "fps", buf, sizeof buf) == 0 ? atof(buf) : 30.0;
-    if (pg_pae_init(&lm->m, &c, batch, e) != 0)
-        return -1;
-    const char *prefix = !strcmp(weights, "best") ? "best/" : "param/";
-    if (load_params(s, lm->info.id, &lm->m, prefix, e) != 0) {
-        if (!strcmp(weights, "best") && strstr(e->msg, "has no tensor"))
-            return pg_err_fail(e, "model '%s' has no best weights (it was trained without "
-                              "validation); use --weights final", name);
-        return -1;
-    }
-    if (strcmp(lm->info.status, "done") != 0)
-        pg_cli_warn("%s: model %s is still training (epoch %d); its latest checkpoint is used", prog,
-                name, lm->info.epoch);
-    pg_hash_hex(pg_pae_ckpt_params_hash(&lm->m), lm->hash);
-    return 0;
-}
-
-/* ------------------------------------------------------------- phases */
-
-typedef struct phase_opts {
-    const char *store, *model, *split, *role, *weights;
-    const char **clips;
-    size_t nclips;
-    int batch, threads, force, record_failure;
-    double cutoff;
-} phase_opts;
-
-static int feature_hash(pg_store *s, int64_t clip, const char *name, char out[17], pg_err *e)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT data_hash FROM feature WHERE clip_id = ? AND name = ?", e) != 0)
-        return -1;
-    sqlite3_bind_int64(st, 1, clip);
-    sqlite3_bind_text(st, 2, name, -1, SQLITE_TRANSIENT);
-    int r = sqlite3_step(st), rc = 1;
-    if (r == SQLITE_ROW) {
-        snprintf(out, 17, "%s", (const char *)sqlite3_column_text(st, 0));
-        rc = 0;
-    } else if (r != SQLITE_DONE) {
-        rc = pg_store_fail(s, e, "cannot read feature");
-    }
-    sqlite3_finalize(st);
-    return rc;
-}
-
-static int phase_params_json(const phase_opts *o, const char *weights, double cutoff,
-                             const char *feature, char **out, pg_err *e)
-{
-    pg_json j;
-    pg_json_init(&j);
-    pg_json_begin_object(&j);
-    pg_json_kv_str(&j, "model", o->model);
-    pg_json_kv_str(&j, "weights", weights);
-    pg_json_kv_str(&j, "feature", feature);
-    pg_json_kv_num(&j, "smooth_cutoff_hz", cutoff);
-    pg_json_end_object(&j);
-    if (pg_json_finish(&j, e) != 0) {
-        pg_json_free(&j);
-        return -1;
-    }
-    *out = j.buf;
-    return 0;
-}
-
-/* Smoothing filter for a clip's rate (the motion stage's snapping: whole
- * frames per second). */
-static int clip_filter(const pg_clip_info *ci, double cutoff, pg_butter *bw, pg_err *e)
-{
-    double fps = ci->fps > 0 ? floor(ci->fps + 0.5) : 30.0;
-    if (pg_butter_design(bw, cutoff, 1.0 / fps, e) != 0)
-        return pg_err_prefix(e, "clip %s at %g fps", ci->name, fps);
-    return 0;
-}
-
-/* 0 done, 1 up to date, -1 failed. */
-static int phases_clip(pg_store *s, const phase_opts *o, loaded_model *lm, const char *params,
-                       const char *defaults, int64_t clip, pg_err *e)
-{
-    pg_clip_info ci;
-    if (pg_store_clip_get(s, clip, &ci, e) != 0)
-        return -1;
-    char vh[17];
-    int r = feature_hash(s, clip, lm->feature, vh, e);
-    if (r != 0) {
-        if (r == 1)
-            pg_err_fail(e, "clip %s has no feature '%s' (run the motion stage first)", ci.name,
-                    lm->feature);
-        return -1;
-    }
-    const char *inputs[2] = {lm->hash, vh};
-    pg_stage st;
-    if (pg_stage_init(&st, s, clip, "phases", PHASES_CODE_VERSION, params, inputs, 2, o->force, e) != 0)
-        return -1;
-    if (pg_stage_set_defaults(&st, defaults, e) != 0) {
-        pg_stage_free(&st);
-        return -1;
-    }
-    if (st.up_to_date) {
-        fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, ci.name);
-        pg_stage_free(&st);
-        return 1;
-    }
-    pg_mat vel;
-    pg_pae_phases ph;
-    pg_butter bw;
-    memset(&ph, 0, sizeof ph);
-    if (ci.fps > 0 && fabs(ci.fps - lm->fps) > 1e-3) {
-        pg_err_fail(e, "clip %s is at %g fps, model %s was trained at %g fps", ci.name, ci.fps,
-                lm->info.name, lm->fps);
-        goto fail;
-    }
-    if (clip_filter(&ci, o->cutoff, &bw, e) != 0)
-        goto fail;
-    if (pg_store_get_matrix(s, clip, lm->feature, &vel, NULL, e) != 0)
-        goto fail;
-    r = pg_pae_phase_clip(&lm->m, &vel, &bw, &ph, e);
-    pg_mat_free(&vel);
-    if (r != 0) {
-        pg_err_prefix(e, "clip %s", ci.name);
-        goto fail;
-    }
-    if (pg_stage_write_begin(&st, e) != 0)
-        goto fail;
-    pg_feature_meta meta = pg_stage_meta(&st);
-    if (pg_store_put_matrix(s, clip, "phase", &ph.phase, &ph.phase_labels, &meta, e) != 0 ||
-        pg_store_put_matrix(s, clip, "phase_vel", &ph.phase_vel, &ph.vel_labels, &meta, e) != 0 ||
-        pg_store_put_matrix(s, clip, "phase_params", &ph.params, &ph.params_labels, &meta, e) != 0) {
-        pg_store_rollback(s);
-        goto fail;
-    }
-    if (pg_stage_write_commit(&st, e) != 0)
-        goto fail;
-    fprintf(stderr, "%s: clip %s: %zu frames of phases\n", prog, ci.name, ph.phase.rows);
-    pg_pae_phases_free(&ph);
-    pg_stage_free(&st);
-    return 0;
-fail:
-    pg_pae_phases_free(&ph);
-    pg_stage_abort(&st, o->record_failure, e->msg);
-    pg_stage_free(&st);
-    return -1;
-}
-
-static int list_clips(pg_store *s, const char *split, const char *role, const char *feature,
-                      int64_t **ids, size_t *n, pg_err *e)
-{
-    *ids = NULL;
-    *n = 0;
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st,
-                         "SELECT c.id FROM clip c WHERE (?1 IS NULL OR c.split = ?1) AND "
-                         "(?2 IS NULL OR c.role = ?2) AND EXISTS (SELECT 1 FROM feature f WHERE "
-                         "f.clip_id = c.id AND f.name = ?3) ORDER BY c.name", e) != 0)
-        return -1;
-    if (split) sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
-    if (role) sqlite3_bind_text(st, 2, role, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 3, feature, -1, SQLITE_TRANSIENT);
-    size_t cap = 0;
-    int r;
-    while ((r = sqlite3_step(st)) == SQLITE_ROW) {
-        if (*n == cap) {
-            cap = cap ? 2 * cap : 64;
-            int64_t *ni = realloc(*ids, cap * sizeof *ni);
-            if (!ni) {
-                sqlite3_finalize(st);
-                return pg_err_fail(e, "out of memory");
-            }
-            *ids = ni;
-        }
-        (*ids)[(*n)++] = sqlite3_column_int64(st, 0);
-    }
-    sqlite3_finalize(st);
-    return r == SQLITE_DONE ? 0 : pg_store_fail(s, e, "cannot list clips");
-}
-
-static const struct option phase_lopts[] = {
-    {"store", required_argument, NULL, 's'},     {"model", required_argument, NULL, 'm'},
-    {"clip", required_argument, NULL, 'c'},      {"split", required_argument, NULL, O_SPLIT},
-    {"role", required_argument, NULL, O_ROLE},   {"weights", required_argument, NULL, O_WEIGHTS},
-    {"batch", required_argument, NULL, O_BATCH}, {"threads", required_argument, NULL, O_THREADS},
-    {"smooth-cutoff", required_argument, NULL, O_CUTOFF}, {"force", no_argument, NULL, O_FORCE},
-    {"record-failure", no_argument, NULL, O_RECORD}, {"help", no_argument, NULL, 'h'},
-    {NULL, 0, NULL, 0}};
-
-static int cmd_phases(int argc, char **argv)
-{
-    phase_opts o;
-    memset(&o, 0, sizeof o);
-    o.weights = "final";
-    o.batch = 512;
-    o.threads = 1;
-    o.cutoff = PG_BUTTER_FC;
-    o.clips = calloc((size_t)argc, sizeof *o.clips);
-    if (!o.clips) {
-        fprintf(stderr, "%s: out of memory\n", prog);
-        return 1;
-    }
-    int c, rc = 2;
-    optind = 0;
-    while ((c = getopt_long(argc, argv, "s:m:c:h", phase_lopts, NULL)) != -1) {
-        const char *bad = NULL;
-        switch (c) {
-        case 's': o.store = optarg; break;
-        case 'm': o.model = optarg; break;
-        case 'c': o.clips[o.nclips++] = optarg; break;
-        case O_SPLIT: if (!pg_opt_is_split(optarg)) bad = "split: expected trn, val or tst"; else o.split = optarg; break;
-        case O_ROLE: if (!pg_opt_is_role(optarg)) bad = "role: expected main-agent or interloctr"; else o.role = optarg; break;
-        case O_WEIGHTS:
-            if (strcmp(optarg, "final") && strcmp(optarg, "best")) bad = "weights: expected final or best";
-            else o.weights = optarg;
-            break;
-        case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &o.batch)) bad = "batch: expected 1..65536"; break;
-        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &o.threads)) bad = "threads: expected 1..256"; break;
-        case O_CUTOFF: if (pg_opt_num(optarg, 1e-6, 1e6, &o.cutoff)) bad = "smooth-cutoff: expected a positive number of Hz"; break;
-        case O_FORCE: o.force = 1; break;
-        case O_RECORD: o.record_failure = 1; break;
-        case 'h': usage(stdout); rc = 0; goto out_opts;
-        default: usage(stderr); goto out_opts;
-        }
-        if (bad) {
-            fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
-            goto out_opts;
-        }
-    }
-    if (optind < argc) {
-        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
-        goto out_opts;
-    }
-    if (!o.store || !o.model) {
-        fprintf(stderr, "%s: phases needs --store STORE and --model NAME (see --help)\n", prog);
-        goto out_opts;
-    }
-    if (o.nclips && (o.split || o.role)) {
-        fprintf(stderr, "%s: --clip names clips; --split/--role select them (use one or the other)\n",
-                prog);
-        goto out_opts;
-    }
-    openblas_set_num_threads(o.threads);
-    pg_err e = pg_cli_err();
-    pg_store s;
-    if (pg_store_open(&s, o.store, 0, &e) != 0) {
-        fprintf(stderr, "%s: %s\n", prog, e.msg);
-        rc = 1;
-        goto out_opts;
-    }
-    rc = 1;
-    loaded_model lm;
-    int64_t *ids = NULL;
-    size_t n = 0, failed = 0, done = 0, skipped = 0;
-    char *params = NULL, *defaults = NULL;
-    if (load_model(&s, o.model, o.weights, o.batch, &lm, &e) != 0)
-        goto fail;
-    if (phase_params_json(&o, o.weights, o.cutoff, lm.feature, &params, &e) != 0 ||
-        phase_params_json(&o, "final", PG_BUTTER_FC, lm.feature, &defaults, &e) != 0)
-        goto fail;
-    if (o.nclips) {
-        ids = calloc(o.nclips, sizeof *ids);
-        if (!ids) {
-            pg_err_fail(&e, "out of memory");
-            goto fail;
-        }
-        for (size_t i = 0; i < o.nclips; i++) {
-            int r = pg_store_clip_find(&s, o.clips[i], &ids[i], &e);
-            if (r < 0)
-                goto fail;
-            if (r == 1) {
-                pg_err_fail(&e, "%s: no clip named '%s'", o.store, o.clips[i]);
-                goto fail;
-            }
-        }
-        n = o.nclips;
-    } else {
-        if (list_clips(&s, o.split, o.role, lm.feature, &ids, &n, &e) != 0)
-            goto fail;
-        if (n == 0) {
-            pg_err_fail(&e, "%s: no clip%s%s%s%s has feature '%s' (run the motion stage first)", o.store,
-                    o.split ? " of split " : "", o.split ? o.split : "",
-                    o.role ? " and role " : "", o.role ? o.role : "", lm.feature);
-            goto fail;
-        }
-    }
-    for (size_t i = 0; i < n; i++) {
-        e = pg_cli_err();
-        int r = phases_clip(&s, &o, &lm, params, defaults, ids[i], &e);
-        if (r < 0) {
-            fprintf(stderr, "%s: %s\n", prog, e.msg);
-            failed++;
-        } else if (r == 1) {
-            skipped++;
-        } else {
-            done++;
-        }
-    }
-    if (n > 1)
-        fprintf(stderr, "%s: phases of model %s: %zu clips done, %zu up to date, %zu failed\n", prog,
-                o.model, done, skipped, failed);
-    rc = failed ? 1 : 0;
-    goto out;
-fail:
-    fprintf(stderr, "%s: %s\n", prog, e.msg);
-    rc = 1;
-out:
-    free(params);
-    free(defaults);
-    free(ids);
-    loaded_free(&lm);
-    pg_store_close(&s);
-out_opts:
-    free(o.clips);
-    return rc;
-}
-
-/* --------------------------------------------------------------- plots */
-
-static const char *const palette[8] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728",
-                                       "#9467bd", "#8c564b", "#e377c2", "#17becf"};
-
-/* The training (and validation) loss per epoch, log scale. */
-static int plot_loss(pg_store *s, const pg_model_info *info, const char *out, pg_err *e)
-{
-    pg_train_log *rows;
-    size_t n;
-    if (pg_ckpt_log(s, info->id, &rows, &n, e) != 0)
-        return -1;
-    if (n == 0) {
-        free(rows);
-        return pg_err_fail(e, "model '%s' has no training log yet", info->name);
-    }
-    double *x = malloc(n * sizeof *x), *yt = malloc(n * sizeof *yt), *yv = malloc(n * sizeof *yv);
-    if (!x || !yt || !yv) {
-        free(x), free(yt), free(yv), free(rows);
-        return pg_err_fail(e, "out of memory");
-    }
-    double lo = INFINITY, hi = -INFINITY;
-    int has_val = 0;
-    for (size_t i = 0; i < n; i++) {
-        x[i] = rows[i].epoch;
-        yt[i] = rows[i].train_loss;
-        yv[i] = rows[i].val_loss;
-        for (int k = 0; k < 2; k++) {
-            double v = k ? yv[i] : yt[i];
-            if (isfinite(v) && v > 0) {
-                lo = v < lo ? v : lo;
-                hi = v > hi ? v : hi;
-                has_val |= k;
-            }
-        }
-    }
-    if (!(lo <= hi)) {
-        lo = 1e-3;
-        hi = 1;
-    }
-    pg_svg g;
-    pg_svg_init(&g, 720, 440);
-    char title[400];
-    snprintf(title, sizeof title, "PAE %s: loss per epoch (MSE, log scale)", info->name);
-    pg_svg_text(&g, 360, 22, title, 14, "middle", "#000000", 0);
-    pg_svg_panel p = {80, 40, 600, 340, x[0] - 0.5, x[n - 1] + 0.5, lo / 1.15, hi * 1.15, 1};
-    if (n == 1)
-        p.x0 = x[0] - 1, p.x1 = x[0] + 1;
-    pg_svg_axes(&g, &p, 10, 6, "epoch", "loss");
-    pg_svg_plot(&g, &p, x, yt, n, palette[0], 1.8);
-    if (has_val)
-        pg_svg_plot(&g, &p, x, yv, n, palette[1], 1.8);
-    pg_svg_line(&g, 560, 56, 584, 56, palette[0], 2, NULL);
-    pg_svg_text(&g, 590, 60, "training", 11, "start", "#000000", 0);
-    if (has_val) {
-        pg_svg_line(&g, 560, 74, 584, 74, palette[1], 2, NULL);
-        pg_svg_text(&g, 590, 78, "validation", 11, "start", "#000000", 0);
-    }
-    int rc = pg_svg_write(&g, out, e);
-    pg_svg_free(&g);
-    free(x), free(yt), free(yv), free(rows);
-    return rc;
-}
-
-/* The phase channels of a clip over [start, start + seconds): per channel
- * the phase S as a sawtooth in [0, 1) (wrapping where it completes a
- * period) over the amplitude A (grey, scaled by the largest amplitude
- * shown), as in DeepPhase's phase-channel pictures. */
-static int plot_phases(pg_store *s, loaded_model *lm, const char *clip, double start,
-                       double seconds, const char *out, pg_err *e)
-{
-    int64_t id;
-    int r = pg_store_clip_find(s, clip, &id, e);
-    if (r != 0)
-        return r < 0 ? -1 : pg_err_fail(e, "%s: no clip named '%s'", s->path, clip);
-    pg_clip_info ci;
-    if (pg_store_clip_get(s, id, &ci, e) != 0)
-        return -1;
-    pg_mat vel;
-    r = pg_store_get_matrix(s, id, lm->feature, &vel, NULL, e);
-    if (r != 0)
-        return r < 0 ? -1 : pg_err_fail(e, "clip %s has no feature '%s' (run the motion stage first)",
-                                    clip, lm->feature);
-    pg_butter bw;
-    pg_pae_phases ph;
-    memset(&ph, 0, sizeof ph);
-    if (clip_filter(&ci, PG_BUTTER_FC, &bw, e) != 0 ||
-        pg_pae_phase_clip(&lm->m, &vel, &bw, &ph, e) != 0) {
-        pg_mat_free(&vel);
-        return -1;
-    }
-    pg_mat_free(&vel);
-    double fps = ci.fps > 0 ? ci.fps : lm->fps;
-    size_t T = ph.params.rows, f0 = (size_t)floor(start * fps), f1 = f0 + (size_t)ceil(seconds * fps);
-    if (f0 >= T) {
-        pg_pae_phases_free(&ph);
-        return pg_err_fail(e, "--start %g s is past the end of clip %s (%.2f s)", start, clip,
-                       (double)T / fps);
-    }
-    if (f1 > T)
-        f1 = T;
-    size_t n = f1 - f0;
-    int P = lm->m.cfg.phase_channels;
-    double *tx = malloc(n * sizeof *tx), *ys = malloc(n * sizeof *ys), *ya = malloc(n * sizeof *ya);
-    if (!tx || !ys || !ya) {
-        free(tx), free(ys), free(ya);
-        pg_pae_phases_free(&ph);
-        return pg_err_fail(e, "out of memory");
-    }
-    double amax = 0;
-    for (size_t f = f0; f < f1; f++)
-        for (int i = 0; i < P; i++) {
-            double a = pg_mat_row(&ph.params, f)[4 * i];
-            amax = a > amax ? a : amax;
-        }
-    double top = 46, ph_h = 56, gap = 22, left = 70, width = 820;
-    pg_svg g;
-    pg_svg_init(&g, left + width + 150, top + P * (ph_h + gap) + 30);
-    char title[600];
-    snprintf(title, sizeof title, "%s: phase channels of PAE %s, %.1f-%.1f s (phase S in periods, "
-             "grey: amplitude A / %.3g)", clip, lm->info.name, (double)f0 / fps, (double)f1 / fps,
-             amax > 0 ? amax : 1.0);
-    pg_svg_text(&g, left, 24, title, 13, "start", "#000000", 0);
-    for (int i = 0; i < P; i++) {
-        double fsum = 0, asum = 0;
-        for (size_t k = 0; k < n; k++) {
-            const float *q = pg_mat_row(&ph.params, f0 + k) + 4 * i;
-            tx[k] = (double)(f0 + k) / fps;
-            double sv = q[3] - floor(q[3]);
-            ys[k] = sv;
-            ya[k] = amax > 0 ? q[0] / amax : 0;
-            fsum += q[1];
-            asum += q[0];
-        }
-        pg_svg_panel p = {left, top + i * (ph_h + gap), width, ph_h, tx[0],
-                          n > 1 ? tx[n - 1] : tx[0] + 1.0 / fps, 0, 1, 0};
-        pg_svg_axes(&g, &p, 10, 2, i == P - 1 ? "time (s)" : NULL, NULL);
-        pg_svg_plot(&g, &p, tx, ya, n, "#aaaaaa", 1.2);
-        /* the sawtooth, split at wraps so no vertical strokes are drawn */
-        size_t k0 = 0;
-        for (size_t k = 1; k <= n; k++)
-            if (k == n || fabs(ys[k] - ys[k - 1]) > 0.5) {
-                pg_svg_plot(&g, &p, tx + k0, ys + k0, k - k0, palette[i % 8], 1.4);
-                k0 = k;
-            }
-        char lab[128];
-        snprintf(lab, sizeof lab, "p%d", i);
-        pg_svg_text(&g, left - 40, p.py + ph_h / 2 + 4, lab, 12, "middle", palette[i % 8], 0);
-        snprintf(lab, sizeof lab, "F %.2f Hz", n ? fsum / (double)n : 0.0);
-        pg_svg_text(&g, left + width + 8, p.py + ph_h / 2 - 4, lab, 10, "start", "#000000", 0);
-        snprintf(lab, sizeof lab, "A %.3g", n ? asum / (double)n : 0.0);
-        pg_svg_text(&g, left + width + 8, p.py + ph_h / 2 + 10, lab, 10, "start", "#000000", 0);
-    }
-    int rc = pg_svg_write(&g, out, e);
-    pg_svg_free(&g);
-    free(tx), free(ys), free(ya);
-    pg_pae_phases_free(&ph);
-    return rc;
-}
-
-static const struct option plot_lopts[] = {
-    {"store", required_argument, NULL, 's'},      {"model", required_argument, NULL, 'm'},
-    {"clip", required_argument, NULL, 'c'},       {"out", required_argument, NULL, 'o'},
-    {"loss", no_argument, NULL, O_LOSS},          {"start", required_argument, NULL, O_START},
-    {"seconds", required_argument, NULL, O_SECONDS}, {"weights", required_argument, NULL, O_WEIGHTS},
-    {"threads", required_argument, NULL, O_THREADS}, {"help", no_argument, NULL, 'h'},
-    {NULL, 0, NULL, 0}};
-
-static int cmd_plot(int argc, char **argv)
-{
-    const char *store = NULL, *model = NULL, *clip = NULL, *out = NULL, *weights = "final";
-    int loss = 0, threads = 1, c;
-    double start = 0, seconds = 10;
-    optind = 0;
-    while ((c = getopt_long(argc, argv, "s:m:c:o:h", plot_lopts, NULL)) != -1) {
-        const char *bad = NULL;
-        switch (c) {
-        case 's': store = optarg; break;
-        case 'm': model = optarg; break;
-        case 'c': clip = optarg; break;
-        case 'o': out = optarg; break;
-        case O_LOSS: loss = 1; break;
-        case O_START: if (pg_opt_num(optarg, 0, 1e7, &start)) bad = "start: expected seconds >= 0"; break;
-        case O_SECONDS: if (pg_opt_num(optarg, 1e-3, 1e6, &seconds)) bad = "seconds: expected a positive number"; break;
-        case O_WEIGHTS:
-            if (strcmp(optarg, "final") && strcmp(optarg, "best")) bad = "weights: expected final or best";
-            else weights = optarg;
-            break;
-        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &threads)) bad = "threads: expected 1..256"; break;
-        case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
-        }
-        if (bad) {
-            fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
-            return 2;
-        }
-    }
-    if (optind < argc) {
-        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
-        return 2;
-    }
-    if (!store || !model || !out) {
-        fprintf(stderr, "%s: plot needs --store STORE, --model NAME and -o FILE.svg (see --help)\n", prog);
-        return 2;
-    }
-    if (loss == !!clip) {
-        fprintf(stderr, "%s: plot needs one of --loss or --clip NAME\n", prog);
-        return 2;
-    }
-    openblas_set_num_threads(threads);
-    pg_err e = pg_cli_err();
-    pg_store s;
-    if (pg_store_open(&s, store, PG_STORE_READONLY, &e) != 0) {
-        fprintf(stderr, "%s: %s\n", prog, e.msg);
-        return 1;
-    }
-    int rc;
-    if (loss) {
-        pg_model_info info;
-        memset(&info, 0, sizeof info);
-        int r = pg_model_find(&s, model, &info, &e);
-        if (r == 0 && strcmp(info.kind, "pae") != 0)
-            r = pg_err_fail(&e, "model '%s' is a %s model, not a pae", model, info.kind);
-        rc = r == 0 ? plot_loss(&s, &info, out, &e) : -1;
-        pg_model_info_free(&info);
-    } else {
-        loaded_model lm;
-        rc = load_model(&s, model, weights, 512, &lm, &e);
-        if (rc == 0)
-            rc = plot_phases(&s, &lm, clip, start, seconds, out, &e);
-        loaded_free(&lm);
-    }
-    if (rc != 0)
-        fprintf(stderr, "%s: %s\n", prog, e.msg);
-    else
-        fprintf(stderr, "%s: wrote %s\n", prog, out);
-    pg_store_close(&s);
-    return rc != 0 ? 1 : 0;
-}
-
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "%s: expected a command: train, phases or plot (see --help)\n", prog);
+        fprintf(stderr, "%s: expected a command: train (see --help)\n", prog);
         return 2;
     }
     const char *cmd = argv[1];
@@ -1366,10 +670,12 @@ int main(int argc, char **argv)
     }
     if (!strcmp(cmd, "train"))
         return cmd_train(argc - 1, argv + 1);
-    if (!strcmp(cmd, "phases"))
-        return cmd_phases(argc - 1, argv + 1);
-    if (!strcmp(cmd, "plot"))
-        return cmd_plot(argc - 1, argv + 1);
-    fprintf(stderr, "%s: unknown command '%s' (expected train, phases or plot)\n", prog, cmd);
+    /* the former subcommands are programs of their own now */
+    if (!strcmp(cmd, "phases") || !strcmp(cmd, "plot")) {
+        fprintf(stderr, "%s: '%s' is now the program pg-%s (see pg-%s --help)\n", prog, cmd, cmd,
+                cmd);
+        return 2;
+    }
+    fprintf(stderr, "%s: unknown command '%s' (expected train)\n", prog, cmd);
     return 2;
 }

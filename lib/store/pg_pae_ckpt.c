@@ -119,3 +119,55 @@ uint64_t pg_pae_ckpt_params_hash(const pg_pae *m)
 {
     return pg_hash64(m->params_mem, m->n_params * sizeof(float), 0x50414531u);
 }
+
+int pg_pae_ckpt_load_params(pg_store *s, int64_t model, pg_pae *m, const char *prefix, pg_err *e)
+{
+    pg_pae_tensors tt;
+    memset(&tt, 0, sizeof tt);
+    pg_pae_ckpt_tensors_add(&tt, m, prefix, m->params_mem);
+    return pg_ckpt_load_prefix(s, model, tt.t, tt.n, prefix, e);
+}
+
+void pg_pae_ckpt_model_free(pg_pae_ckpt_model *lm)
+{
+    pg_pae_free(&lm->m);
+    pg_model_info_free(&lm->info);
+}
+
+int pg_pae_ckpt_model_load(pg_store *s, const char *name, const char *weights, int batch,
+                           pg_pae_ckpt_model *lm, pg_err *e)
+{
+    memset(lm, 0, sizeof *lm);
+    int r = pg_model_find(s, name, &lm->info, e);
+    if (r != 0) {
+        if (r == 1)
+            pg_err_prefix(e, "--model");
+        return -1;
+    }
+    if (strcmp(lm->info.kind, "pae") != 0)
+        return pg_err_fail(e, "model '%s' is a %s model, not a pae", name, lm->info.kind);
+    if (lm->info.epoch == 0)
+        return pg_err_fail(e, "model '%s' has no checkpoint yet (its training has not finished an "
+                          "epoch)", name);
+    pg_pae_config c;
+    if (pg_pae_ckpt_config_parse(&c, lm->info.config_json, e) != 0)
+        return pg_err_prefix(e, "model '%s'", name);
+    char buf[64];
+    if (pg_json_get(lm->info.config_json, "feature", lm->feature, sizeof lm->feature) != 0)
+        snprintf(lm->feature, sizeof lm->feature, "velocities");
+    lm->fps = pg_json_get(lm->info.config_json, "fps", buf, sizeof buf) == 0 ? atof(buf) : 30.0;
+    if (pg_pae_init(&lm->m, &c, batch, e) != 0)
+        return -1;
+    const char *prefix = !strcmp(weights, "best") ? "best/" : "param/";
+    if (pg_pae_ckpt_load_params(s, lm->info.id, &lm->m, prefix, e) != 0) {
+        if (!strcmp(weights, "best") && strstr(e->msg, "has no tensor"))
+            return pg_err_fail(e, "model '%s' has no best weights (it was trained without "
+                              "validation); use --weights final", name);
+        return -1;
+    }
+    if (strcmp(lm->info.status, "done") != 0)
+        pg_err_warn(e, "model %s is still training (epoch %d); its latest checkpoint is used", name,
+                    lm->info.epoch);
+    pg_hash_hex(pg_pae_ckpt_params_hash(&lm->m), lm->hash);
+    return 0;
+}

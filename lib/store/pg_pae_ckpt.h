@@ -19,6 +19,8 @@
 #include "models/pae/pg_pae.h"
 #include "nn/nn_rng.h"
 #include "store/pg_ckpt.h"
+#include "store/pg_model.h"
+#include "store/pg_store.h"
 #include "util/pg_json.h"
 
 #define PG_PAE_TENSOR_SETS 4
@@ -59,5 +61,27 @@ int pg_pae_ckpt_config_parse(pg_pae_config *c, const char *json, pg_err *err);
 
 /* Hash of the parameter slab (identifies the weights phases came from). */
 uint64_t pg_pae_ckpt_params_hash(const pg_pae *m);
+
+/* Loads a model's parameters (prefix "param/" or "best/") into m, whose
+ * architecture must match the stored shapes. */
+int pg_pae_ckpt_load_params(pg_store *s, int64_t model, pg_pae *m, const char *prefix,
+                            pg_err *err);
+
+/* A trained model ready to run (pg-phases, pg-plot). */
+typedef struct pg_pae_ckpt_model {
+    pg_pae m;
+    pg_model_info info;
+    char hash[17];       /* of the weights in use */
+    char feature[64];    /* its input feature */
+    double fps;
+} pg_pae_ckpt_model;
+
+/* Loads model `name` (of kind pae, at least one epoch done) with weights
+ * "final" (the last checkpoint) or "best" (lowest validation loss), for
+ * batches of up to `batch` windows. A model still training is used with a
+ * warning on err's sink. lm is always safe to free afterwards. */
+int pg_pae_ckpt_model_load(pg_store *s, const char *name, const char *weights, int batch,
+                           pg_pae_ckpt_model *lm, pg_err *err);
+void pg_pae_ckpt_model_free(pg_pae_ckpt_model *lm);
 
 #endif

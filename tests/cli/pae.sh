@@ -24,8 +24,8 @@ expect_exit "bad phase mode" 2 "--phase-mode: expected reference or deepphase" "
 expect_exit "even window" 2 "needs an odd count" "$BIN/pg-pae" train --store "$S" --name m --window 1.9
 expect_exit "resume and update" 2 "exclude each other" "$BIN/pg-pae" train --store "$S" --name m --resume --update
 expect_exit "early stopping without validation" 2 "needs a validation split" "$BIN/pg-pae" train --store "$S" --name m --val-split none --early-stopping 5
-expect_exit "phases without a model" 2 "needs --store STORE and --model NAME" "$BIN/pg-pae" phases --store "$S"
-expect_exit "plot needs one picture" 2 "one of --loss or --clip" "$BIN/pg-pae" plot --store "$S" --model m -o "$T/x.svg"
+expect_exit "phases without a model" 2 "needs --store STORE and --model NAME" "$BIN/pg-phases" --store "$S"
+expect_exit "plot needs one picture" 2 "one of --loss or --clip" "$BIN/pg-plot" --store "$S" --model m -o "$T/x.svg"
 
 "$BIN/pg-gendata" --out "$T/data" --seed 3 --sessions 2,1,1 --seconds 10 -q 2>/dev/null || bad "gendata"
 expect_ok "register" "$BIN/pg-register" --store "$S" "$T/data"
@@ -34,7 +34,7 @@ expect_exit "no velocities yet" 1 "no clip of split trn has feature 'velocities'
 expect_ok "motion" "$BIN/pg-motion" --store "$S" "$T/data"/*/*/bvh/*.bvh
 expect_exit "resume of a run that never started" 1 "no model named 'ghost' to resume" \
   "$BIN/pg-pae" train --store "$S" --name ghost --resume
-expect_exit "phases of an unknown model" 1 "no model named 'ghost'" "$BIN/pg-pae" phases --store "$S" --model ghost
+expect_exit "phases of an unknown model" 1 "no model named 'ghost'" "$BIN/pg-phases" --store "$S" --model ghost
 expect_exit "init from an unknown model" 1 "--init-from: .*no model named 'ghost'" \
   "$BIN/pg-pae" train --store "$S" --name m --init-from ghost
 
@@ -58,18 +58,18 @@ expect_exit "resume with another lr" 2 "its lr is '0.003', the command line asks
   "$BIN/pg-pae" train --store "$S" --name pae --resume --lr 1e-2
 
 # ---- phases ----
-expect_ok "phases" "$BIN/pg-pae" phases --store "$S" --model pae
+expect_ok "phases" "$BIN/pg-phases" --store "$S" --model pae
 grep -q "7 clips done, 0 up to date, 0 failed" "$T/err" && ok || bad "phases summary: $(tail -n 1 "$T/err")"
 expect_eq "phase shapes" "$(q "SELECT group_concat(name || ':' || rows || 'x' || cols, ' ') FROM (SELECT f.name, f.rows, f.cols FROM feature f JOIN clip c ON c.id = f.clip_id WHERE c.name = 'val_2023_v0_000_main-agent' AND f.name LIKE 'phase%' ORDER BY f.name)")" \
   "phase:300x16 phase_params:300x32 phase_vel:300x16"
 expect_eq "phase labels" "$(q "SELECT labels FROM feature WHERE name = 'phase' LIMIT 1")" \
   '["p0.sin","p0.cos","p1.sin","p1.cos","p2.sin","p2.cos","p3.sin","p3.cos","p4.sin","p4.cos","p5.sin","p5.cos","p6.sin","p6.cos","p7.sin","p7.cos"]'
 expect_eq "stage rows" "$(q "SELECT count(*) FROM stage_run WHERE stage = 'phases' AND status = 'ok'")" "7"
-expect_ok "phases again" "$BIN/pg-pae" phases --store "$S" --model pae --split val
+expect_ok "phases again" "$BIN/pg-phases" --store "$S" --model pae --split val
 grep -q "0 clips done, 2 up to date" "$T/err" && ok || bad "phases not skipped: $(tail -n 1 "$T/err")"
-expect_exit "phases of an unknown clip" 1 "no clip named 'nope'" "$BIN/pg-pae" phases --store "$S" --model pae --clip nope
+expect_exit "phases of an unknown clip" 1 "no clip named 'nope'" "$BIN/pg-phases" --store "$S" --model pae --clip nope
 expect_exit "phases of a clip without motion" 1 "clip tst_2023_v0_000_main-agent has no feature 'velocities'" \
-  "$BIN/pg-pae" phases --store "$S" --model pae --clip tst_2023_v0_000_main-agent
+  "$BIN/pg-phases" --store "$S" --model pae --clip tst_2023_v0_000_main-agent
 expect_eq "the failure is not recorded without --record-failure" \
   "$(q "SELECT count(*) FROM stage_run WHERE stage = 'phases' AND status = 'failed'")" "0"
 # phase_vel: first row zero
@@ -98,7 +98,7 @@ advance() { # phase_params CSV, fps -> r
 expect_ok "the model at initialisation" "$BIN/pg-pae" train --store "$S" --name pae0 --epochs 1 --lr 0 --lr-min 0 --wd 0 \
   --max-batches 1 --val-split none --threads 1 --log-every 0
 rm -f "$T/init.db"; q "VACUUM INTO '$T/init.db'"
-expect_ok "phases at initialisation" "$BIN/pg-pae" phases --store "$T/init.db" --model pae0 --split val
+expect_ok "phases at initialisation" "$BIN/pg-phases" --store "$T/init.db" --model pae0 --split val
 for c in val_2023_v0_000_main-agent val_2023_v0_000_interloctr; do
   fps=$(q "SELECT fps FROM clip WHERE name = '$c'")
   "$BIN/pg-store" export "$S" $c phase_params --csv -o "$T/pp.csv" 2>/dev/null || bad "export phase_params"
@@ -110,16 +110,16 @@ for c in val_2023_v0_000_main-agent val_2023_v0_000_interloctr; do
 done
 
 # ---- pictures ----
-expect_ok "plot phases" "$BIN/pg-pae" plot --store "$S" --model pae --clip val_2023_v0_000_main-agent --seconds 10 -o "$T/ph.svg"
-expect_ok "plot loss" "$BIN/pg-pae" plot --store "$S" --model pae --loss -o "$T/loss.svg"
+expect_ok "plot phases" "$BIN/pg-plot" --store "$S" --model pae --clip val_2023_v0_000_main-agent --seconds 10 -o "$T/ph.svg"
+expect_ok "plot loss" "$BIN/pg-plot" --store "$S" --model pae --loss -o "$T/loss.svg"
 for f in ph loss; do
   [ "$(head -c 5 "$T/$f.svg")" = "<svg " ] && grep -q "<polyline" "$T/$f.svg" && [ "$(tail -n 1 "$T/$f.svg")" = "</svg>" ] \
     && ok || bad "$f.svg is not a closed SVG with a polyline"
 done
 expect_eq "one polyline-bearing panel per channel" "$(grep -c '>p[0-7]</text>' "$T/ph.svg")" "8"
-expect_exit "plot the loss of an unknown model" 1 "no model named 'ghost'" "$BIN/pg-pae" plot --store "$S" --model ghost --loss -o "$T/x.svg"
-expect_exit "plot an unknown clip" 1 "no clip named 'nope'" "$BIN/pg-pae" plot --store "$S" --model pae --clip nope -o "$T/x.svg"
-expect_exit "plot past the end" 1 "past the end of clip" "$BIN/pg-pae" plot --store "$S" --model pae --clip val_2023_v0_000_main-agent --start 20 -o "$T/x.svg"
+expect_exit "plot the loss of an unknown model" 1 "no model named 'ghost'" "$BIN/pg-plot" --store "$S" --model ghost --loss -o "$T/x.svg"
+expect_exit "plot an unknown clip" 1 "no clip named 'nope'" "$BIN/pg-plot" --store "$S" --model pae --clip nope -o "$T/x.svg"
+expect_exit "plot past the end" 1 "past the end of clip" "$BIN/pg-plot" --store "$S" --model pae --clip val_2023_v0_000_main-agent --start 20 -o "$T/x.svg"
 
 # ---- resume after a hard kill = uninterrupted; same seed + threads = same losses ----
 R="--epochs 3 --batch 128 --max-batches 2 --lr 3e-3 --threads 1 --log-every 0"
@@ -136,7 +136,7 @@ expect_ok "two threads, again" "$BIN/pg-pae" train --store "$S" --name th2b --ep
 expect_eq "same seed and threads: same losses" "$(q "SELECT group_concat(train_loss) FROM train_log WHERE model_id = $(mid th2a)")" \
   "$(q "SELECT group_concat(train_loss) FROM train_log WHERE model_id = $(mid th2b)")"
 expect_exit "best weights of a run without validation" 1 "no best weights" \
-  "$BIN/pg-pae" phases --store "$S" --model th2a --weights best --clip val_2023_v0_000_main-agent
+  "$BIN/pg-phases" --store "$S" --model th2a --weights best --clip val_2023_v0_000_main-agent
 expect_ok "extend a finished run with --update" "$BIN/pg-pae" train --store "$S" --name straight $R --epochs 4 --update
 expect_eq "extended" "$(q "SELECT epoch FROM model WHERE name = 'straight'")" "4"
 
@@ -148,6 +148,6 @@ expect_exit "replace a parent" 1 "is the parent of model 'pae2'" "$BIN/pg-pae" t
 expect_exit "init from another architecture" 1 "architecture must match" \
   "$BIN/pg-pae" train --store "$S" --name pae3 --init-from pae --phases 4 --epochs 1 --max-batches 1
 # phases follow the model's weights: the new model recomputes every clip
-expect_ok "phases of the child" "$BIN/pg-pae" phases --store "$S" --model pae2 --split val
+expect_ok "phases of the child" "$BIN/pg-phases" --store "$S" --model pae2 --split val
 grep -q "2 clips done, 0 up to date" "$T/err" && ok || bad "new weights did not recompute: $(tail -n 1 "$T/err")"
 finish pae

@@ -107,3 +107,11 @@ done:
     free(d);
     return rc;
 }
+
+int pg_pae_phase_filter(double fps, const char *clip, double cutoff, pg_butter *bw, pg_err *e)
+{
+    double f = fps > 0 ? floor(fps + 0.5) : 30.0;
+    if (pg_butter_design(bw, cutoff, 1.0 / f, e) != 0)
+        return pg_err_prefix(e, "clip %s at %g fps", clip, f);
+    return 0;
+}

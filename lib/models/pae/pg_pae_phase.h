@@ -30,4 +30,9 @@ int pg_pae_phase_clip(pg_pae *m, const pg_mat *vel, const pg_butter *filter, pg_
                        pg_err *err);
 void pg_pae_phases_free(pg_pae_phases *p);
 
+/* The smoothing filter of phase_vel for a clip at fps (0: unknown, taken as
+ * 30), snapped to whole frames per second as the motion stage does; clip
+ * names the clip in an error. */
+int pg_pae_phase_filter(double fps, const char *clip, double cutoff, pg_butter *bw, pg_err *err);
+
 #endif
