@@ -6,9 +6,10 @@
  *           state, trainer state, log), resumable bit for bit; --init-from
  *           starts from an earlier model (incremental retraining).
  *
- * The phases of a trained model are pg-phases' (generate/phases.c), its
- * pictures pg-plot's (evaluate/plot.c). Windows are gathered per batch from the clips' matrices (pg_pae_windows);
- * inputs are raw velocities, as in the reference (no normalisation). */
+ * Windows are gathered per batch from the clips' matrices (pg_pae_windows,
+ * read by store/pg_pae_data); inputs are raw velocities, as in the
+ * reference (no normalisation). The phases of a trained model are
+ * pg-phases' (generate/phases.c), its pictures pg-plot's (evaluate/plot.c). */
 #include "cli/pg_cli.h"
 #include "nn/nn_optim.h"
 #include "models/pae/pg_pae.h"
