@@ -213,8 +213,8 @@ $(VQVAE_STAMP): $(VQVAE_KEY)
 # session's inference blocks (skipped in the store when the model's weights,
 # the blocks and the motion are unchanged).
 define codes_rule
-$(STAMPS)/codes/$(1)_main-agent.ok: $(STAMPS)/blocks/$(1).ok $(VQVAE_STAMP) $(BIN)/pg-vqvae $(OUT)/params/codes.opts
-	$(BIN)/pg-vqvae codes --store $(STORE) --model $(VQVAE_MODEL) $(FAIL_OPT) $(CODES_OPTS) --clip $(1)_main-agent
+$(STAMPS)/codes/$(1)_main-agent.ok: $(STAMPS)/blocks/$(1).ok $(VQVAE_STAMP) $(BIN)/pg-codes $(OUT)/params/codes.opts
+	$(BIN)/pg-codes --store $(STORE) --model $(VQVAE_MODEL) $(FAIL_OPT) $(CODES_OPTS) --clip $(1)_main-agent
 	@mkdir -p $$(@D) && touch $$@
 endef
 $(foreach f,$(BVHS),$(eval $(call motion_rule,$(f))))

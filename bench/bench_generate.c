@@ -13,7 +13,7 @@
  * default). */
 #include "models/moe/pg_moe.h"
 #include "nn/nn_rng.h"
-#include "store/pg_moe_data.h"
+#include "models/moe/pg_moe_data.h"
 #include "models/moe/pg_moe_gen.h"
 #include "cli/pg_progress.h"
 

@@ -25,7 +25,7 @@
 #include "motion/pg_genea_skeleton.h"
 #include "util/pg_json.h"
 #include "store/pg_moe_ckpt.h"
-#include "store/pg_moe_data.h"
+#include "store/pg_moe_store.h"
 #include "models/moe/pg_moe_gen.h"
 #include "motion/pg_motion.h"
 #include "cli/pg_opt.h"
@@ -168,22 +168,8 @@ static int load_model(pg_store *s, const char *name, int batch, gen_model *g, pg
         goto out;
     }
     g->P = (c.output - c.state) / (2 * PG_MOE_FUTURES);
-    if (g->P <= 0 || c.gating_in != PG_MOE_PHASE_SAMPLES * g->P) {
-        pg_err_fail(e, "model '%s': %d outputs and %d gating inputs do not fit %d phase channels",
-                name, c.output, c.gating_in, g->P);
+    if (pg_moe_ckpt_model_load(&g->m, &g->norm, s, &info, batch, e) != 0)
         goto out;
-    }
-    if (pg_moe_init(&g->m, &c, batch, e) != 0 || pg_moe_data_norm_init(&g->norm, c.state, g->P, e) != 0)
-        goto out;
-    pg_moe_tensors tt;
-    memset(&tt, 0, sizeof tt);
-    pg_moe_ckpt_tensors_add_params(&tt, &g->m, "param/", g->m.params_mem);
-    pg_moe_ckpt_tensors_add_stats(&tt, &g->m);
-    pg_moe_ckpt_tensors_add_norm(&tt, &g->norm);
-    if (pg_ckpt_load(s, info.id, tt.t, tt.n, NULL, 0, e) != 0) {
-        pg_err_prefix(e, "model '%s'", name);
-        goto out;
-    }
     if (strcmp(info.status, "done") != 0)
         pg_cli_warn("%s: model %s is still training (epoch %d); its latest checkpoint is used", prog,
                 name, info.epoch);
@@ -252,6 +238,7 @@ static int write_job(gen_model *g, const job *j, const pg_bvh *tmpl, int smooth,
             return -1;
         }
     }
+    pg_moe_data_norm_denorm_state(&g->norm, x, T);
     /* the 6D columns: labels "<joint>.a1x" … in groups of 6 */
     size_t n6 = 0;
     for (size_t k = 0; k < S; k++) {
@@ -279,7 +266,7 @@ static int write_job(gen_model *g, const job *j, const pg_bvh *tmpl, int smooth,
         if (pg_mat_labels_setf(&lab, c6, e, "%s", l) != 0)
             goto out;
         for (size_t t = 0; t < T; t++)
-            pg_mat_row(&m, t)[c6] = (float)(x[t * S + k] * g->norm.state_std[k] + g->norm.state_mean[k]);
+            pg_mat_row(&m, t)[c6] = (float)x[t * S + k];
         c6++;
     }
     if (pg_bvh_copy_skeleton(&b, tmpl, T, e) != 0)
@@ -452,7 +439,7 @@ int main(int argc, char **argv)
             pg_err_fail(&e, "%s: no session '%s' (no clip %s)", store, sessions[k], clip);
             goto fail;
         }
-        if (pg_moe_data_clip_load(&jobs[k].clip, &s, id, &g.feats, 0, &e) != 0)
+        if (pg_moe_store_clip_load(&jobs[k].clip, &s, id, &g.feats, 0, &e) != 0)
             goto fail;
         if (jobs[k].clip.Cc != g.m.cfg.control) {
             pg_err_fail(&e, "clip %s: its control features (%s ...) have %d columns, model %s takes %d",

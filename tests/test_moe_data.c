@@ -7,7 +7,7 @@
 #include "models/moe/pg_moe.h"
 #include "nn/nn_rng.h"
 #include "store/pg_moe_ckpt.h"
-#include "store/pg_moe_data.h"
+#include "store/pg_moe_store.h"
 #include "models/moe/pg_moe_gen.h"
 #include "store/pg_store.h"
 
@@ -142,14 +142,14 @@ static void test_store(void)
     put(&s, a, "glove", 4, T - 3, 1, "g");
     pg_moe_features f = feats();
     pg_moe_clip c;
-    CHECK(pg_moe_data_clip_load(&c, &s, a, &f, 1, &e) != 0);
+    CHECK(pg_moe_store_clip_load(&c, &s, a, &f, 1, &e) != 0);
     CHECK(has(&e, "clip trn_2023_v0_000_main-agent has no feature 'phase' (run the phases stage (pg-pae phases))"));
     put(&s, a, "phase", 5, T, 2, "p");
     put(&s, a, "phase_vel", 6, T - 1, 2, "pv");
-    CHECK(pg_moe_data_clip_load(&c, &s, a, &f, 1, &e) != 0);
+    CHECK(pg_moe_store_clip_load(&c, &s, a, &f, 1, &e) != 0);
     CHECK(has(&e, "'phase' is 40 x 2 and 'phase_vel' 39 x 2; the state has 40 rows"));
     put(&s, a, "phase_vel", 6, T, 2, "pv");
-    CHECK(pg_moe_data_clip_load(&c, &s, a, &f, 1, &e) == 0);
+    CHECK(pg_moe_store_clip_load(&c, &s, a, &f, 1, &e) == 0);
     CHECK(c.frames == T && c.crows == T + 1 && c.S == 3 && c.Cc == 3 && c.P == 2);
     CHECK(c.state[5 * 3 + 0] == val(1, 5, 0) && c.state[5 * 3 + 2] == val(2, 5, 0));
     /* the control: glove zero-padded to the longest (mfcc's T + 1 rows) */
@@ -160,31 +160,31 @@ static void test_store(void)
     fc.ncontrol = 3;
     snprintf(fc.control[2], PG_MOE_NAME_MAX, "codes");
     pg_moe_clip tmp;
-    CHECK(pg_moe_data_clip_load(&tmp, &s, a, &fc, 1, &e) != 0);
+    CHECK(pg_moe_store_clip_load(&tmp, &s, a, &fc, 1, &e) != 0);
     CHECK(has(&e, "has no feature 'codes' (run the codes stage (pg-vqvae codes), or leave it out of --control, e.g. --control mfcc,glove)"));
     snprintf(fc.control[2], PG_MOE_NAME_MAX, "glove2");
     fc.ncontrol = 2;
     snprintf(fc.control[1], PG_MOE_NAME_MAX, "glove2");
-    CHECK(pg_moe_data_clip_load(&tmp, &s, a, &fc, 0, &e) != 0 && has(&e, "(run the motion stage (pg-motion))"));
+    CHECK(pg_moe_store_clip_load(&tmp, &s, a, &fc, 0, &e) != 0 && has(&e, "(run the motion stage (pg-motion))"));
     /* state rows disagree */
     put(&s, b, "s1", 1, T, 2, "j.a1");
     put(&s, b, "s2", 2, T - 1, 1, "v");
     put(&s, b, "mfcc", 3, T + 1, 2, "m");
     put(&s, b, "glove", 4, T, 1, "g");
-    CHECK(pg_moe_data_clip_load(&tmp, &s, b, &f, 1, &e) != 0);
+    CHECK(pg_moe_store_clip_load(&tmp, &s, b, &f, 1, &e) != 0);
     CHECK(has(&e, "clip trn_2023_v0_001_main-agent: state feature 's2' has 39 rows, 's1' 40"));
     /* empty control */
     put(&s, one, "mfcc", 3, 0, 2, "m");
     put(&s, one, "glove", 4, 0, 1, "g");
     pg_moe_features f0 = f;
-    CHECK(pg_moe_data_clip_load(&tmp, &s, one, &f0, 0, &e) != 0 && has(&e, "its control features have no rows"));
+    CHECK(pg_moe_store_clip_load(&tmp, &s, one, &f0, 0, &e) != 0 && has(&e, "its control features have no rows"));
 
     /* sets */
     pg_moe_set d;
     pg_moe_data_set_init(&d, 0);
     pg_moe_clip nomotion;
     put(&s, one, "mfcc", 3, 3, 2, "m");
-    CHECK(pg_moe_data_clip_load(&nomotion, &s, one, &f, 0, &e) == 0);
+    CHECK(pg_moe_store_clip_load(&nomotion, &s, one, &f, 0, &e) == 0);
     CHECK(pg_moe_data_set_add(&d, &nomotion, &e) != 0 && has(&e, "has no motion to train on"));
     pg_moe_data_clip_free(&nomotion);
     CHECK(pg_moe_data_set_add(&d, &c, &e) == 0);
@@ -196,7 +196,7 @@ static void test_store(void)
     put(&s, one, "phase", 5, 1, 2, "p");
     put(&s, one, "phase_vel", 6, 1, 2, "pv");
     pg_moe_clip single;
-    CHECK(pg_moe_data_clip_load(&single, &s, one, &f, 1, &e) == 0);
+    CHECK(pg_moe_store_clip_load(&single, &s, one, &f, 1, &e) == 0);
     CHECK(pg_moe_data_set_add(&d, &single, &e) != 0 && has(&e, "has a single frame: no sample"));
     pg_moe_set d2;
     pg_moe_data_set_init(&d2, 1);
@@ -209,10 +209,10 @@ static void test_store(void)
     /* widths must agree */
     put(&s, b, "s2", 2, T, 2, "v");
     pg_moe_clip wide;
-    CHECK(pg_moe_data_clip_load(&wide, &s, b, &f, 1, &e) != 0); /* b has no phases yet */
+    CHECK(pg_moe_store_clip_load(&wide, &s, b, &f, 1, &e) != 0); /* b has no phases yet */
     put(&s, b, "phase", 5, T, 2, "p");
     put(&s, b, "phase_vel", 6, T, 2, "pv");
-    CHECK(pg_moe_data_clip_load(&wide, &s, b, &f, 1, &e) == 0);
+    CHECK(pg_moe_store_clip_load(&wide, &s, b, &f, 1, &e) == 0);
     CHECK(pg_moe_data_set_add(&d, &wide, &e) != 0);
     CHECK(has(&e, "clip trn_2023_v0_001_main-agent has 4 state, 3 control and 2 phase columns; clip trn_2023_v0_000_main-agent has 3, 3 and 2"));
     pg_moe_data_clip_free(&wide);

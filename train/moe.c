@@ -11,7 +11,6 @@
  * into the store after every epoch, so --resume continues bit for bit;
  * --init-from starts from an earlier model (incremental retraining);
  * --update trains only when needed (pipelines). */
-#include "store/pg_store_sql.h"
 #include "cli/pg_cli.h"
 #include "models/moe/pg_moe.h"
 #include "nn/nn_optim.h"
@@ -21,7 +20,7 @@
 #include "util/pg_json.h"
 #include "cli/pg_opt.h"
 #include "store/pg_moe_ckpt.h"
-#include "store/pg_moe_data.h"
+#include "store/pg_moe_store.h"
 #include "store/pg_store.h"
 #include "cli/pg_train_opts.h"
 #include "cli/pg_trainer.h"
@@ -209,13 +208,7 @@ static const pg_trainer_opts_ops opts_ops = {train_defaults, opts_from_json, par
                                              key_names, sizeof key_names / sizeof key_names[0],
                                              0};
 
-/* What generation needs to know about the data, besides the architecture. */
-typedef struct data_info {
-    char rot6d[PG_MOE_NAME_MAX];  /* the state feature holding 6D rotations ("" none) */
-    char convention[16];          /* its rot6d_convention */
-    double fps;                   /* frame rate of the training clips */
-    char *labels;                 /* state column labels, comma-separated (owned) */
-} data_info;
+typedef pg_moe_store_info data_info; /* what generation needs to know about the data */
 
 static int config_json(const train_opts *o, const pg_moe_config *mc, const data_info *di,
                        const char *train_key, const char *parent_hash, char **out, pg_err *e)
@@ -284,111 +277,7 @@ static int load_split(pg_store *s, const train_opts *o, const pg_moe_features *f
 {
     memset(d, 0, sizeof *d);
     pg_moe_data_set_init(&d->set, o->include_last);
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st,
-                         "SELECT c.id, c.name, EXISTS (SELECT 1 FROM feature f WHERE f.clip_id = c.id "
-                         "AND f.name = ?2) FROM clip c WHERE c.split = ?1 AND c.role = 'main-agent' "
-                         "ORDER BY c.name", e) != 0)
-        return -1;
-    sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 2, f->state[0], -1, SQLITE_TRANSIENT);
-    int r, rc = 0;
-    uint64_t key = 0x6d6f6573706cull;
-    int64_t *ids = NULL;
-    size_t n = 0, cap = 0;
-    while ((r = sqlite3_step(st)) == SQLITE_ROW) {
-        if (!sqlite3_column_int(st, 2)) {
-            d->skipped++;
-            continue;
-        }
-        if (n == cap) {
-            cap = cap ? 2 * cap : 32;
-            int64_t *ni = realloc(ids, cap * sizeof *ni);
-            if (!ni) {
-                rc = pg_err_fail(e, "out of memory");
-                break;
-            }
-            ids = ni;
-        }
-        ids[n++] = sqlite3_column_int64(st, 0);
-    }
-    if (rc == 0 && r != SQLITE_DONE)
-        rc = pg_store_fail(s, e, "cannot list clips");
-    sqlite3_finalize(st);
-    for (size_t i = 0; i < n && rc == 0; i++) {
-        pg_moe_clip c;
-        if (pg_moe_data_clip_load(&c, s, ids[i], f, 1, e) != 0) {
-            rc = -1;
-            break;
-        }
-        key = pg_hash64(c.name, strlen(c.name) + 1, key);
-        key = pg_hash64(&c.key, sizeof c.key, key);
-        if (pg_moe_data_set_add(&d->set, &c, e) != 0) {
-            pg_moe_data_clip_free(&c);
-            rc = -1;
-        }
-    }
-    free(ids);
-    d->key = key;
-    return rc;
-}
-
-/* The rot6d state feature, its convention and the state labels, from the
- * first training clip. */
-static int data_info_get(pg_store *s, const pg_moe_features *f, int64_t clip, data_info *di,
-                         pg_err *e)
-{
-    memset(di, 0, sizeof *di);
-    snprintf(di->convention, sizeof di->convention, "extrinsic");
-    pg_clip_info ci;
-    if (pg_store_clip_get(s, clip, &ci, e) != 0)
-        return -1;
-    di->fps = ci.fps > 0 ? ci.fps : 30.0;
-    size_t len = 0, cap = 0;
-    for (int k = 0; k < f->nstate; k++) {
-        sqlite3_stmt *st;
-        if (pg_store_prepare(s, &st, "SELECT labels, params FROM feature WHERE clip_id = ? AND name = ?",
-                             e) != 0)
-            return -1;
-        sqlite3_bind_int64(st, 1, clip);
-        sqlite3_bind_text(st, 2, f->state[k], -1, SQLITE_TRANSIENT);
-        if (sqlite3_step(st) != SQLITE_ROW) {
-            sqlite3_finalize(st);
-            return pg_store_fail(s, e, "cannot read a feature's labels");
-        }
-        pg_mat_labels l;
-        int rc = pg_json_to_labels((const char *)sqlite3_column_text(st, 0), &l, e);
-        char conv[32] = "";
-        const char *params = (const char *)sqlite3_column_text(st, 1);
-        if (params)
-            pg_json_get(params, "rot6d_convention", conv, sizeof conv);
-        sqlite3_finalize(st);
-        if (rc != 0)
-            return -1;
-        int is6d = l.n >= 6 && l.n % 6 == 0 && strstr(l.names[0], ".a1x") != NULL;
-        if (is6d && !di->rot6d[0]) {
-            snprintf(di->rot6d, sizeof di->rot6d, "%s", f->state[k]);
-            if (strstr(f->state[k], "intrinsic"))
-                snprintf(di->convention, sizeof di->convention, "intrinsic");
-            else if (conv[0])
-                snprintf(di->convention, sizeof di->convention, "%.15s", conv);
-        }
-        for (size_t i = 0; i < l.n; i++) {
-            size_t need = len + strlen(l.names[i]) + 2;
-            if (need > cap) {
-                cap = need * 2;
-                char *nb = realloc(di->labels, cap);
-                if (!nb) {
-                    pg_mat_labels_free(&l);
-                    return pg_err_fail(e, "out of memory");
-                }
-                di->labels = nb;
-            }
-            len += (size_t)sprintf(di->labels + len, "%s%s", len ? "," : "", l.names[i]);
-        }
-        pg_mat_labels_free(&l);
-    }
-    return 0;
+    return pg_moe_store_split_load(s, split, f, &d->set, &d->key, &d->skipped, e);
 }
 
 /* -------------------------------------------------------------- training */
@@ -481,16 +370,7 @@ static double validate(trainer *t, const pg_moe_set *d, int batch)
 /* Loads a parent's parameters, statistics and normalisation into t. */
 static int load_parent(pg_store *s, int64_t id, trainer *t, pg_err *e)
 {
-    pg_moe_tensors tt;
-    memset(&tt, 0, sizeof tt);
-    pg_moe_ckpt_tensors_add_params(&tt, &t->m, "param/", t->m.params_mem);
-    pg_moe_ckpt_tensors_add_stats(&tt, &t->m);
-    pg_moe_ckpt_tensors_add_norm(&tt, &t->norm);
-    if (pg_ckpt_load_prefix(s, id, tt.t, tt.n, "param/", e) != 0 ||
-        pg_ckpt_load_prefix(s, id, tt.t, tt.n, "stats/", e) != 0 ||
-        pg_ckpt_load_prefix(s, id, tt.t, tt.n, "norm/", e) != 0)
-        return -1;
-    return 0;
+    return pg_moe_ckpt_load_weights(&t->m, &t->norm, s, id, e);
 }
 
 /* pg_trainer's callbacks over a trainer. */
@@ -713,7 +593,7 @@ static int cmd_train(int argc, char **argv)
     }
     pg_moe_config mc;
     arch_from_opts(&o, trn.set.S, trn.set.Cc, trn.set.P, &mc);
-    if (data_info_get(&s, &feats, trn.set.clips[0].id, &di, &e) != 0)
+    if (pg_moe_store_info_get(&di, &s, &feats, trn.set.clips[0].id, &e) != 0)
         goto fail;
     if (resume) {
         pg_moe_config sc;
@@ -785,7 +665,7 @@ fail:
     fprintf(stderr, "%s: %s\n", prog, e.msg);
     rc = 1;
 out:
-    free(di.labels);
+    pg_moe_store_info_free(&di);
     pg_moe_data_set_free(&trn.set);
     pg_moe_data_set_free(&val.set);
     pg_model_info_free(&info);

@@ -6,15 +6,10 @@
  *           state, EMA statistics, trainer state, log with the codebook usage),
  *           resumable bit for bit; --init-from starts from an earlier model.
  *           When training ends, the codes used over the training blocks are
- *           counted with the final weights; extraction disables the others.
- *   codes   the `codes` feature of main-agent clips (a stage: skipped when the
- *           model's weights and the clip's inference blocks and interlocutor
- *           motion are unchanged): every inference block of the interlocutor's
- *           motion is encoded, its nearest enabled code's vector repeated over
- *           the block's frames (T x 256), and the code indices (T x 1).
+ *           counted with the final weights; extraction (pg-codes) disables
+ *           the others.
  *
  * Batches are gathered on the fly from the clips' matrices (pg_vqdata). */
-#include "store/pg_store_sql.h"
 #include "cli/pg_cli.h"
 #include "nn/nn_optim.h"
 #include "nn/nn_rng.h"
@@ -41,14 +36,10 @@
 
 static const char *prog = "pg-vqvae";
 
-/* Bump when what the codes stage computes for the same inputs changes. */
-#define CODES_CODE_VERSION "codes/1"
-
 static void usage(FILE *f)
 {
     fprintf(f,
         "Usage: pg-vqvae train --store STORE --name NAME [options]\n"
-        "       pg-vqvae codes --store STORE --model NAME (--clip NAME... | --split SPLIT | --all) [options]\n"
         "\n"
         "train: the VQ-VAE on the training blocks (pg-blocks) of a split, both roles; a\n"
         "checkpoint in the store after every epoch. Defaults are the reference's.\n"
@@ -91,19 +82,8 @@ static void usage(FILE *f)
         "                           retraining; the new model records MODEL as its parent)\n"
         "      --print-key          print the training key (options, data, parent) that\n"
         "                           --update compares, and exit (for pipelines)\n"
-        "\n"
-        "codes: the codes (T x D) and code_index (T x 1) features of main-agent clips, from\n"
-        "their interlocutor's motion cut by the inference blocks.\n"
-        "  -m, --model NAME         the trained model\n"
-        "  -c, --clip NAME          a main-agent clip (repeatable)\n"
-        "      --split SPLIT        every main-agent clip of this split\n"
-        "      --all                every main-agent clip\n"
-        "      --batch N            blocks per forward (64)\n"
-        "      --threads N          OpenBLAS threads (1)\n"
-        "      --force              recompute even when up to date\n"
-        "      --record-failure     record a failed clip in the store (stage_run)\n"
         "  -h, --help               show this help\n"
-        "Exit status: 0 done, 1 failure (bad input, a clip failed), 2 usage error.\n");
+        "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");
 }
 
 /* ---------------------------------------------------------------- options */
@@ -135,7 +115,7 @@ enum {
     O_SPLIT = PG_TRAIN_O_SPLIT, O_VAL, O_ROLE, O_FEATURE, O_EPOCHS, O_BATCH, O_LR, O_SEED,
     O_THREADS, O_EARLY, O_MAXB, O_LOGEVERY, O_RESUME, O_UPDATE, O_REPLACE, O_INIT, O_PRINTKEY,
     O_FRAMES, O_HIDDEN, O_KERNEL, O_CODES, O_DIM, O_BETA, O_DECAY, O_EPSILON, O_RESET,
-    O_RESETCOUNT, O_NOCBADAM, O_ALL, O_FORCE, O_RECORD
+    O_RESETCOUNT, O_NOCBADAM
 };
 
 static const struct option train_lopts[] = {
@@ -358,19 +338,6 @@ static int count_usage(trainer *t, const pg_vqdata *d, int batch)
     return used;
 }
 
-/* A model of another kind under this name is an error naming it. */
-static int find_vqvae(pg_store *s, const char *name, pg_model_info *info, pg_err *e)
-{
-    int rc = pg_model_find(s, name, info, e);
-    if (rc != 0) return rc;
-    if (strcmp(info->kind, "vqvae") != 0) {
-        pg_err_fail(e, "%s: model '%s' is a %s model, not a VQ-VAE", s->path, name, info->kind);
-        pg_model_info_free(info);
-        return -1;
-    }
-    return 0;
-}
-
 static int train_key_of(const train_opts *o, const char *data_key, const char *val_key,
                         const char *parent_hash, char out[17], pg_err *e)
 {
@@ -433,7 +400,7 @@ static int cmd_train(int argc, char **argv)
     char *cfg = NULL;
     int have_parent = 0;
 
-    int found = find_vqvae(&s, o.c.name, &info, &e);
+    int found = pg_vqvae_ckpt_find(&s, o.c.name, &info, &e);
     if (found < 0) goto fail;
     char not_found[sizeof e.msg];
     snprintf(not_found, sizeof not_found, "%s", found ? e.msg : "");
@@ -487,7 +454,7 @@ static int cmd_train(int argc, char **argv)
     /* the parent, for --init-from */
     char parent_hash[64] = "";
     if (o.c.init_from[0]) {
-        int pr = find_vqvae(&s, o.c.init_from, &parent, &e);
+        int pr = pg_vqvae_ckpt_find(&s, o.c.init_from, &parent, &e);
         if (pr != 0) {
             pg_err_prefix(&e, "--init-from");
             goto fail;
@@ -542,16 +509,11 @@ static int cmd_train(int argc, char **argv)
             pg_vqvae_train_state ts;
             if (!strcmp(info.status, "done") && info.epoch > 0) {
                 /* done: at the epochs asked, or stopped early */
-                sqlite3_stmt *q;
-                if (pg_store_prepare(&s, &q, "SELECT rng_state FROM model WHERE id = ?", &e) != 0)
+                int got;
+                if (pg_model_state(&s, info.id, blob, sizeof blob, &got, &e) != 0)
                     goto fail;
-                sqlite3_bind_int64(q, 1, info.id);
-                if (sqlite3_step(q) == SQLITE_ROW &&
-                    sqlite3_column_bytes(q, 0) == PG_VQVAE_STATE_BYTES) {
-                    memcpy(blob, sqlite3_column_blob(q, 0), sizeof blob);
+                if (got)
                     stopped = pg_vqvae_ckpt_state_decode(&ts, blob, &e) == 0 && ts.stopped;
-                }
-                sqlite3_finalize(q);
                 if (stopped || info.epoch >= o.c.epochs) {
                     fprintf(stderr, "%s: model %s: up to date (epoch %d), skipped\n", prog,
                             o.c.name, info.epoch);
@@ -736,330 +698,6 @@ done:
     return exit_code;
 }
 
-/* ------------------------------------------------------------------ codes */
-
-typedef struct codes_opts {
-    const char *store, *model;
-    int batch, threads, force, record_failure;
-} codes_opts;
-
-typedef struct extractor {
-    pg_vqvae m;
-    char model_hash[17];
-    char feature[64];
-    char params[512];   /* the stage's parameters (canonical JSON) */
-    int enabled;        /* codes not disabled */
-} extractor;
-
-static int extractor_init(extractor *x, pg_store *s, const codes_opts *o, pg_err *e)
-{
-    memset(x, 0, sizeof *x);
-    pg_model_info info;
-    int rc = find_vqvae(s, o->model, &info, e);
-    if (rc != 0) return -1;
-    pg_vqvae_config c;
-    int ret = -1;
-    float *usage = NULL;
-    if (strcmp(info.status, "done") != 0) {
-        pg_err_fail(e, "model '%s' has not finished training (epoch %d; pg-vqvae train --resume "
-                   "--name %s)", o->model, info.epoch, o->model);
-        goto out;
-    }
-    if (pg_vqvae_ckpt_config_parse(&c, info.config_json, e) != 0 ||
-        pg_json_get(info.config_json, "feature", x->feature, sizeof x->feature) != 0) {
-        if (!e->msg[0]) pg_err_fail(e, "model configuration: no 'feature'");
-        pg_err_prefix(e, "model %s", o->model);
-        goto out;
-    }
-    if (pg_vqvae_init(&x->m, &c, o->batch, e) != 0) goto out;
-    usage = calloc((size_t)c.codes, sizeof *usage);
-    if (!usage) {
-        pg_err_fail(e, "out of memory");
-        goto out;
-    }
-    pg_vqvae_tensors tt;
-    memset(&tt, 0, sizeof tt);
-    pg_vqvae_ckpt_tensors_add(&tt, &x->m, "param/", x->m.params_mem);
-    pg_vqvae_ckpt_tensors_add_state(&tt, &x->m, usage);
-    if (pg_ckpt_load_prefix(s, info.id, tt.t, tt.n, "param/", e) != 0 ||
-        pg_ckpt_load_prefix(s, info.id, tt.t, tt.n, "usage/", e) != 0) {
-        pg_err_prefix(e, "model %s", o->model);
-        goto out;
-    }
-    /* codes unused over the training blocks are disabled */
-    for (int k = 0; k < c.codes; k++) {
-        x->m.disabled[k] = !(usage[k] > 0);
-        x->enabled += !x->m.disabled[k];
-    }
-    if (x->enabled == 0) {
-        pg_err_fail(e, "model %s: no code was used over its training blocks (usage/train is all "
-                   "zero)", o->model);
-        goto out;
-    }
-    pg_hash_hex(pg_vqvae_ckpt_extract_hash(&x->m), x->model_hash);
-    snprintf(x->params, sizeof x->params, "{\"model\":\"%s\",\"feature\":\"%s\"}", o->model,
-             x->feature);
-    ret = 0;
-out:
-    free(usage);
-    pg_model_info_free(&info);
-    return ret;
-}
-
-static int put_feature(pg_store *s, int64_t clip, const char *name, const pg_mat *m,
-                       const char *label_prefix, const pg_feature_meta *meta, pg_err *e)
-{
-    pg_mat_labels l;
-    if (pg_mat_labels_init(&l, m->cols, e) != 0) return -1;
-    int rc = 0;
-    for (size_t i = 0; i < m->cols && rc == 0; i++)
-        rc = m->cols == 1 ? pg_mat_labels_setf(&l, i, e, "%s", label_prefix)
-                          : pg_mat_labels_setf(&l, i, e, "%s%zu", label_prefix, i);
-    if (rc == 0) rc = pg_store_put_matrix(s, clip, name, m, &l, meta, e);
-    pg_mat_labels_free(&l);
-    return rc;
-}
-
-/* 0 done, 1 up to date, -1 failed. */
-static int codes_clip(pg_store *s, const codes_opts *o, extractor *x, int64_t clip, pg_err *e)
-{
-    pg_clip_info ci;
-    if (pg_store_clip_get(s, clip, &ci, e) != 0) return -1;
-    pg_vqdata d;
-    int64_t partner = 0;
-    pg_stage st;
-    int stage_ok = 0, rc = -1;
-    pg_mat codes = {0}, index = {0};
-    size_t *which = NULL;
-    int *idx = NULL;
-    if (pg_vqdata_load_infer(&d, s, clip, x->feature, x->m.cfg.frames, &partner, e) != 0) {
-        memset(&d, 0, sizeof d);
-        /* a clip that cannot be read is recorded as failed too */
-        if (o->record_failure) {
-            const char *none[1] = {""};
-            if (pg_stage_init(&st, s, clip, "codes", CODES_CODE_VERSION, x->params, none, 1, 1,
-                              e) == 0) {
-                char msg[1024];
-                snprintf(msg, sizeof msg, "%s", e->msg);
-                pg_stage_abort(&st, 1, msg);
-                pg_stage_free(&st);
-                snprintf(e->msg, sizeof e->msg, "%s", msg);
-            }
-        }
-        return -1;
-    }
-    if (d.channels != x->m.cfg.in_channels) {
-        pg_err_fail(e, "clip %s: feature '%s' of the interlocutor has %d columns, the model takes %d",
-                ci.name, x->feature, d.channels, x->m.cfg.in_channels);
-        goto out;
-    }
-    const char *inputs[2] = {x->model_hash, d.key};
-    if (pg_stage_init(&st, s, clip, "codes", CODES_CODE_VERSION, x->params, inputs, 2, o->force,
-                      e) != 0)
-        goto out;
-    stage_ok = 1;
-    if (st.up_to_date) {
-        fprintf(stderr, "%s: clip %s: up to date, skipped\n", prog, ci.name);
-        rc = 1;
-        goto out;
-    }
-    size_t T = d.mats[0].rows, D = (size_t)x->m.cfg.dim, B = (size_t)o->batch;
-    if (pg_mat_init(&codes, T, D, e) != 0 || pg_mat_init(&index, T, 1, e) != 0) goto abort;
-    which = malloc(B * sizeof *which);
-    idx = malloc(B * sizeof *idx);
-    float *xb = malloc(B * (size_t)d.channels * (size_t)d.frames * sizeof *xb);
-    unsigned char *seen = calloc((size_t)x->m.cfg.codes, 1);
-    if (!which || !idx || !xb || !seen) {
-        free(xb), free(seen);
-        pg_err_fail(e, "out of memory");
-        goto abort;
-    }
-    int distinct = 0;
-    for (size_t i = 0; i < d.nblocks; i += B) {
-        size_t n = d.nblocks - i < B ? d.nblocks - i : B;
-        for (size_t b = 0; b < n; b++) which[b] = i + b;
-        pg_vqdata_gather(&d, which, n, xb);
-        pg_vqvae_encode(&x->m, xb, (int)n, idx, NULL);
-        for (size_t b = 0; b < n; b++) {
-            const pg_vq_block *blk = &d.blocks[i + b];
-            const float *v = x->m.params.codebook + (size_t)idx[b] * D;
-            for (int t = 0; t < blk->len; t++) {
-                size_t row = (size_t)blk->start + (size_t)t;
-                memcpy(pg_mat_row(&codes, row), v, D * sizeof(float));
-                index.data[row] = (float)idx[b];
-            }
-            distinct += !seen[idx[b]];
-            seen[idx[b]] = 1;
-        }
-    }
-    free(xb), free(seen);
-    if (pg_stage_write_begin(&st, e) != 0) goto abort;
-    pg_feature_meta meta = pg_stage_meta(&st);
-    if (put_feature(s, clip, "codes", &codes, "vq", &meta, e) != 0 ||
-        put_feature(s, clip, "code_index", &index, "code", &meta, e) != 0) {
-        pg_store_rollback(s);
-        goto abort;
-    }
-    if (pg_stage_write_commit(&st, e) != 0) goto abort;
-    char partner_name[256];
-    pg_clip_info pi;
-    snprintf(partner_name, sizeof partner_name, "%s",
-             pg_store_clip_get(s, partner, &pi, e) == 0 ? pi.name : "?");
-    fprintf(stderr, "%s: clip %s: %zu blocks over %s, %d distinct codes; codes %zu x %zu\n",
-            prog, ci.name, d.nblocks, partner_name, distinct, T, D);
-    rc = 0;
-    goto out;
-abort:
-    pg_stage_abort(&st, o->record_failure, e->msg);
-out:
-    if (stage_ok) pg_stage_free(&st);
-    pg_mat_free(&codes);
-    pg_mat_free(&index);
-    free(which);
-    free(idx);
-    pg_vqdata_free(&d);
-    return rc;
-}
-
-/* Main-agent clips of a split (NULL: all), by name. */
-static int main_agent_clips(pg_store *s, const char *split, int64_t **ids, size_t *n, pg_err *e)
-{
-    *ids = NULL;
-    *n = 0;
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT id FROM clip WHERE role = 'main-agent' AND "
-                                 "(?1 IS NULL OR split = ?1) ORDER BY name", e) != 0)
-        return -1;
-    if (split) sqlite3_bind_text(st, 1, split, -1, SQLITE_STATIC);
-    size_t cap = 0;
-    int r;
-    while ((r = sqlite3_step(st)) == SQLITE_ROW) {
-        if (*n == cap) {
-            cap = cap ? 2 * cap : 64;
-            int64_t *p = realloc(*ids, cap * sizeof *p);
-            if (!p) {
-                sqlite3_finalize(st);
-                return pg_err_fail(e, "out of memory");
-            }
-            *ids = p;
-        }
-        (*ids)[(*n)++] = sqlite3_column_int64(st, 0);
-    }
-    sqlite3_finalize(st);
-    return r == SQLITE_DONE ? 0 : pg_store_fail(s, e, "cannot list clips");
-}
-
-static int cmd_codes(int argc, char **argv)
-{
-    static const struct option lopts[] = {
-        {"store", required_argument, NULL, 's'},   {"model", required_argument, NULL, 'm'},
-        {"clip", required_argument, NULL, 'c'},    {"split", required_argument, NULL, O_SPLIT},
-        {"all", no_argument, NULL, O_ALL},         {"batch", required_argument, NULL, O_BATCH},
-        {"threads", required_argument, NULL, O_THREADS},
-        {"force", no_argument, NULL, O_FORCE},     {"record-failure", no_argument, NULL, O_RECORD},
-        {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
-    codes_opts o = {NULL, NULL, 64, 1, 0, 0};
-    const char *split = NULL;
-    int all = 0, c;
-    size_t nclips = 0;
-    char **clips = calloc((size_t)argc + 1, sizeof *clips);
-    if (!clips) {
-        fprintf(stderr, "%s: out of memory\n", prog);
-        return 1;
-    }
-    optind = 0;
-    while ((c = getopt_long(argc, argv, "s:m:c:h", lopts, NULL)) != -1) {
-        const char *bad = NULL;
-        switch (c) {
-        case 's': o.store = optarg; break;
-        case 'm': o.model = optarg; break;
-        case 'c': clips[nclips++] = optarg; break;
-        case O_SPLIT:
-            if (!pg_opt_is_split(optarg)) bad = "split: expected trn, val or tst";
-            else split = optarg;
-            break;
-        case O_ALL: all = 1; break;
-        case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &o.batch)) bad = "batch: expected 1..65536"; break;
-        case O_THREADS: if (pg_opt_int(optarg, 1, 256, &o.threads)) bad = "threads: expected 1..256"; break;
-        case O_FORCE: o.force = 1; break;
-        case O_RECORD: o.record_failure = 1; break;
-        case 'h': usage(stdout); free(clips); return 0;
-        default: usage(stderr); free(clips); return 2;
-        }
-        if (bad) {
-            fprintf(stderr, "%s: --%s, got '%s'\n", prog, bad, optarg);
-            free(clips);
-            return 2;
-        }
-    }
-    const char *why = NULL;
-    if (optind < argc) {
-        fprintf(stderr, "%s: unexpected argument '%s'\n", prog, argv[optind]);
-        free(clips);
-        return 2;
-    }
-    if (!o.store) why = "codes: expected --store STORE";
-    else if (!o.model) why = "codes: expected --model NAME";
-    else if ((nclips > 0) + (split != NULL) + all != 1)
-        why = "codes: expected one of --clip NAME..., --split SPLIT or --all";
-    if (why) {
-        fprintf(stderr, "%s: %s (see --help)\n", prog, why);
-        free(clips);
-        return 2;
-    }
-    openblas_set_num_threads(o.threads);
-    pg_err e = pg_cli_err();
-    pg_store s;
-    if (pg_store_open(&s, o.store, 0, &e) != 0) {
-        fprintf(stderr, "%s: %s\n", prog, e.msg);
-        free(clips);
-        return 1;
-    }
-    int64_t *ids = NULL;
-    size_t n = 0;
-    int exit_code = 1, failed = 0;
-    extractor x;
-    memset(&x, 0, sizeof x);
-    if (nclips) {
-        ids = calloc(nclips, sizeof *ids);
-        if (!ids) {
-            pg_err_fail(&e, "out of memory");
-            goto fail;
-        }
-        for (size_t i = 0; i < nclips; i++) {
-            int r = pg_store_clip_find(&s, clips[i], &ids[i], &e);
-            if (r == 1) pg_err_fail(&e, "%s: no clip named '%s'", o.store, clips[i]);
-            if (r != 0) goto fail;
-        }
-        n = nclips;
-    } else {
-        if (main_agent_clips(&s, split, &ids, &n, &e) != 0) goto fail;
-        if (n == 0) {
-            pg_err_fail(&e, "%s: no main-agent clips%s%s", o.store, split ? " in split " : "",
-                    split ? split : "");
-            goto fail;
-        }
-    }
-    if (extractor_init(&x, &s, &o, &e) != 0) goto fail;
-    for (size_t i = 0; i < n; i++) {
-        pg_err ce = pg_cli_err();
-        if (codes_clip(&s, &o, &x, ids[i], &ce) < 0) {
-            fprintf(stderr, "%s: %s\n", prog, ce.msg);
-            failed++;
-        }
-    }
-    exit_code = failed ? 1 : 0;
-    goto done;
-fail:
-    fprintf(stderr, "%s: %s\n", prog, e.msg);
-done:
-    pg_vqvae_free(&x.m);
-    free(ids);
-    free(clips);
-    pg_store_close(&s);
-    return exit_code;
-}
-
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -1071,8 +709,6 @@ int main(int argc, char **argv)
         return 0;
     }
     if (!strcmp(argv[1], "train")) return cmd_train(argc - 1, argv + 1);
-    if (!strcmp(argv[1], "codes")) return cmd_codes(argc - 1, argv + 1);
-    fprintf(stderr, "%s: unknown command '%s' (expected train or codes; see --help)\n", prog,
-            argv[1]);
+    fprintf(stderr, "%s: unknown command '%s' (expected train; see --help)\n", prog, argv[1]);
     return 2;
 }

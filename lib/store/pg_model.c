@@ -128,6 +128,21 @@ int pg_model_set_config(pg_store *s, int64_t id, const char *config_json, pg_err
     return ok ? 0 : pg_store_fail(s, err, "cannot update the model's configuration");
 }
 
+int pg_model_state(pg_store *s, int64_t id, void *buf, size_t bytes, int *got, pg_err *err)
+{
+    *got = 0;
+    sqlite3_stmt *q;
+    if (pg_store_prepare(s, &q, "SELECT rng_state FROM model WHERE id = ?", err) != 0)
+        return -1;
+    sqlite3_bind_int64(q, 1, id);
+    if (sqlite3_step(q) == SQLITE_ROW && sqlite3_column_bytes(q, 0) == (int)bytes) {
+        memcpy(buf, sqlite3_column_blob(q, 0), bytes);
+        *got = 1;
+    }
+    sqlite3_finalize(q);
+    return 0;
+}
+
 /* 1 and the first child's name when some model names id as its parent. */
 static int model_child(pg_store *s, int64_t id, char *child, size_t cap, pg_err *err)
 {

@@ -3,6 +3,7 @@
 #ifndef PG_MODEL_H
 #define PG_MODEL_H
 
+#include <stddef.h>
 #include <stdint.h>
 #include "store/pg_store.h"
 
@@ -32,6 +33,12 @@ int pg_model_set_config(pg_store *s, int64_t id, const char *config_json, pg_err
 /* Deletes a model with its tensors and log, in one transaction; a model
  * that is another's parent (--init-from) is refused, naming the child. */
 int pg_model_delete(pg_store *s, const pg_model_info *info, pg_err *err);
+
+/* The model's trainer state blob (rng_state) into buf when it holds
+ * exactly `bytes` bytes: *got 1; otherwise (none yet, another size, an
+ * unreadable row) *got 0 and buf untouched. -1 only when the query cannot
+ * be prepared. */
+int pg_model_state(pg_store *s, int64_t id, void *buf, size_t bytes, int *got, pg_err *err);
 
 /* A positive integer (1..1000000) of a model's configuration JSON; a
  * missing or bad key is an error naming it. */

@@ -122,6 +122,42 @@ int pg_moe_ckpt_config_parse(pg_moe_config *c, const char *json, pg_err *err)
     return 0;
 }
 
+int pg_moe_ckpt_model_load(pg_moe *m, pg_moe_norm *norm, pg_store *s, const pg_model_info *info,
+                           int batch, pg_err *err)
+{
+    pg_moe_config c;
+    if (pg_moe_ckpt_config_parse(&c, info->config_json, err) != 0)
+        return pg_err_prefix(err, "model '%s'", info->name);
+    int P = (c.output - c.state) / (2 * PG_MOE_FUTURES);
+    if (P <= 0 || c.gating_in != PG_MOE_PHASE_SAMPLES * P)
+        return pg_err_fail(err, "model '%s': %d outputs and %d gating inputs do not fit %d phase "
+                           "channels", info->name, c.output, c.gating_in, P);
+    if (pg_moe_init(m, &c, batch, err) != 0 || pg_moe_data_norm_init(norm, c.state, P, err) != 0)
+        return -1;
+    pg_moe_tensors tt;
+    memset(&tt, 0, sizeof tt);
+    pg_moe_ckpt_tensors_add_params(&tt, m, "param/", m->params_mem);
+    pg_moe_ckpt_tensors_add_stats(&tt, m);
+    pg_moe_ckpt_tensors_add_norm(&tt, norm);
+    if (pg_ckpt_load(s, info->id, tt.t, tt.n, NULL, 0, err) != 0)
+        return pg_err_prefix(err, "model '%s'", info->name);
+    return 0;
+}
+
+int pg_moe_ckpt_load_weights(pg_moe *m, pg_moe_norm *norm, pg_store *s, int64_t id, pg_err *err)
+{
+    pg_moe_tensors tt;
+    memset(&tt, 0, sizeof tt);
+    pg_moe_ckpt_tensors_add_params(&tt, m, "param/", m->params_mem);
+    pg_moe_ckpt_tensors_add_stats(&tt, m);
+    pg_moe_ckpt_tensors_add_norm(&tt, norm);
+    if (pg_ckpt_load_prefix(s, id, tt.t, tt.n, "param/", err) != 0 ||
+        pg_ckpt_load_prefix(s, id, tt.t, tt.n, "stats/", err) != 0 ||
+        pg_ckpt_load_prefix(s, id, tt.t, tt.n, "norm/", err) != 0)
+        return -1;
+    return 0;
+}
+
 uint64_t pg_moe_ckpt_params_hash(const pg_moe *m)
 {
     uint64_t h = pg_hash64(m->params_mem, m->n_params * sizeof(float), 0x6d6f65706172ull);

@@ -23,7 +23,7 @@
 #include "nn/nn_rng.h"
 #include "store/pg_ckpt.h"
 #include "util/pg_json.h"
-#include "store/pg_moe_data.h"
+#include "models/moe/pg_moe_data.h"
 
 #define PG_MOE_TENSORS_MAX (3 * PG_MOE_NPARAMS + PG_MOE_NSTATS + 6)
 
@@ -57,6 +57,18 @@ int pg_moe_ckpt_state_decode(pg_moe_train_state *s, const unsigned char in[PG_MO
 /* The architecture as keys of the open JSON object j, and back. */
 void pg_moe_ckpt_config_json(const pg_moe_config *c, pg_json *j);
 int pg_moe_ckpt_config_parse(pg_moe_config *c, const char *json, pg_err *err);
+
+/* Rebuilds a stored model for inference: its architecture from info's
+ * configuration (which must fit whole phase channels), m (batch rows at
+ * most) and norm initialised, and its parameters, statistics and
+ * normalisation loaded from the latest checkpoint. Errors name the model;
+ * m and norm are the caller's to free either way. */
+int pg_moe_ckpt_model_load(pg_moe *m, pg_moe_norm *norm, pg_store *s, const pg_model_info *info,
+                           int batch, pg_err *err);
+
+/* Loads a checkpoint's parameters, statistics and normalisation (not its
+ * optimiser state) into an initialised m and norm (--init-from). */
+int pg_moe_ckpt_load_weights(pg_moe *m, pg_moe_norm *norm, pg_store *s, int64_t id, pg_err *err);
 
 /* Hash of the parameter and statistics slabs (identifies the weights). */
 uint64_t pg_moe_ckpt_params_hash(const pg_moe *m);

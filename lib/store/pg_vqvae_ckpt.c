@@ -164,3 +164,45 @@ uint64_t pg_vqvae_ckpt_extract_hash(const pg_vqvae *m)
     uint64_t h = pg_hash64(m->params_mem, m->n_params * sizeof(float), 0x5651564145ull);
     return pg_hash64(m->disabled, (size_t)m->cfg.codes, h);
 }
+
+int pg_vqvae_ckpt_find(pg_store *s, const char *name, pg_model_info *info, pg_err *err)
+{
+    int rc = pg_model_find(s, name, info, err);
+    if (rc != 0)
+        return rc;
+    if (strcmp(info->kind, "vqvae") != 0) {
+        pg_err_fail(err, "%s: model '%s' is a %s model, not a VQ-VAE", s->path, name, info->kind);
+        pg_model_info_free(info);
+        return -1;
+    }
+    return 0;
+}
+
+int pg_vqvae_ckpt_model_load(pg_vqvae *m, pg_store *s, const pg_model_info *info, int batch,
+                             int *enabled, pg_err *err)
+{
+    *enabled = 0;
+    pg_vqvae_config c;
+    if (pg_vqvae_ckpt_config_parse(&c, info->config_json, err) != 0)
+        return pg_err_prefix(err, "model %s", info->name);
+    if (pg_vqvae_init(m, &c, batch, err) != 0)
+        return -1;
+    float *usage = calloc((size_t)c.codes, sizeof *usage);
+    if (!usage)
+        return pg_err_fail(err, "out of memory");
+    pg_vqvae_tensors tt;
+    memset(&tt, 0, sizeof tt);
+    pg_vqvae_ckpt_tensors_add(&tt, m, "param/", m->params_mem);
+    pg_vqvae_ckpt_tensors_add_state(&tt, m, usage);
+    if (pg_ckpt_load_prefix(s, info->id, tt.t, tt.n, "param/", err) != 0 ||
+        pg_ckpt_load_prefix(s, info->id, tt.t, tt.n, "usage/", err) != 0) {
+        free(usage);
+        return pg_err_prefix(err, "model %s", info->name);
+    }
+    for (int k = 0; k < c.codes; k++) {
+        m->disabled[k] = !(usage[k] > 0);
+        *enabled += !m->disabled[k];
+    }
+    free(usage);
+    return 0;
+}

@@ -62,6 +62,18 @@ void pg_vqvae_ckpt_config_json(const pg_vqvae_config *c, pg_json *j);
  * is an error naming it. */
 int pg_vqvae_ckpt_config_parse(pg_vqvae_config *c, const char *json, pg_err *err);
 
+/* The model `name`, which must be a VQ-VAE: 0, 1 when there is none
+ * (message set, as pg_model_find), -1 for an error or another kind. */
+int pg_vqvae_ckpt_find(pg_store *s, const char *name, pg_model_info *info, pg_err *err);
+
+/* Rebuilds a stored model for extraction: its architecture from info's
+ * configuration, m initialised (batch samples at most), its parameters
+ * loaded, and the codes unused over its training blocks (usage/train == 0)
+ * disabled; *enabled counts the others. Errors name the model; m is the
+ * caller's to free either way. */
+int pg_vqvae_ckpt_model_load(pg_vqvae *m, pg_store *s, const pg_model_info *info, int batch,
+                             int *enabled, pg_err *err);
+
 /* Hash of what extraction uses: the parameter slab and the disabled codes. */
 uint64_t pg_vqvae_ckpt_extract_hash(const pg_vqvae *m);
 

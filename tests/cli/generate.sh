@@ -51,7 +51,7 @@ expect_ok "phases" "$BIN/pg-phases" --store "$S" --model pae
 expect_exit "no codes yet" 1 "has no feature 'codes' \\(run the codes stage \\(pg-vqvae codes\\), or leave it out of --control" \
   "$BIN/pg-moe" train --store "$S" --name m $M
 expect_ok "vqvae" "$BIN/pg-vqvae" train --store "$S" --name vq --epochs 2 --hidden 32 --codes 64 --dim 32 --batch 64 --threads 1 --log-every 0
-expect_ok "codes" "$BIN/pg-vqvae" codes --store "$S" --model vq --all
+expect_ok "codes" "$BIN/pg-codes" --store "$S" --model vq --all
 expect_exit "a model of another kind" 1 "model 'pae' is a pae model, not a moe" \
   "$BIN/pg-moe" train --store "$S" --name pae $M --epochs 1
 

@@ -39,7 +39,7 @@ W=$D/trn/main-agent/wav/trn_2023_v0_001_main-agent.wav
 sleep 1; touch "$W"
 expect_ok "after touch" $P OUT="$A" -j2
 expect_eq "touch: commands" "$(grep -E "^$BIN/pg-" "$T/out" | sed -E 's/ .*(trn_2023_v0_001[a-z_-]*).*/ \1/' | sort | tr '\n' ';')" \
-  "$BIN/pg-audio trn_2023_v0_001_main-agent;$BIN/pg-blocks trn_2023_v0_001;$BIN/pg-vqvae trn_2023_v0_001_main-agent;"
+  "$BIN/pg-audio trn_2023_v0_001_main-agent;$BIN/pg-blocks trn_2023_v0_001;$BIN/pg-codes trn_2023_v0_001_main-agent;"
 grep -q "trn_2023_v0_001_main-agent: up to date, skipped" "$T/err" && ok || bad "unchanged content was recomputed"
 
 # Changing some samples recomputes that clip's audio features and its blocks only.

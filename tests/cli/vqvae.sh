@@ -14,7 +14,7 @@ SMALL="--hidden 16 --codes 64 --dim 256 --batch 16 --threads 1 --log-every 0"
 expect_ok "help" "$V" --help
 grep -q "Usage: pg-vqvae train" "$T/out" && ok || bad "help text"
 expect_exit "no command" 2 "Usage: pg-vqvae" "$V"
-expect_exit "unknown command" 2 "unknown command 'fit' \\(expected train or codes" "$V" fit
+expect_exit "unknown command" 2 "unknown command 'fit' \\(expected train" "$V" fit
 expect_exit "train without store" 2 "train: expected --store STORE" "$V" train --name a
 expect_exit "train without name" 2 "train: expected --name NAME" "$V" train --store "$S"
 expect_exit "bad batch" 2 "--batch: expected 1..65536, got '0'" "$V" train --store "$S" --name a --batch 0
@@ -24,8 +24,8 @@ expect_exit "bad reset" 2 "--reset: expected stats or reference, got 'x'" "$V" t
 expect_exit "bad split" 2 "--split: expected trn, val or tst, got 'dev'" "$V" train --store "$S" --name a --split dev
 expect_exit "resume and update" 2 "--resume, --update and --replace exclude each other" "$V" train --store "$S" --name a --resume --update
 expect_exit "stray argument" 2 "unexpected argument 'x'" "$V" train --store "$S" --name a x
-expect_exit "codes without model" 2 "codes: expected --model NAME" "$V" codes --store "$S" --all
-expect_exit "codes without clips" 2 "codes: expected one of --clip NAME..., --split SPLIT or --all" "$V" codes --store "$S" --model a
+expect_exit "codes without model" 2 "codes: expected --model NAME" "$BIN/pg-codes" --store "$S" --all
+expect_exit "codes without clips" 2 "codes: expected one of --clip NAME..., --split SPLIT or --all" "$BIN/pg-codes" --store "$S" --model a
 
 # the built-in dataset up to its blocks (and vq_rotvec)
 expect_ok "data" $P data
@@ -86,7 +86,7 @@ expect_exit "parent cannot be replaced" 1 "model 'm6' is the parent of model 'c1
   "$V" train --store "$S" --name m6 --replace --epochs 1 $SMALL
 
 # codes: every main-agent clip, T x 256 over the interlocutor's frames
-expect_ok "codes" "$V" codes --store "$S" --model m6 --all
+expect_ok "codes" "$BIN/pg-codes" --store "$S" --model m6 --all
 nm=$(q "SELECT count(*) FROM clip WHERE role = 'main-agent'")
 expect_eq "a codes feature per main-agent clip" "$(q "SELECT count(*) FROM feature f JOIN clip c ON c.id = f.clip_id WHERE f.name = 'codes' AND c.role = 'main-agent' AND f.cols = 256")" "$nm"
 expect_eq "rows = interlocutor frames" "$(q "SELECT count(*) FROM feature f JOIN clip c ON c.id = f.clip_id JOIN clip i ON i.session = c.session AND i.role = 'interloctr' WHERE f.name = 'codes' AND f.rows = i.frames")" "$nm"
@@ -112,23 +112,23 @@ expect_eq "one code per block" "$(awk -F'[|,]' 'NR == FNR { for (f = $1; f < $2;
 expect_eq "stage recorded" "$(q "SELECT count(*) FROM stage_run WHERE stage = 'codes' AND status = 'ok'")" "$nm"
 
 # skip-if-unchanged, and recompute when the model changes
-expect_ok "codes again" "$V" codes --store "$S" --model m6 --split trn
+expect_ok "codes again" "$BIN/pg-codes" --store "$S" --model m6 --split trn
 grep -q "clip $M: up to date, skipped" "$T/err" && ok || bad "codes skip"
-expect_ok "codes, other model" "$V" codes --store "$S" --model a3 --clip $M
+expect_ok "codes, other model" "$BIN/pg-codes" --store "$S" --model a3 --clip $M
 grep -q "clip $M: [0-9]* blocks over trn_2023_v0_001_interloctr" "$T/err" && ok || bad "codes recompute: $(cat "$T/err")"
 expect_eq "params name the model" "$(q "SELECT params FROM feature f JOIN clip c ON c.id = f.clip_id WHERE c.name = '$M' AND f.name = 'codes'")" '{"model":"a3","feature":"vq_rotvec"}'
 
 # codes errors
-expect_exit "codes: unknown model" 1 "no model named 'nope'" "$V" codes --store "$S" --model nope --all
-expect_exit "codes: unknown clip" 1 "no clip named 'nope'" "$V" codes --store "$S" --model m6 --clip nope
+expect_exit "codes: unknown model" 1 "no model named 'nope'" "$BIN/pg-codes" --store "$S" --model nope --all
+expect_exit "codes: unknown clip" 1 "no clip named 'nope'" "$BIN/pg-codes" --store "$S" --model m6 --clip nope
 expect_exit "codes: interlocutor clip" 1 "clip trn_2023_v0_001_interloctr: not a main-agent clip" \
-  "$V" codes --store "$S" --model m6 --clip trn_2023_v0_001_interloctr
+  "$BIN/pg-codes" --store "$S" --model m6 --clip trn_2023_v0_001_interloctr
 expect_ok "1 epoch of another" "$V" train --store "$S" --name unfinished --epochs 1 $SMALL
 q "UPDATE model SET status = 'training' WHERE name = 'unfinished'"
 expect_exit "codes: model still training" 1 "model 'unfinished' has not finished training \\(epoch 1" \
-  "$V" codes --store "$S" --model unfinished --all
+  "$BIN/pg-codes" --store "$S" --model unfinished --all
 q "DELETE FROM block WHERE kind = 'infer' AND source_clip_id = (SELECT id FROM clip WHERE name = '$M')"
 expect_exit "codes: no inference blocks" 1 "clip $M: no inference blocks over trn_2023_v0_001_interloctr \\(run pg-blocks first\\)" \
-  "$V" codes --store "$S" --model m6 --clip $M --record-failure
+  "$BIN/pg-codes" --store "$S" --model m6 --clip $M --record-failure
 expect_eq "failure recorded" "$(q "SELECT status FROM stage_run r JOIN clip c ON c.id = r.clip_id WHERE c.name = '$M' AND r.stage = 'codes'")" "failed"
 finish vqvae

@@ -20,7 +20,7 @@
 #include <stddef.h>
 #include "models/moe/pg_moe.h"
 #include "util/pg_err.h"
-#include "store/pg_moe_data.h"
+#include "models/moe/pg_moe_data.h"
 
 typedef struct pg_moe_gen_clip {
     const float *control; /* [T][Cc] the clip's control features */

@@ -1,5 +1,5 @@
 /* pg_moe_data: the motion generator's samples, built on the fly from the
- * store (SPEC §7 "Motion generator"; FineMotion src/mann/dataset.py with
+ * clips' features (loaded by pg_moe_store; SPEC §7 "Motion generator"; FineMotion src/mann/dataset.py with
  * vel_included, the reference's final setup).
  *
  * A clip holds its features once: the character state (the state features
@@ -29,7 +29,6 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "util/pg_err.h"
-#include "store/pg_store.h"
 
 #define PG_MOE_MAX_FEATURES 8
 #define PG_MOE_NAME_MAX 64
@@ -70,12 +69,7 @@ typedef struct pg_moe_clip {
     uint64_t key;        /* hash of the used features' data hashes */
 } pg_moe_clip;
 
-/* Loads clip `id`'s features: the control always; with_motion also the
- * state and phases (which must all have the same number of rows). A
- * missing feature fails naming the clip, the feature and the stage that
- * makes it; so do a state/phase row mismatch and an empty control. */
-int pg_moe_data_clip_load(pg_moe_clip *c, pg_store *s, int64_t id, const pg_moe_features *f,
-                     int with_motion, pg_err *err);
+/* A clip is loaded by pg_moe_store_clip_load. */
 void pg_moe_data_clip_free(pg_moe_clip *c);
 
 /* Per-column statistics: normalised = (x − mean) / std. */
@@ -93,6 +87,9 @@ void pg_moe_data_norm_free(pg_moe_norm *n);
 void pg_moe_data_norm_compute(pg_moe_norm *n, const pg_moe_clip *clips, size_t nclips);
 /* Normalises a clip's state, phases and velocities in place. */
 void pg_moe_data_norm_apply(const pg_moe_norm *n, pg_moe_clip *c);
+/* The inverse for states: x[rows][S] (normalised, in double) back to the
+ * data's scale in place, x · std + mean. */
+void pg_moe_data_norm_denorm_state(const pg_moe_norm *n, double *x, size_t rows);
 
 /* A training or validation set: clips and their sample numbering. */
 typedef struct pg_moe_set {

@@ -1,8 +1,6 @@
 /* pg_moe_data: see pg_moe_data.h. */
-#include "store/pg_store_sql.h"
-#include "store/pg_moe_data.h"
+#include "models/moe/pg_moe_data.h"
 #include "models/moe/pg_moe.h"
-#include "util/pg_hash.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -43,152 +41,6 @@ int pg_moe_data_parse_list(char names[][PG_MOE_NAME_MAX], int *n, const char *li
             return 0;
         p = q + 1;
     }
-}
-
-/* The stage that makes a feature, for messages. */
-static const char *stage_hint(const char *f)
-{
-    if (!strcmp(f, "mfcc") || !strcmp(f, "onset"))
-        return "run the audio stage (pg-audio)";
-    if (!strcmp(f, "glove"))
-        return "run the text stage (pg-text)";
-    if (!strcmp(f, "codes"))
-        return "run the codes stage (pg-vqvae codes), or leave it out of --control, e.g. "
-               "--control mfcc,glove";
-    if (!strncmp(f, "phase", 5))
-        return "run the phases stage (pg-pae phases)";
-    return "run the motion stage (pg-motion)";
-}
-
-static int feature_get(pg_store *s, int64_t id, const char *clip, const char *name, pg_mat *m,
-                       uint64_t *key, pg_err *err)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT data_hash FROM feature WHERE clip_id = ? AND name = ?",
-                         err) != 0)
-        return -1;
-    sqlite3_bind_int64(st, 1, id);
-    sqlite3_bind_text(st, 2, name, -1, SQLITE_TRANSIENT);
-    int r = sqlite3_step(st);
-    char h[32] = "";
-    if (r == SQLITE_ROW && sqlite3_column_text(st, 0))
-        snprintf(h, sizeof h, "%s", (const char *)sqlite3_column_text(st, 0));
-    sqlite3_finalize(st);
-    if (r == SQLITE_DONE)
-        return pg_err_fail(err, "clip %s has no feature '%s' (%s)", clip, name, stage_hint(name));
-    if (r != SQLITE_ROW)
-        return pg_store_fail(s, err, "cannot read a feature");
-    *key = pg_hash64(name, strlen(name) + 1, *key);
-    *key = pg_hash64(h, strlen(h), *key);
-    return pg_store_get_matrix(s, id, name, m, NULL, err) == 0 ? 0 : -1;
-}
-
-/* Concatenates mats[0..n-1] column-wise into *out ([rows][sum cols]),
- * zero-padding each to `rows`. */
-static float *concat(const pg_mat *mats, int n, size_t rows, int *cols)
-{
-    size_t C = 0;
-    for (int k = 0; k < n; k++)
-        C += mats[k].cols;
-    *cols = (int)C;
-    size_t nv = rows * C;
-    float *out = calloc(nv ? nv : 1, sizeof *out);
-    if (!out)
-        return NULL;
-    size_t c0 = 0;
-    for (int k = 0; k < n; k++) {
-        for (size_t r = 0; r < mats[k].rows && r < rows; r++)
-            memcpy(out + r * C + c0, pg_mat_row(&mats[k], r), mats[k].cols * sizeof(float));
-        c0 += mats[k].cols;
-    }
-    return out;
-}
-
-int pg_moe_data_clip_load(pg_moe_clip *c, pg_store *s, int64_t id, const pg_moe_features *f,
-                     int with_motion, pg_err *err)
-{
-    memset(c, 0, sizeof *c);
-    c->id = id;
-    pg_clip_info ci;
-    if (pg_store_clip_get(s, id, &ci, err) != 0)
-        return -1;
-    snprintf(c->name, sizeof c->name, "%s", ci.name);
-    pg_mat mats[PG_MOE_MAX_FEATURES + 2];
-    memset(mats, 0, sizeof mats);
-    int rc = -1, nm = 0;
-    uint64_t key = 0x6d6f65636c6970ull;
-    /* control: padded to the longest */
-    size_t rows = 0;
-    for (int k = 0; k < f->ncontrol; k++, nm++) {
-        if (feature_get(s, id, c->name, f->control[k], &mats[k], &key, err) != 0)
-            goto out;
-        rows = mats[k].rows > rows ? mats[k].rows : rows;
-    }
-    if (rows == 0) {
-        pg_err_fail(err, "clip %s: its control features have no rows", c->name);
-        goto out;
-    }
-    c->crows = rows;
-    if (!(c->control = concat(mats, f->ncontrol, rows, &c->Cc)))
-        goto oom;
-    for (int k = 0; k < nm; k++)
-        pg_mat_free(&mats[k]);
-    nm = 0;
-    if (with_motion) {
-        size_t T = 0;
-        for (int k = 0; k < f->nstate; k++, nm++) {
-            if (feature_get(s, id, c->name, f->state[k], &mats[k], &key, err) != 0)
-                goto out;
-            if (k == 0)
-                T = mats[0].rows;
-            else if (mats[k].rows != T) {
-                pg_err_fail(err, "clip %s: state feature '%s' has %zu rows, '%s' %zu", c->name,
-                        f->state[k], mats[k].rows, f->state[0], T);
-                nm++;
-                goto out;
-            }
-        }
-        if (T == 0) {
-            pg_err_fail(err, "clip %s: its state features have no rows", c->name);
-            goto out;
-        }
-        char vel[PG_MOE_NAME_MAX + 8];
-        snprintf(vel, sizeof vel, "%s_vel", f->phase);
-        if (feature_get(s, id, c->name, f->phase, &mats[nm], &key, err) != 0)
-            goto out;
-        nm++;
-        if (feature_get(s, id, c->name, vel, &mats[nm], &key, err) != 0)
-            goto out;
-        nm++;
-        const pg_mat *ph = &mats[nm - 2], *pv = &mats[nm - 1];
-        if (ph->rows != T || pv->rows != T || ph->cols != pv->cols || ph->cols == 0) {
-            pg_err_fail(err, "clip %s: '%s' is %zu x %zu and '%s' %zu x %zu; the state has %zu rows "
-                         "(run the phases stage again after the motion stage)", c->name,
-                    f->phase, ph->rows, ph->cols, vel, pv->rows, pv->cols, T);
-            goto out;
-        }
-        c->frames = T;
-        c->P = (int)ph->cols;
-        if (!(c->state = concat(mats, f->nstate, T, &c->S)))
-            goto oom;
-        c->phase = malloc(T * ph->cols * sizeof(float));
-        c->phase_vel = malloc(T * pv->cols * sizeof(float));
-        if (!c->phase || !c->phase_vel)
-            goto oom;
-        memcpy(c->phase, ph->data, T * ph->cols * sizeof(float));
-        memcpy(c->phase_vel, pv->data, T * pv->cols * sizeof(float));
-    }
-    c->key = key;
-    rc = 0;
-    goto out;
-oom:
-    pg_err_fail(err, "out of memory loading clip %s", c->name);
-out:
-    for (int k = 0; k < nm; k++)
-        pg_mat_free(&mats[k]);
-    if (rc != 0)
-        pg_moe_data_clip_free(c);
-    return rc;
 }
 
 void pg_moe_data_clip_free(pg_moe_clip *c)
@@ -293,6 +145,15 @@ void pg_moe_data_norm_apply(const pg_moe_norm *n, pg_moe_clip *c)
         normalise(c->phase, c->frames, n->P, n->phase_mean, n->phase_std);
     if (c->phase_vel)
         normalise(c->phase_vel, c->frames, n->P, n->vel_mean, n->vel_std);
+}
+
+void pg_moe_data_norm_denorm_state(const pg_moe_norm *n, double *x, size_t rows)
+{
+    for (size_t t = 0; t < rows; t++)
+        for (int k = 0; k < n->S; k++) {
+            double *p = x + t * (size_t)n->S + (size_t)k;
+            *p = *p * n->state_std[k] + n->state_mean[k];
+        }
 }
 
 /* ----------------------------------------------------------------- sets */
