@@ -204,9 +204,9 @@ static const char *const key_names[] = {
 static int opts_from_json(void *opts, const char *json, pg_err *e);
 static int parse_train(int argc, char **argv, void *opts, const char **store);
 
-static const pg_trainer_opts_ops opts_ops = {train_defaults, opts_from_json, parse_train, key_json,
-                                             key_names, sizeof key_names / sizeof key_names[0],
-                                             0};
+static const pg_trainer_opts_ops opts_ops = {
+    .defaults = train_defaults, .from_json = opts_from_json, .parse = parse_train,
+    .key = key_json, .names = key_names, .n = sizeof key_names / sizeof key_names[0]};
 
 typedef pg_moe_store_info data_info; /* what generation needs to know about the data */
 
@@ -434,22 +434,40 @@ static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
     snprintf(extra, sizeof extra,
              "{\"seconds\":%.3f,\"samples_per_s\":%.1f,\"batches\":%d,\"samples\":%zu}",
              ep->seconds, (double)ep->samples / ep->seconds, ep->batches, ep->samples);
-    pg_train_log lg = {ep->epoch, ep->train_loss, ep->val_loss, t->o->c.lr, extra};
+    pg_train_log lg = {.epoch = ep->epoch, .train_loss = ep->train_loss,
+                       .val_loss = ep->val_loss, .lr = t->o->c.lr, .extra_json = extra};
     return pg_ckpt_save(t->s, id, ep->epoch, ep->last ? "done" : "training", t->tt.t, t->tt.n,
                         blob, sizeof blob, &lg, e);
 }
 
-static const pg_trainer_ops moe_ops = {cb_fresh, cb_restore, cb_step, cb_validate, NULL, cb_save,
-                                       NULL};
+static const pg_trainer_ops moe_ops = {.fresh = cb_fresh, .restore = cb_restore,
+                                       .step = cb_step, .validate = cb_validate, .save = cb_save};
+
+/* A run as cmd_train decided it. */
+typedef struct run_args {
+    pg_store *s;
+    const train_opts *o;
+    const pg_moe_config *mc;
+    const data_info *di;
+    const pg_model_info *info;
+    int resume;
+    int64_t parent_id;
+    uint64_t parent_hash;
+    const char *keyhex;
+    split_data *trn, *val; /* val NULL without validation */
+} run_args;
 
 /* Runs (or continues) a training from the model's checkpoint (or epoch 0)
  * to o->c.epochs, a checkpoint after each epoch. trn and val are raw; they
  * are normalised here with the run's statistics. */
-static int train_run(pg_store *s, const train_opts *o, const pg_moe_config *mc,
-                     const data_info *di, const pg_model_info *info, int resume, int64_t parent_id,
-                     uint64_t parent_hash, const char *keyhex, split_data *trn, split_data *val,
-                     pg_err *e)
+static int train_run(const run_args *a, pg_err *e)
 {
+    pg_store *s = a->s;
+    const train_opts *o = a->o;
+    const pg_moe_config *mc = a->mc;
+    split_data *trn = a->trn, *val = a->val;
+    int64_t parent_id = a->parent_id;
+    uint64_t parent_hash = a->parent_hash;
     trainer t;
     size_t n = pg_moe_set_count(&trn->set);
     size_t per_epoch = n;
@@ -463,17 +481,19 @@ static int train_run(pg_store *s, const train_opts *o, const pg_moe_config *mc,
     t.s = s, t.o = o, t.trn = trn, t.val = val;
     t.parent_id = parent_id, t.parent_hash = parent_hash;
     openblas_set_num_threads(o->c.threads);
-    pg_trainer run = {prog, o->c.name, "PG_MOE_TEST_KILL_AFTER_EPOCH", o->c.epochs, o->c.batch, batches,
-                      0, o->c.log_every, n, per_epoch, t.perm, val != NULL, &t.st.rng,
-                      &t.st.best_val, &t.st.best_epoch, NULL};
+    pg_trainer run = {.prog = prog, .name = o->c.name, .epochs = o->c.epochs,
+                      .batch = o->c.batch, .batches = batches, .log_every = o->c.log_every,
+                      .n = n, .per_epoch = per_epoch, .perm = t.perm, .validate = val != NULL,
+                      .rng = &t.st.rng, .best_val = &t.st.best_val,
+                      .best_epoch = &t.st.best_epoch};
     char phex[17] = "", *cfg = NULL;
     if (parent_id > 0)
         pg_hash_hex(parent_hash, phex);
     int rc = -1, epoch0 = 0;
     int64_t id = 0;
-    if (config_json(o, mc, di, keyhex, phex, &cfg, e) != 0 ||
-        pg_trainer_open(&run, &moe_ops, &t, s, "moe", cfg, info, resume, parent_id, &id, &epoch0,
-                        e) != 0)
+    if (config_json(o, mc, a->di, a->keyhex, phex, &cfg, e) != 0 ||
+        pg_trainer_open(&run, &moe_ops, &t, s, "moe", cfg, a->info, a->resume, parent_id, &id,
+                        &epoch0, e) != 0)
         goto done;
     for (size_t i = 0; i < trn->set.nclips; i++)
         pg_moe_data_norm_apply(&t.norm, &trn->set.clips[i]);
@@ -656,8 +676,10 @@ static int cmd_train(int argc, char **argv)
         rc = 0;
         goto out;
     }
-    if (train_run(&s, &o, &mc, &di, &info, resume, parent_id, parent_hash, keyhex, &trn,
-                  validate_on ? &val : NULL, &e) == 0) {
+    run_args ra = {.s = &s, .o = &o, .mc = &mc, .di = &di, .info = &info, .resume = resume,
+                   .parent_id = parent_id, .parent_hash = parent_hash, .keyhex = keyhex,
+                   .trn = &trn, .val = validate_on ? &val : NULL};
+    if (train_run(&ra, &e) == 0) {
         rc = 0;
         goto out;
     }

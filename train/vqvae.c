@@ -661,7 +661,8 @@ static int cmd_train(int argc, char **argv)
             pg_json_free(&x);
             goto fail;
         }
-        pg_train_log log = {epoch, sum.loss / (double)seen, v.loss, o.c.lr, x.buf};
+        pg_train_log log = {.epoch = epoch, .train_loss = sum.loss / (double)seen,
+                            .val_loss = v.loss, .lr = o.c.lr, .extra_json = x.buf};
         unsigned char blob[PG_VQVAE_STATE_BYTES];
         pg_vqvae_ckpt_state_encode(&t.st, blob);
         int saved = pg_ckpt_save(&s, id, epoch, last ? "done" : "training", t.tt.t, t.tt.n, blob,

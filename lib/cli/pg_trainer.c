@@ -4,7 +4,6 @@
 #include "cli/pg_progress.h"
 
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -227,8 +226,6 @@ static int validate_epoch(const pg_trainer *t, const pg_trainer_ops *ops, void *
 int pg_trainer_epochs(const pg_trainer *t, const pg_trainer_ops *ops, void *m, int64_t id,
                       int epoch0, pg_err *err)
 {
-    const char *kill_env = t->kill_env ? getenv(t->kill_env) : NULL;
-    int kill_after = kill_env ? atoi(kill_env) : 0;
     size_t batch = (size_t)t->batch;
     for (int ep = epoch0; ep < t->epochs; ep++) {
         for (size_t i = 0; i < t->n; i++)
@@ -258,8 +255,9 @@ int pg_trainer_epochs(const pg_trainer *t, const pg_trainer_ops *ops, void *m, i
         if (t->validate && validate_epoch(t, ops, m, ep, &val_loss, &improved, err) != 0)
             return -1;
         int stop = t->early_stopping > 0 && t->bad_epochs && *t->bad_epochs >= t->early_stopping;
-        pg_trainer_epoch e = {ep + 1, stop || ep + 1 == t->epochs, stop, train_loss, val_loss,
-                              secs, seen, t->batches};
+        pg_trainer_epoch e = {.epoch = ep + 1, .last = stop || ep + 1 == t->epochs,
+                              .stopped = stop, .train_loss = train_loss, .val_loss = val_loss,
+                              .seconds = secs, .samples = seen, .batches = t->batches};
         if (ops->save(m, id, &e, err) != 0)
             return -1;
         char note[128] = "";
@@ -272,8 +270,6 @@ int pg_trainer_epochs(const pg_trainer *t, const pg_trainer_ops *ops, void *m, i
         else
             fprintf(stderr, "%s: epoch %d/%d: train loss %.6g%s (%.1f s, %.0f samples/s)\n",
                     t->prog, ep + 1, t->epochs, train_loss, note, secs, (double)seen / secs);
-        if (kill_after > 0 && ep + 1 == kill_after)
-            raise(SIGKILL);
         if (stop) {
             fprintf(stderr, "%s: early stopping: no lower validation loss for %d epochs (best "
                             "%.6g after epoch %d)\n", t->prog, t->early_stopping, *t->best_val,

@@ -127,7 +127,8 @@ typedef struct pg_trainer_ops {
  * the trainer's own state; bad_epochs NULL without early stopping). */
 typedef struct pg_trainer {
     const char *prog, *name;
-    const char *kill_env;  /* test hook: SIGKILL after the epoch it names */
+    const char *kill_env;  /* unused (the crash tests kill from outside); kept
+                            * while positional initialisers still fill it */
     int epochs, batch, batches, early_stopping;
     double log_every;
     size_t n;              /* training samples (shuffled each epoch) */

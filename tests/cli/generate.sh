@@ -10,6 +10,7 @@
 #    loudness (MFCC c0) is higher with the session's own speech than with
 #    another session's (its mfcc and glove swapped in), by a stated margin.
 . tests/cli/_lib.sh
+. tests/cli/_kill_at_epoch.sh
 S=$T/s.db
 q() { sqlite3 "$S" "$1"; }
 mid() { q "SELECT id FROM model WHERE name = '$1'"; }
@@ -58,7 +59,7 @@ expect_exit "a model of another kind" 1 "model 'pae' is a pae model, not a moe" 
 # ---- resume after a hard kill equals an uninterrupted run ----
 R="$M --epochs 3 --max-batches 1 --val-split none"
 expect_ok "uninterrupted" "$BIN/pg-moe" train --store "$S" --name full $R
-PG_MOE_TEST_KILL_AFTER_EPOCH=1 "$BIN/pg-moe" train --store "$S" --name cut $R >/dev/null 2>&1
+kill_at_epoch "$S" cut 1 "$BIN/pg-moe" train --store "$S" --name cut $R
 expect_eq "killed after epoch 1" "$(q "SELECT epoch, status FROM model WHERE name = 'cut'")" "1|training"
 expect_ok "resume" "$BIN/pg-moe" train --store "$S" --name cut --resume
 grep -q "resuming after epoch 1" "$T/err" && ok || bad "resume line: $(head -n 2 "$T/err")"

@@ -5,6 +5,7 @@
 # skip-if-unchanged, the phase advancing at the fitted frequency, unlike an
 # untrained model's) and the SVG pictures.
 . tests/cli/_lib.sh
+. tests/cli/_kill_at_epoch.sh
 S=$T/s.db
 q() { sqlite3 "$S" "$1"; }
 mid() { q "SELECT id FROM model WHERE name = '$1'"; }
@@ -124,7 +125,7 @@ expect_exit "plot past the end" 1 "past the end of clip" "$BIN/pg-plot" --store 
 # ---- resume after a hard kill = uninterrupted; same seed + threads = same losses ----
 R="--epochs 3 --batch 128 --max-batches 2 --lr 3e-3 --threads 1 --log-every 0"
 expect_ok "straight run" "$BIN/pg-pae" train --store "$S" --name straight $R
-PG_PAE_TEST_KILL_AFTER_EPOCH=2 "$BIN/pg-pae" train --store "$S" --name killed $R >/dev/null 2>&1
+kill_at_epoch "$S" killed 2 "$BIN/pg-pae" train --store "$S" --name killed $R
 expect_eq "killed after epoch 2" "$(q "SELECT epoch, status FROM model WHERE name = 'killed'")" "2|training"
 expect_ok "resume" "$BIN/pg-pae" train --store "$S" --name killed --resume
 grep -q "resuming after epoch 2" "$T/err" && ok || bad "resume message: $(cat "$T/err")"
