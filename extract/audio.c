@@ -4,7 +4,6 @@
  * mfcc and onset, rows in tempo, beat and silence, and the clip's sample
  * count and rate. A clip whose input hash, parameters and code version are
  * unchanged since its last successful run is skipped. */
-#include "store/pg_store_sql.h"
 #include "cli/pg_cli.h"
 #include "audio/pg_audio.h"
 #include "audio/pg_beat.h"
@@ -15,6 +14,7 @@
 #include "audio/pg_mfcc.h"
 #include "audio/pg_onset.h"
 #include "audio/pg_silence.h"
+#include "store/pg_beat_store.h"
 #include "store/pg_stage.h"
 #include "cli/pg_stage_cli.h"
 #include "cli/pg_stage_loop.h"
@@ -175,74 +175,6 @@ static int compute(engines *en, const char *path, results *r, pg_err *e)
     return 0;
 }
 
-/* The stage's rows (tempo, beat, silence) are replaced as a whole. */
-static int write_rows(pg_store *s, int64_t id, const results *r, int hop, pg_err *e)
-{
-    static const char *const del[] = {"DELETE FROM beat WHERE clip_id = ?1",
-                                      "DELETE FROM tempo WHERE clip_id = ?1",
-                                      "DELETE FROM silence WHERE clip_id = ?1"};
-    sqlite3_stmt *st;
-    for (size_t k = 0; k < sizeof del / sizeof del[0]; k++) {
-        if (pg_store_prepare(s, &st, del[k], e) != 0)
-            return -1;
-        sqlite3_bind_int64(st, 1, id);
-        int rc = sqlite3_step(st);
-        sqlite3_finalize(st);
-        if (rc != SQLITE_DONE)
-            return pg_store_fail(s, e, "deleting the clip's old audio rows");
-    }
-    if (pg_store_prepare(s, &st,
-                         "INSERT INTO tempo (clip_id, bpm, beats, hop, assumed_rate) "
-                         "VALUES (?1, ?2, ?3, ?4, ?5)",
-                         e) != 0)
-        return -1;
-    sqlite3_bind_int64(st, 1, id);
-    sqlite3_bind_double(st, 2, r->beats.tempo);
-    sqlite3_bind_int64(st, 3, (sqlite3_int64)r->beats.n_beats);
-    sqlite3_bind_int(st, 4, hop);
-    sqlite3_bind_double(st, 5, r->assumed_rate);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE)
-        return pg_store_fail(s, e, "inserting the tempo");
-
-    if (pg_store_prepare(s, &st,
-                         "INSERT INTO beat (clip_id, idx, frame, time_s) VALUES (?1, ?2, ?3, ?4)",
-                         e) != 0)
-        return -1;
-    for (size_t i = 0; i < r->beats.n_beats; i++) {
-        sqlite3_reset(st);
-        sqlite3_bind_int64(st, 1, id);
-        sqlite3_bind_int64(st, 2, (sqlite3_int64)i);
-        sqlite3_bind_int64(st, 3, r->beats.frames[i]);
-        sqlite3_bind_double(st, 4, (double)r->beats.frames[i] * hop / r->audio.sample_rate);
-        if (sqlite3_step(st) != SQLITE_DONE) {
-            sqlite3_finalize(st);
-            return pg_store_fail(s, e, "inserting a beat");
-        }
-    }
-    sqlite3_finalize(st);
-
-    if (pg_store_prepare(s, &st,
-                         "INSERT INTO silence (clip_id, idx, first_sample, last_sample) "
-                         "VALUES (?1, ?2, ?3, ?4)",
-                         e) != 0)
-        return -1;
-    for (size_t i = 0; i < r->silence.n; i++) {
-        sqlite3_reset(st);
-        sqlite3_bind_int64(st, 1, id);
-        sqlite3_bind_int64(st, 2, (sqlite3_int64)i);
-        sqlite3_bind_int64(st, 3, r->silence.first[i]);
-        sqlite3_bind_int64(st, 4, r->silence.last[i]);
-        if (sqlite3_step(st) != SQLITE_DONE) {
-            sqlite3_finalize(st);
-            return pg_store_fail(s, e, "inserting a silence");
-        }
-    }
-    sqlite3_finalize(st);
-    return 0;
-}
-
 /* Writes everything of one clip inside the open transaction. */
 static int write_clip(pg_stage *st, const options *o, const pg_clipname *cn, const char *path,
                       const char *hash, int64_t bytes, const results *r, int hop, pg_err *e)
@@ -269,7 +201,8 @@ static int write_clip(pg_stage *st, const options *o, const pg_clipname *cn, con
     pg_mat_labels_free(&ol);
     if (rc != 0)
         return -1;
-    return write_rows(s, id, r, hop, e);
+    return pg_beat_store_put(s, id, &r->beats, hop, r->assumed_rate, r->audio.sample_rate,
+                             &r->silence, e);
 }
 
 /* The parameters of a run without options, for the store's stage_defaults. */

@@ -11,7 +11,6 @@
  * read again for the per-piece beats and the silences. One transaction per
  * clip; a clip whose inputs, parameters and code version are unchanged is
  * skipped. */
-#include "store/pg_store_sql.h"
 #include "cli/pg_cli.h"
 #include "audio/pg_audio.h"
 #include "audio/pg_beat.h"
@@ -20,10 +19,14 @@
 #include "text/pg_phrase.h"
 #include "segment/pg_segment.h"
 #include "audio/pg_silence.h"
+#include "store/pg_clip_select_store.h"
+#include "store/pg_piece_store.h"
 #include "store/pg_stage.h"
+#include "store/pg_stage_run_store.h"
 #include "cli/pg_stage_cli.h"
 #include "cli/pg_stage_loop.h"
 #include "store/pg_store.h"
+#include "store/pg_text_store.h"
 
 #include <getopt.h>
 #include <stdio.h>
@@ -126,52 +129,6 @@ static void clip_data_free(clip_data *c)
     memset(c, 0, sizeof *c);
 }
 
-static int stage_key_of(pg_store *s, int64_t clip, const char *stage, char out[17], pg_err *e)
-{
-    out[0] = '\0';
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT key FROM stage_run WHERE clip_id = ? AND stage = ? "
-                                 "AND status = 'ok'", e))
-        return -1;
-    sqlite3_bind_int64(st, 1, clip);
-    sqlite3_bind_text(st, 2, stage, -1, SQLITE_STATIC);
-    if (sqlite3_step(st) == SQLITE_ROW && sqlite3_column_text(st, 0))
-        snprintf(out, 17, "%s", (const char *)sqlite3_column_text(st, 0));
-    sqlite3_finalize(st);
-    return 0;
-}
-
-static int read_phrases(pg_store *s, clip_data *c, pg_err *e)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT start_s, end_s, first_row, last_row FROM phrase "
-                                 "WHERE clip_id = ? ORDER BY idx", e))
-        return -1;
-    sqlite3_bind_int64(st, 1, c->info.id);
-    size_t cap = 0;
-    int rc;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        if (c->nph == cap) {
-            cap = cap ? cap * 2 : 64;
-            pg_phrase *np = realloc(c->ph, cap * sizeof *np);
-            if (!np) {
-                sqlite3_finalize(st);
-                return pg_err_fail(e, "out of memory reading phrases");
-            }
-            c->ph = np;
-        }
-        pg_phrase *p = &c->ph[c->nph++];
-        p->start_s = sqlite3_column_double(st, 0);
-        p->end_s = sqlite3_column_double(st, 1);
-        p->first_row = (size_t)sqlite3_column_int64(st, 2);
-        p->last_row = (size_t)sqlite3_column_int64(st, 3);
-    }
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE)
-        return pg_store_fail(s, e, "cannot read phrases");
-    return 0;
-}
-
 static int clip_data_read(pg_store *s, int64_t id, clip_data *c, pg_err *e)
 {
     memset(c, 0, sizeof *c);
@@ -181,9 +138,9 @@ static int clip_data_read(pg_store *s, int64_t id, clip_data *c, pg_err *e)
     if (rc < 0)
         return -1;
     c->has_wav = rc == 0;
-    if (stage_key_of(s, id, "text", c->text_key, e))
+    if (pg_stage_run_store_key(s, id, "text", c->text_key, e))
         return -1;
-    return c->text_key[0] ? read_phrases(s, c, e) : 0;
+    return c->text_key[0] ? pg_text_store_get_phrases(s, id, &c->ph, &c->nph, e) : 0;
 }
 
 static int clip_audio(clip_data *c, pg_err *e)
@@ -198,113 +155,6 @@ static int clip_audio(clip_data *c, pg_err *e)
     if (pg_audio_load(&c->audio, c->wav, &ao, e))
         return -1;
     c->loaded = 1;
-    return 0;
-}
-
-/* ---- writing ---- */
-
-static char *beats_json(const int64_t *b, size_t n, pg_err *e)
-{
-    pg_json j;
-    pg_json_init(&j);
-    pg_json_begin_array(&j);
-    for (size_t i = 0; i < n; i++)
-        pg_json_int(&j, (long long)b[i]);
-    pg_json_end_array(&j);
-    if (pg_json_finish(&j, e)) {
-        pg_json_free(&j);
-        return NULL;
-    }
-    return j.buf;
-}
-
-static int write_pieces(pg_store *s, int64_t clip, const char *kind, const pg_segments *g,
-                        int64_t self_audio, int64_t other_audio, pg_err *e)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "INSERT INTO piece(clip_id, kind, idx, audio_clip_id, "
-                                 "start_sample, end_sample, start_frame, end_frame, tempo, "
-                                 "raw_beats, beats, status, reason) "
-                                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", e))
-        return -1;
-    int rc = 0;
-    for (size_t i = 0; i < g->n_pieces && rc == 0; i++) {
-        const pg_piece *p = &g->pieces[i];
-        char *raw = beats_json(p->raw, p->n_raw, e);
-        char *cor = raw ? beats_json(p->beats, p->n_beats, e) : NULL;
-        if (!raw || !cor) {
-            free(raw);
-            rc = -1;
-            break;
-        }
-        sqlite3_bind_int64(st, 1, clip);
-        sqlite3_bind_text(st, 2, kind, -1, SQLITE_STATIC);
-        sqlite3_bind_int64(st, 3, (sqlite3_int64)i);
-        sqlite3_bind_int64(st, 4, p->speaker == PG_SPEAKER_SELF ? self_audio : other_audio);
-        sqlite3_bind_int64(st, 5, p->start_sample);
-        sqlite3_bind_int64(st, 6, p->end_sample);
-        sqlite3_bind_int64(st, 7, p->start_frame);
-        sqlite3_bind_int64(st, 8, p->end_frame);
-        sqlite3_bind_double(st, 9, p->tempo);
-        sqlite3_bind_text(st, 10, raw, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 11, cor, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 12, p->skipped ? "skipped" : "ok", -1, SQLITE_STATIC);
-        if (p->skipped)
-            sqlite3_bind_text(st, 13, p->reason, -1, SQLITE_STATIC);
-        else
-            sqlite3_bind_null(st, 13);
-        if (sqlite3_step(st) != SQLITE_DONE)
-            rc = pg_store_fail(s, e, "cannot store a piece");
-        sqlite3_reset(st);
-        free(raw);
-        free(cor);
-    }
-    sqlite3_finalize(st);
-    return rc;
-}
-
-static int write_blocks(pg_store *s, int64_t motion_clip, const char *kind, int64_t source,
-                        const pg_segments *g, pg_err *e)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "INSERT INTO block(clip_id, kind, source_clip_id, idx, piece, "
-                                 "beat_start, beat_end, start_frame, end_frame) "
-                                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", e))
-        return -1;
-    int rc = 0;
-    for (size_t i = 0; i < g->n_blocks && rc == 0; i++) {
-        const pg_block *b = &g->blocks[i];
-        sqlite3_bind_int64(st, 1, motion_clip);
-        sqlite3_bind_text(st, 2, kind, -1, SQLITE_STATIC);
-        sqlite3_bind_int64(st, 3, source);
-        sqlite3_bind_int64(st, 4, (sqlite3_int64)i);
-        sqlite3_bind_int64(st, 5, (sqlite3_int64)b->piece);
-        sqlite3_bind_int64(st, 6, b->beat_start);
-        sqlite3_bind_int64(st, 7, b->beat_end);
-        sqlite3_bind_int64(st, 8, b->start_frame);
-        sqlite3_bind_int64(st, 9, b->end_frame);
-        if (sqlite3_step(st) != SQLITE_DONE)
-            rc = pg_store_fail(s, e, "cannot store a block");
-        sqlite3_reset(st);
-    }
-    sqlite3_finalize(st);
-    return rc;
-}
-
-static int delete_rows(pg_store *s, int64_t clip, pg_err *e)
-{
-    static const char *const sql[] = {"DELETE FROM piece WHERE clip_id = ?",
-                                      "DELETE FROM block WHERE source_clip_id = ?"};
-    for (size_t i = 0; i < 2; i++) {
-        sqlite3_stmt *st;
-        if (pg_store_prepare(s, &st, sql[i], e))
-            return -1;
-        sqlite3_bind_int64(st, 1, clip);
-        int rc = sqlite3_step(st);
-        sqlite3_finalize(st);
-        if (rc != SQLITE_DONE)
-            return pg_store_fail(s, e, "cannot delete old pieces and blocks");
-    }
     return 0;
 }
 
@@ -417,17 +267,18 @@ static int run_clip(pg_store *s, const options *o, tracker *tr, clip_data *a, cl
     }
     if (pg_stage_write_begin(&st, e))
         goto fail;
-    if (delete_rows(s, a->info.id, e))
+    if (pg_piece_store_delete(s, a->info.id, e))
         goto fail_tx;
     if (did_train) {
-        if (write_pieces(s, a->info.id, "train", &train, a->info.id, a->info.id, e))
+        if (pg_piece_store_put_pieces(s, a->info.id, "train", &train, a->info.id, a->info.id, e))
             goto fail_tx;
         for (size_t k = 0; k < nmotion; k++)
-            if (write_blocks(s, motions[k], "train", a->info.id, &train, e))
+            if (pg_piece_store_put_blocks(s, motions[k], "train", a->info.id, &train, e))
                 goto fail_tx;
     }
-    if (did_infer && (write_pieces(s, a->info.id, "infer", &infer, a->info.id, b->info.id, e) ||
-                      write_blocks(s, b->info.id, "infer", a->info.id, &infer, e)))
+    if (did_infer &&
+        (pg_piece_store_put_pieces(s, a->info.id, "infer", &infer, a->info.id, b->info.id, e) ||
+         pg_piece_store_put_blocks(s, b->info.id, "infer", a->info.id, &infer, e)))
         goto fail_tx;
     if (pg_stage_write_commit(&st, e))
         goto fail;
@@ -478,27 +329,18 @@ static int id_push(id_list *l, int64_t id, pg_err *e)
     return 0;
 }
 
-static int select_ids(pg_store *s, const char *sql, const char *arg, id_list *l, size_t *found,
-                      pg_err *e)
+/* Adds the clips `by` names to l (each once); *found counts them. */
+static int select_ids(pg_store *s, pg_clip_select_by by, const char *arg, id_list *l,
+                      size_t *found, pg_err *e)
 {
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, sql, e))
+    int64_t *v;
+    if (pg_clip_select_store_ids(s, by, arg, &v, found, e))
         return -1;
-    if (arg)
-        sqlite3_bind_text(st, 1, arg, -1, SQLITE_STATIC);
-    int rc;
-    *found = 0;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        if (id_push(l, sqlite3_column_int64(st, 0), e)) {
-            sqlite3_finalize(st);
-            return -1;
-        }
-        (*found)++;
-    }
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE)
-        return pg_store_fail(s, e, "cannot list clips");
-    return 0;
+    int rc = 0;
+    for (size_t i = 0; i < *found && rc == 0; i++)
+        rc = id_push(l, v[i], e);
+    free(v);
+    return rc;
 }
 
 /* Frees the option lists on the way out of main. */
@@ -595,8 +437,7 @@ int main(int argc, char **argv)
     id_list ids = {0};
     size_t found;
     for (size_t i = 0; i < nsess && !status; i++) {
-        if (select_ids(&s, "SELECT id FROM clip WHERE session = ? ORDER BY name", sessions[i],
-                       &ids, &found, &e))
+        if (select_ids(&s, PG_CLIP_SELECT_SESSION, sessions[i], &ids, &found, &e))
             status = 1;
         else if (!found) {
             fprintf(stderr, "%s: no clips of session '%s' in the store\n", prog, sessions[i]);
@@ -604,14 +445,14 @@ int main(int argc, char **argv)
         }
     }
     for (size_t i = 0; i < nclips && !status; i++) {
-        if (select_ids(&s, "SELECT id FROM clip WHERE name = ?", clips[i], &ids, &found, &e))
+        if (select_ids(&s, PG_CLIP_SELECT_NAME, clips[i], &ids, &found, &e))
             status = 1;
         else if (!found) {
             fprintf(stderr, "%s: no clip named '%s' in the store\n", prog, clips[i]);
             status = 1;
         }
     }
-    if (all && !status && select_ids(&s, "SELECT id FROM clip ORDER BY name", NULL, &ids, &found, &e))
+    if (all && !status && select_ids(&s, PG_CLIP_SELECT_ALL, NULL, &ids, &found, &e))
         status = 1;
     if (status && e.msg[0])
         fprintf(stderr, "%s: %s\n", prog, e.msg);

@@ -5,7 +5,6 @@
  * stores the word rows, the phrase rows and the `glove` feature (T'' x D)
  * in one transaction per clip. A clip whose transcript, vocabulary,
  * parameters and code version are unchanged is skipped. */
-#include "store/pg_store_sql.h"
 #include "cli/pg_cli.h"
 #include "dataset/pg_clipname.h"
 #include "util/pg_file.h"
@@ -18,6 +17,7 @@
 #include "cli/pg_stage_cli.h"
 #include "cli/pg_stage_loop.h"
 #include "store/pg_store.h"
+#include "store/pg_text_store.h"
 #include "text/pg_tsv.h"
 #include "store/pg_vocab_store.h"
 
@@ -80,75 +80,6 @@ static int params_json(const options *o, const pg_vocab_ref *ref, char **out, pg
         return -1;
     }
     *out = j.buf;
-    return 0;
-}
-
-static int write_words(pg_store *s, int64_t id, const pg_tsv *t, const pg_glove *g, pg_err *e)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "DELETE FROM word WHERE clip_id = ?", e))
-        return -1;
-    sqlite3_bind_int64(st, 1, id);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE)
-        return pg_store_fail(s, e, "cannot delete old words");
-    if (pg_store_prepare(s, &st,
-                         "INSERT INTO word(clip_id, row, start_s, end_s, word, missing, token, "
-                         "vocab_idx, known, start_frame, end_frame) "
-                         "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", e))
-        return -1;
-    for (size_t i = 0; i < t->n; i++) {
-        sqlite3_bind_int64(st, 1, id);
-        sqlite3_bind_int64(st, 2, (sqlite3_int64)i);
-        sqlite3_bind_double(st, 3, t->rows[i].start);
-        sqlite3_bind_double(st, 4, t->rows[i].end);
-        sqlite3_bind_text(st, 5, t->rows[i].word, -1, SQLITE_STATIC);
-        sqlite3_bind_int(st, 6, t->rows[i].missing);
-        sqlite3_bind_text(st, 7, g->rows[i].token, -1, SQLITE_STATIC);
-        sqlite3_bind_int64(st, 8, g->rows[i].vocab_idx);
-        sqlite3_bind_int(st, 9, g->rows[i].known);
-        sqlite3_bind_int64(st, 10, g->rows[i].start_frame);
-        sqlite3_bind_int64(st, 11, g->rows[i].end_frame);
-        rc = sqlite3_step(st);
-        sqlite3_reset(st);
-        if (rc != SQLITE_DONE) {
-            sqlite3_finalize(st);
-            return pg_store_fail(s, e, "cannot store a word");
-        }
-    }
-    sqlite3_finalize(st);
-    return 0;
-}
-
-static int write_phrases(pg_store *s, int64_t id, const pg_phrase *ph, size_t n, pg_err *e)
-{
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "DELETE FROM phrase WHERE clip_id = ?", e))
-        return -1;
-    sqlite3_bind_int64(st, 1, id);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE)
-        return pg_store_fail(s, e, "cannot delete old phrases");
-    if (pg_store_prepare(s, &st, "INSERT INTO phrase(clip_id, idx, start_s, end_s, first_row, "
-                                 "last_row) VALUES (?, ?, ?, ?, ?, ?)", e))
-        return -1;
-    for (size_t i = 0; i < n; i++) {
-        sqlite3_bind_int64(st, 1, id);
-        sqlite3_bind_int64(st, 2, (sqlite3_int64)i);
-        sqlite3_bind_double(st, 3, ph[i].start_s);
-        sqlite3_bind_double(st, 4, ph[i].end_s);
-        sqlite3_bind_int64(st, 5, (sqlite3_int64)ph[i].first_row);
-        sqlite3_bind_int64(st, 6, (sqlite3_int64)ph[i].last_row);
-        rc = sqlite3_step(st);
-        sqlite3_reset(st);
-        if (rc != SQLITE_DONE) {
-            sqlite3_finalize(st);
-            return pg_store_fail(s, e, "cannot store a phrase");
-        }
-    }
-    sqlite3_finalize(st);
     return 0;
 }
 
@@ -221,7 +152,8 @@ static int run_clip(void *ctx, pg_store *s, const char *path, pg_err *e)
     }
     pg_feature_meta meta = pg_stage_meta(&st);
     if (pg_store_source_put(s, id, "tsv", path, hash, bytes, e) ||
-        write_words(s, id, &t, &g, e) || write_phrases(s, id, ph, nph, e) ||
+        pg_text_store_put_words(s, id, &t, &g, e) ||
+        pg_text_store_put_phrases(s, id, ph, nph, e) ||
         pg_store_put_matrix(s, id, "glove", &g.frames, &labels, &meta, e)) {
         pg_mat_labels_free(&labels);
         pg_store_rollback(s);
