@@ -12,6 +12,7 @@
  * clip; a clip whose inputs, parameters and code version are unchanged is
  * skipped. */
 #include "cli/pg_cli.h"
+#include "cli/pg_opt.h"
 #include "audio/pg_audio.h"
 #include "audio/pg_beat.h"
 #include "util/pg_json.h"
@@ -375,8 +376,12 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s: out of memory\n", prog);
         return finish_args(sessions, clips, 1);
     }
+    static const char *const kind_names[] = {"train", "infer", "both", NULL};
+    static const int kind_values[] = {KIND_TRAIN, KIND_INFER, KIND_TRAIN | KIND_INFER};
+    static const char *const cut_names[] = {"reference", "split", NULL};
+    static const int cut_values[] = {PG_CUT_REFERENCE, PG_CUT_SPLIT};
     size_t nsess = 0, nclips = 0;
-    int all = 0, c;
+    int all = 0, c, k;
     while ((c = getopt_long(argc, argv, "s:h", lopts, NULL)) != -1) {
         int taken = pg_stage_cli_option(&o.cli, c, optarg);
         if (taken < 0)
@@ -388,22 +393,16 @@ int main(int argc, char **argv)
         case O_CLIP: clips[nclips++] = optarg; break;
         case O_ALL: all = 1; break;
         case O_KIND:
-            if (!strcmp(optarg, "train")) o.kinds = KIND_TRAIN;
-            else if (!strcmp(optarg, "infer")) o.kinds = KIND_INFER;
-            else if (!strcmp(optarg, "both")) o.kinds = KIND_TRAIN | KIND_INFER;
-            else {
-                fprintf(stderr, "%s: --kind: expected train, infer or both, got '%s'\n", prog,
-                        optarg);
-                return finish_args(sessions, clips, 2);
-            }
+            if (pg_opt_choice(optarg, kind_names, &k))
+                return finish_args(sessions, clips,
+                                   pg_opt_bad(prog, "kind", optarg, "train, infer or both"));
+            o.kinds = kind_values[k];
             break;
         case O_CUT:
-            if (!strcmp(optarg, "reference")) o.seg.cut = PG_CUT_REFERENCE;
-            else if (!strcmp(optarg, "split")) o.seg.cut = PG_CUT_SPLIT;
-            else {
-                fprintf(stderr, "%s: --cut: expected reference or split, got '%s'\n", prog, optarg);
-                return finish_args(sessions, clips, 2);
-            }
+            if (pg_opt_choice(optarg, cut_names, &k))
+                return finish_args(sessions, clips,
+                                   pg_opt_bad(prog, "cut", optarg, "reference or split"));
+            o.seg.cut = cut_values[k];
             break;
         case O_TRUE: o.true_rate = 1; break;
         case 'h': usage(stdout); return finish_args(sessions, clips, 0);

@@ -4,6 +4,7 @@
  * per clip. A clip whose input hash, parameters and code version are
  * unchanged since its last successful run is skipped. */
 #include "cli/pg_cli.h"
+#include "cli/pg_opt.h"
 #include "motion/pg_bvh.h"
 #include "dataset/pg_clipname.h"
 #include "util/pg_file.h"
@@ -65,21 +66,6 @@ typedef struct options {
     double smooth_fps;
     int with_rootvel, accept_mismatch;
 } options;
-
-static int parse_conv(const char *s, pg_rot_conv *c)
-{
-    if (strcmp(s, "extrinsic") == 0) *c = PG_ROT_EXTRINSIC;
-    else if (strcmp(s, "intrinsic") == 0) *c = PG_ROT_INTRINSIC;
-    else return -1;
-    return 0;
-}
-
-static int parse_positive(const char *s, double *v)
-{
-    char *end;
-    *v = strtod(s, &end);
-    return (*end || end == s || !isfinite(*v) || *v <= 0) ? -1 : 0;
-}
 
 static void json_set(pg_json *j, const char *key, const pg_jointset *s, int all)
 {
@@ -267,7 +253,9 @@ int main(int argc, char **argv)
     memset(&o, 0, sizeof o);
     pg_stage_cli_init(&o.cli, prog, "motion", MOTION_CODE_VERSION);
     pg_motion_opts_default(&o.mopts);
-    int c;
+    static const char *const conv_names[] = {"extrinsic", "intrinsic", NULL};
+    static const pg_rot_conv conv_values[] = {PG_ROT_EXTRINSIC, PG_ROT_INTRINSIC};
+    int c, k;
     while ((c = getopt_long(argc, argv, "s:j:h", lopts, NULL)) != -1) {
         int taken = pg_stage_cli_option(&o.cli, c, optarg);
         if (taken < 0)
@@ -278,25 +266,18 @@ int main(int argc, char **argv)
         case 'j': o.joints_file = optarg; break;
         case O_R6C:
         case O_VQC:
-            if (parse_conv(optarg, c == O_R6C ? &o.mopts.rot6d_conv : &o.mopts.vq_conv) != 0) {
-                fprintf(stderr, "%s: --%s: expected extrinsic or intrinsic, got '%s'\n", prog,
-                        c == O_R6C ? "rot6d-convention" : "vq-convention", optarg);
-                return 2;
-            }
+            if (pg_opt_choice(optarg, conv_names, &k))
+                return pg_opt_bad(prog, c == O_R6C ? "rot6d-convention" : "vq-convention", optarg,
+                                  "extrinsic or intrinsic");
+            *(c == O_R6C ? &o.mopts.rot6d_conv : &o.mopts.vq_conv) = conv_values[k];
             break;
         case O_FC:
-            if (parse_positive(optarg, &o.mopts.smooth_fc) != 0) {
-                fprintf(stderr, "%s: --smooth-cutoff: expected a positive number of Hz, got '%s'\n",
-                        prog, optarg);
-                return 2;
-            }
+            if (pg_opt_pos(optarg, INFINITY, &o.mopts.smooth_fc))
+                return pg_opt_bad(prog, "smooth-cutoff", optarg, "a positive number of Hz");
             break;
         case O_FPS:
-            if (parse_positive(optarg, &o.smooth_fps) != 0) {
-                fprintf(stderr, "%s: --smooth-fps: expected a positive frame rate, got '%s'\n", prog,
-                        optarg);
-                return 2;
-            }
+            if (pg_opt_pos(optarg, INFINITY, &o.smooth_fps))
+                return pg_opt_bad(prog, "smooth-fps", optarg, "a positive frame rate");
             break;
         case O_ROOTVEL: o.with_rootvel = 1; break;
         case O_MISMATCH: o.accept_mismatch = 1; break;

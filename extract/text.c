@@ -6,6 +6,7 @@
  * in one transaction per clip. A clip whose transcript, vocabulary,
  * parameters and code version are unchanged is skipped. */
 #include "cli/pg_cli.h"
+#include "cli/pg_opt.h"
 #include "dataset/pg_clipname.h"
 #include "util/pg_file.h"
 #include "text/pg_glove_align.h"
@@ -179,13 +180,6 @@ done:
     return rc;
 }
 
-static int parse_positive(const char *s, double *v)
-{
-    char *end;
-    *v = strtod(s, &end);
-    return (*end || end == s || !isfinite(*v) || *v <= 0) ? -1 : 0;
-}
-
 int main(int argc, char **argv)
 {
     enum { O_DIM = PG_STAGE_OPT_OWN, O_IMPORT, O_FPS, O_PAUSE };
@@ -204,7 +198,6 @@ int main(int argc, char **argv)
     o.fps = 30;
     o.pause = PG_PHRASE_PAUSE;
     int c;
-    double d;
     while ((c = getopt_long(argc, argv, "s:v:h", lopts, NULL)) != -1) {
         int taken = pg_stage_cli_option(&o.cli, c, optarg);
         if (taken < 0)
@@ -214,27 +207,17 @@ int main(int argc, char **argv)
         switch (c) {
         case 'v': o.vectors = optarg; break;
         case O_DIM:
-            if (parse_positive(optarg, &d) || d != floor(d) || d > PG_VOCAB_MAX_DIM) {
-                fprintf(stderr, "%s: --dim: expected a whole number 1..%d, got '%s'\n", prog,
-                        PG_VOCAB_MAX_DIM, optarg);
-                return 2;
-            }
-            o.dim = (size_t)d;
+            if (pg_opt_whole(optarg, PG_VOCAB_MAX_DIM, &o.dim))
+                return pg_opt_bad(prog, "dim", optarg, "a whole number 1..%d", PG_VOCAB_MAX_DIM);
             break;
         case O_IMPORT: o.import_only = 1; break;
         case O_FPS:
-            if (parse_positive(optarg, &o.fps) || o.fps > 1000) {
-                fprintf(stderr, "%s: --fps: expected a frame rate in (0, 1000], got '%s'\n", prog,
-                        optarg);
-                return 2;
-            }
+            if (pg_opt_pos(optarg, 1000, &o.fps))
+                return pg_opt_bad(prog, "fps", optarg, "a frame rate in (0, 1000]");
             break;
         case O_PAUSE:
-            if (parse_positive(optarg, &o.pause)) {
-                fprintf(stderr, "%s: --pause: expected a positive number of seconds, got '%s'\n",
-                        prog, optarg);
-                return 2;
-            }
+            if (pg_opt_pos(optarg, INFINITY, &o.pause))
+                return pg_opt_bad(prog, "pause", optarg, "a positive number of seconds");
             break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;

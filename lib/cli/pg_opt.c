@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -29,6 +30,36 @@ int pg_opt_num(const char *s, double lo, double hi, double *v)
     return 0;
 }
 
+int pg_opt_pos(const char *s, double hi, double *v)
+{
+    char *end;
+    /* errno is not looked at: an overflow is infinite, an underflow positive or 0 */
+    double x = strtod(s, &end);
+    if (*end || end == s || !isfinite(x) || x <= 0 || x > hi)
+        return -1;
+    *v = x;
+    return 0;
+}
+
+int pg_opt_whole(const char *s, size_t hi, size_t *v)
+{
+    double x;
+    if (pg_opt_pos(s, (double)hi, &x) || x != floor(x))
+        return -1;
+    *v = (size_t)x;
+    return 0;
+}
+
+int pg_opt_choice(const char *s, const char *const *names, int *v)
+{
+    for (int i = 0; names[i]; i++)
+        if (!strcmp(s, names[i])) {
+            *v = i;
+            return 0;
+        }
+    return -1;
+}
+
 int pg_opt_seed(const char *s, long long *v)
 {
     char *end;
@@ -53,4 +84,16 @@ int pg_opt_copy(char *dst, size_t cap, const char *src, const char *opt, pg_err 
         return pg_err_fail(err, "--%s: value too long (at most %zu characters)", opt, cap - 1);
     snprintf(dst, cap, "%s", src);
     return 0;
+}
+
+int pg_opt_bad(const char *prog, const char *opt, const char *arg, const char *fmt, ...)
+{
+    /* one fprintf, so that the line is one write on unbuffered stderr */
+    char what[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(what, sizeof what, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "%s: --%s: expected %s, got '%s'\n", prog, opt, what, arg);
+    return 2;
 }
