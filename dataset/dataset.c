@@ -4,11 +4,12 @@
  * features of each group concatenated column-wise after zero-padding the
  * shorter ones to the longest (as the reference's make_dataset does), plus
  * optionally one .npy per feature. */
-#include "store/pg_store_sql.h"
 #include "cli/pg_cli.h"
-#include "util/pg_hash.h"
+#include "cli/pg_opt.h"
 #include "util/pg_json.h"
 #include "util/pg_npy.h"
+#include "store/pg_catalog_store.h"
+#include "store/pg_norm_store.h"
 #include "store/pg_store.h"
 #include "util/pg_zip.h"
 
@@ -49,109 +50,32 @@ static void usage(FILE *f)
             "  -h, --help          show this help\n");
 }
 
-typedef struct clip_list {
-    int64_t *ids;
-    char **names;
-    size_t n;
-} clip_list;
-
-static void clip_list_free(clip_list *c)
-{
-    for (size_t i = 0; i < c->n; i++)
-        free(c->names[i]);
-    free(c->names);
-    free(c->ids);
-    memset(c, 0, sizeof *c);
-}
-
-/* Clips of a split (and role), optionally only those having a feature. */
-static int list_clips(pg_store *s, const char *split, const char *role, const char *feature,
-                      clip_list *out, pg_err *e)
-{
-    memset(out, 0, sizeof *out);
-    sqlite3_stmt *st;
-    const char *sql =
-        "SELECT c.id, c.name FROM clip c WHERE c.split = ?1 AND (?2 IS NULL OR c.role = ?2) "
-        "AND (?3 IS NULL OR EXISTS (SELECT 1 FROM feature f WHERE f.clip_id = c.id AND f.name = ?3)) "
-        "ORDER BY c.name";
-    if (pg_store_prepare(s, &st, sql, e) != 0)
-        return -1;
-    sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
-    if (role) sqlite3_bind_text(st, 2, role, -1, SQLITE_TRANSIENT);
-    if (feature) sqlite3_bind_text(st, 3, feature, -1, SQLITE_TRANSIENT);
-    size_t cap = 0;
-    int rc;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        if (out->n == cap) {
-            cap = cap ? cap * 2 : 32;
-            int64_t *ni = realloc(out->ids, cap * sizeof *ni);
-            char **nn = ni ? realloc(out->names, cap * sizeof *nn) : NULL;
-            if (ni) out->ids = ni;
-            if (!ni || !nn) {
-                sqlite3_finalize(st);
-                clip_list_free(out);
-                return pg_err_fail(e, "out of memory");
-            }
-            out->names = nn;
-        }
-        out->ids[out->n] = sqlite3_column_int64(st, 0);
-        out->names[out->n] = strdup((const char *)sqlite3_column_text(st, 1));
-        out->n++;
-    }
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE) {
-        clip_list_free(out);
-        return pg_store_fail(s, e, "cannot list clips");
-    }
-    return 0;
-}
-
 static int cmd_stats(pg_store *s, const char *feature, const char *split, const char *role,
                      int force)
 {
     pg_err e = pg_cli_err();
-    clip_list cl;
-    if (list_clips(s, split, role, feature, &cl, &e) != 0) {
+    pg_catalog_store_split cl;
+    if (pg_catalog_store_split_clips(s, split, role, feature, &cl, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
     if (cl.n == 0) {
         fprintf(stderr, "%s: %s: no clip of split %s%s%s has feature '%s'\n", prog, s->path, split,
                 role ? " and role " : "", role ? role : "", feature);
-        clip_list_free(&cl);
+        pg_catalog_store_split_free(&cl);
         return 1;
     }
     /* The key: the data hashes of every included matrix, in clip order. */
-    uint64_t key = 0;
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT data_hash FROM feature WHERE clip_id = ? AND name = ?", &e) != 0)
-        goto fail;
-    for (size_t i = 0; i < cl.n; i++) {
-        sqlite3_reset(st);
-        sqlite3_bind_int64(st, 1, cl.ids[i]);
-        sqlite3_bind_text(st, 2, feature, -1, SQLITE_TRANSIENT);
-        if (sqlite3_step(st) == SQLITE_ROW) {
-            const char *h = (const char *)sqlite3_column_text(st, 0);
-            key = pg_hash64(h, strlen(h), key);
-        }
-    }
-    sqlite3_finalize(st);
     char keyhex[17];
-    pg_hash_hex(key, keyhex);
+    if (pg_norm_store_key(s, feature, cl.ids, cl.n, keyhex, &e) != 0)
+        goto fail;
     if (!force) {
-        if (pg_store_prepare(s, &st,
-                             "SELECT 1 FROM norm_stats WHERE feature = ? AND split = ? AND role = ? "
-                             "AND input_hash = ?", &e) != 0)
+        int cur;
+        if (pg_norm_store_current(s, feature, split, role, keyhex, &cur, &e) != 0)
             goto fail;
-        sqlite3_bind_text(st, 1, feature, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 2, split, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 3, role ? role : "", -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 4, keyhex, -1, SQLITE_TRANSIENT);
-        int cur = sqlite3_step(st) == SQLITE_ROW;
-        sqlite3_finalize(st);
         if (cur) {
             fprintf(stderr, "%s: stats of %s over %s: up to date, skipped\n", prog, feature, split);
-            clip_list_free(&cl);
+            pg_catalog_store_split_free(&cl);
             return 0;
         }
     }
@@ -219,27 +143,11 @@ static int cmd_stats(pg_store *s, const char *feature, const char *split, const 
     int rc = pg_json_from_labels(&labels, &lj, &e);
     if (rc == 0)
         rc = pg_store_begin(s, &e);
-    if (rc == 0 && pg_store_prepare(s, &st,
-                                    "INSERT OR REPLACE INTO norm_stats(feature, split, role, cols, mean, "
-                                    "std, frames, clips, input_hash, labels) VALUES (?,?,?,?,?,?,?,?,?,?)",
-                                    &e) == 0) {
-        sqlite3_bind_text(st, 1, feature, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 2, split, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 3, role ? role : "", -1, SQLITE_TRANSIENT);
-        sqlite3_bind_int64(st, 4, (sqlite3_int64)cols);
-        sqlite3_bind_blob(st, 5, mean, (int)(cols * sizeof(float)), SQLITE_TRANSIENT);
-        sqlite3_bind_blob(st, 6, sd, (int)(cols * sizeof(float)), SQLITE_TRANSIENT);
-        sqlite3_bind_int64(st, 7, (sqlite3_int64)frames);
-        sqlite3_bind_int64(st, 8, (sqlite3_int64)cl.n);
-        sqlite3_bind_text(st, 9, keyhex, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 10, lj, -1, SQLITE_TRANSIENT);
-        if (sqlite3_step(st) != SQLITE_DONE)
-            rc = pg_store_fail(s, &e, "cannot write norm_stats");
-        sqlite3_finalize(st);
+    if (rc == 0) {
+        pg_norm_stats ns = {feature, split, role, cols, mean, sd, frames, cl.n, keyhex, lj};
+        rc = pg_norm_store_put(s, &ns, &e);
         if (rc == 0)
             rc = pg_store_commit(s, &e);
-    } else {
-        rc = -1;
     }
     if (rc != 0)
         pg_store_rollback(s);
@@ -253,7 +161,7 @@ static int cmd_stats(pg_store *s, const char *feature, const char *split, const 
     free(sum);
     free(sq);
     pg_mat_labels_free(&labels);
-    clip_list_free(&cl);
+    pg_catalog_store_split_free(&cl);
     return 0;
 fail_free:
     free(sum);
@@ -261,7 +169,7 @@ fail_free:
     pg_mat_labels_free(&labels);
 fail:
     fprintf(stderr, "%s: %s\n", prog, e.msg);
-    clip_list_free(&cl);
+    pg_catalog_store_split_free(&cl);
     return 1;
 }
 
@@ -374,12 +282,12 @@ static int cmd_export(pg_store *s, const char *split, const char *role, const ch
                       group *groups, int npy)
 {
     pg_err e = pg_cli_err();
-    clip_list cl;
+    pg_catalog_store_split cl;
     if (mkdir_p(dir) != 0) {
         fprintf(stderr, "%s: %s: cannot create folder: %s\n", prog, dir, strerror(errno));
         return 1;
     }
-    if (list_clips(s, split, role, NULL, &cl, &e) != 0) {
+    if (pg_catalog_store_split_clips(s, split, role, NULL, &cl, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
@@ -433,11 +341,9 @@ static int cmd_export(pg_store *s, const char *split, const char *role, const ch
         fprintf(stderr, "%s: %s\n", prog, e.msg);
     else
         fprintf(stderr, "%s: wrote %zu archives of split %s to %s\n", prog, written, split, dir);
-    clip_list_free(&cl);
+    pg_catalog_store_split_free(&cl);
     return rc;
 }
-
-static int valid_split(const char *s) { return s && (!strcmp(s, "trn") || !strcmp(s, "val") || !strcmp(s, "tst")); }
 
 int main(int argc, char **argv)
 {
@@ -476,11 +382,11 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s: --store is required\n", prog);
         return 2;
     }
-    if (!valid_split(split)) {
+    if (!split || !pg_opt_is_split(split)) {
         fprintf(stderr, "%s: --split: expected trn, val or tst\n", prog);
         return 2;
     }
-    if (role && strcmp(role, "main-agent") && strcmp(role, "interloctr")) {
+    if (role && !pg_opt_is_role(role)) {
         fprintf(stderr, "%s: --role: expected main-agent or interloctr, got '%s'\n", prog, role);
         return 2;
     }

@@ -4,6 +4,7 @@
  * default input of the main pipeline and of the end-to-end tests; see
  * docs/pg-gendata.md and docs/builtin-dataset.md. */
 #include "cli/pg_cli.h"
+#include "cli/pg_opt.h"
 #include "synth/pg_synth_dataset.h"
 
 #include <errno.h>
@@ -142,15 +143,11 @@ int main(int argc, char **argv)
             }
             break;
         }
-        case 't': {
-            char *end;
-            errno = 0;
-            seconds = strtod(optarg, &end);
-            if (errno || end == optarg || *end || !(seconds >= 2 && seconds <= 3600))
+        case 't':
+            if (pg_opt_num(optarg, 2, 3600, &seconds) != 0)
                 return usage_error("--seconds: expected a number of seconds from 2 to 3600, "
                                    "got '%s'", optarg);
             break;
-        }
         case 'f':
             o.force = 1;
             break;

@@ -2,10 +2,11 @@
  * each split's metadata.csv and one clip per (session, role) found in the
  * layout, with the paths of its bvh/wav/tsv files. Stages hash and read the
  * files themselves; registration only says what exists. */
-#include "store/pg_store_sql.h"
 #include "cli/pg_cli.h"
+#include "cli/pg_opt.h"
 #include "dataset/pg_clipname.h"
 #include "dataset/pg_metadata.h"
+#include "store/pg_session_store.h"
 #include "store/pg_store.h"
 
 #include <dirent.h>
@@ -38,35 +39,14 @@ static int register_sessions(pg_store *s, const char *split, const char *csv_pat
     pg_metadata m;
     if (pg_metadata_read(&m, csv_path, e) != 0)
         return -1;
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st,
-                         "INSERT OR REPLACE INTO session(name, split, main_speaker, main_fingers, "
-                         "interloc_speaker, interloc_fingers, extra) VALUES (?,?,?,?,?,?,?)", e) != 0) {
+    int rc = pg_session_store_put(s, split, &m, e);
+    if (rc == -1) { /* nothing tried */
         pg_metadata_free(&m);
         return -1;
     }
-    int rc = 0;
-    for (size_t i = 0; i < m.nrows && rc == 0; i++) {
-        pg_meta_row *r = &m.rows[i];
-        sqlite3_reset(st);
-        sqlite3_bind_text(st, 1, r->session, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 2, split, -1, SQLITE_TRANSIENT);
-        if (r->main_speaker) sqlite3_bind_text(st, 3, r->main_speaker, -1, SQLITE_TRANSIENT);
-        else sqlite3_bind_null(st, 3);
-        if (r->main_fingers >= 0) sqlite3_bind_int(st, 4, r->main_fingers);
-        else sqlite3_bind_null(st, 4);
-        if (r->interloc_speaker) sqlite3_bind_text(st, 5, r->interloc_speaker, -1, SQLITE_TRANSIENT);
-        else sqlite3_bind_null(st, 5);
-        if (r->interloc_fingers >= 0) sqlite3_bind_int(st, 6, r->interloc_fingers);
-        else sqlite3_bind_null(st, 6);
-        sqlite3_bind_text(st, 7, r->extra_json, -1, SQLITE_TRANSIENT);
-        if (sqlite3_step(st) != SQLITE_DONE)
-            rc = pg_store_fail(s, e, "cannot register session");
-    }
-    sqlite3_finalize(st);
     fprintf(stderr, "%s: %s: %zu sessions\n", prog, csv_path, m.nrows);
     pg_metadata_free(&m);
-    return rc;
+    return rc ? -1 : 0;
 }
 
 static int cmp_str(const void *a, const void *b)
@@ -123,20 +103,7 @@ static int register_folder(pg_store *s, const char *dir, const char *split, cons
             break;
         }
         /* Hash "" until a stage hashes the bytes; the path is what matters here. */
-        sqlite3_stmt *st;
-        if (pg_store_prepare(s, &st,
-                             "INSERT INTO clip_source(clip_id, kind, path, hash, bytes) "
-                             "VALUES (?, ?, ?, '', -1) ON CONFLICT(clip_id, kind) DO UPDATE SET "
-                             "path = excluded.path", e) != 0) {
-            rc = -1;
-            break;
-        }
-        sqlite3_bind_int64(st, 1, id);
-        sqlite3_bind_text(st, 2, kind, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 3, path, -1, SQLITE_TRANSIENT);
-        if (sqlite3_step(st) != SQLITE_DONE)
-            rc = pg_store_fail(s, e, "cannot record source");
-        sqlite3_finalize(st);
+        rc = pg_session_store_put_source(s, id, kind, path, e);
         (*nclips)++;
     }
     for (size_t i = 0; i < n; i++)
@@ -158,7 +125,7 @@ int main(int argc, char **argv)
         switch (c) {
         case 's': store = optarg; break;
         case 'p':
-            if (strcmp(optarg, "trn") && strcmp(optarg, "val") && strcmp(optarg, "tst")) {
+            if (!pg_opt_is_split(optarg)) {
                 fprintf(stderr, "%s: --split: expected trn, val or tst, got '%s'\n", prog, optarg);
                 return 2;
             }

@@ -1,12 +1,12 @@
 /* pg-store: create and inspect a phasegest store; move features in and out
  * as .npy or CSV for Python users and spreadsheets. */
-#include "store/pg_store_sql.h"
 #include "cli/pg_cli.h"
 #include "dataset/pg_clipname.h"
 #include "util/pg_file.h"
 #include "util/pg_hash.h"
 #include "util/pg_json.h"
 #include "util/pg_npy.h"
+#include "store/pg_catalog_store.h"
 #include "store/pg_store.h"
 #include "util/pg_zip.h"
 
@@ -68,57 +68,58 @@ static int cmd_info(pg_store *s)
     static const char *const tables[] = {"clip", "feature", "stage_run", "skeleton", "joint",
                                           "word", "phrase", "silence", "beat", "piece", "block",
                                           "vocabulary", "vocab_word", "norm_stats", "model"};
-    sqlite3_stmt *st;
     pg_err e = pg_cli_err();
     printf("store\t%s\n", s->path);
-    if (pg_store_prepare(s, &st, "PRAGMA user_version", &e) == 0) {
-        if (sqlite3_step(st) == SQLITE_ROW)
-            printf("schema_version\t%d\n", sqlite3_column_int(st, 0));
-        sqlite3_finalize(st);
-    }
+    int v;
+    if (pg_catalog_store_schema_version(s, &v, &e) == 0)
+        printf("schema_version\t%d\n", v);
     for (size_t i = 0; i < sizeof tables / sizeof tables[0]; i++) {
-        char sql[96];
-        snprintf(sql, sizeof sql, "SELECT count(*) FROM %s", tables[i]);
-        if (pg_store_prepare(s, &st, sql, &e) != 0) {
+        int64_t n;
+        /* A damaged table must not look like a healthy, empty one. */
+        if (pg_catalog_store_count(s, tables[i], &n, &e) != 0) {
             fprintf(stderr, "%s: %s\n", prog, e.msg);
             return 1;
         }
-        int r = sqlite3_step(st);
-        if (r == SQLITE_ROW)
-            printf("%s\t%lld\n", tables[i], (long long)sqlite3_column_int64(st, 0));
-        sqlite3_finalize(st);
-        if (r != SQLITE_ROW) {
-            /* A damaged table must not look like a healthy, empty one. */
-            fprintf(stderr, "%s: %s: cannot count %s: %s\n", prog, s->path, tables[i],
-                    sqlite3_errmsg(s->db));
-            return 1;
-        }
+        printf("%s\t%lld\n", tables[i], (long long)n);
     }
     return 0;
 }
 
-static int print_query(pg_store *s, const char *sql, const char *arg)
+/* A listing's value: NULL prints as "-". */
+static const char *cell(const char *t) { return t ? t : "-"; }
+
+/* The rows read are printed even when the listing failed partway. */
+static int cmd_clips(pg_store *s)
 {
-    sqlite3_stmt *st;
     pg_err e = pg_cli_err();
-    if (pg_store_prepare(s, &st, sql, &e) != 0) {
+    pg_catalog_store_clips l;
+    int rc = pg_catalog_store_clips_list(s, &l, &e);
+    for (size_t i = 0; i < l.n; i++) {
+        const pg_catalog_store_clip *c = &l.v[i];
+        printf("%s\t%s\t%s\t%s\t%s\t%s\n", cell(c->name), cell(c->split), cell(c->role),
+               cell(c->frames), cell(c->fps), cell(c->samples));
+    }
+    pg_catalog_store_clips_free(&l);
+    if (rc != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
-    if (arg)
-        sqlite3_bind_text(st, 1, arg, -1, SQLITE_TRANSIENT);
-    int rc;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        int n = sqlite3_column_count(st);
-        for (int i = 0; i < n; i++) {
-            const unsigned char *t = sqlite3_column_text(st, i);
-            printf("%s%s", i ? "\t" : "", t ? (const char *)t : "-");
-        }
-        putchar('\n');
+    return 0;
+}
+
+static int cmd_features(pg_store *s, const char *clip)
+{
+    pg_err e = pg_cli_err();
+    pg_catalog_store_features l;
+    int rc = pg_catalog_store_features_list(s, clip, &l, &e);
+    for (size_t i = 0; i < l.n; i++) {
+        const pg_catalog_store_feature *f = &l.v[i];
+        printf("%s\t%s\t%s\t%s\t%s\t%s\n", cell(f->clip), cell(f->name), cell(f->rows),
+               cell(f->cols), cell(f->stage), cell(f->code_version));
     }
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE) {
-        fprintf(stderr, "%s: %s: %s\n", prog, s->path, sqlite3_errmsg(s->db));
+    pg_catalog_store_features_free(&l);
+    if (rc != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
     return 0;
@@ -347,17 +348,9 @@ int main(int argc, char **argv)
     else if (!strcmp(cmd, "info"))
         rc = cmd_info(&s);
     else if (!strcmp(cmd, "clips"))
-        rc = print_query(&s, "SELECT name, split, role, frames, fps, samples FROM clip ORDER BY name",
-                         NULL);
+        rc = cmd_clips(&s);
     else if (!strcmp(cmd, "features"))
-        rc = nargs == 3 ? print_query(&s,
-                                      "SELECT c.name, f.name, f.rows, f.cols, f.stage, f.code_version "
-                                      "FROM feature f JOIN clip c ON c.id = f.clip_id "
-                                      "WHERE c.name = ?1 ORDER BY c.name, f.name", a[2])
-                        : print_query(&s,
-                                      "SELECT c.name, f.name, f.rows, f.cols, f.stage, f.code_version "
-                                      "FROM feature f JOIN clip c ON c.id = f.clip_id "
-                                      "ORDER BY c.name, f.name", NULL);
+        rc = cmd_features(&s, nargs == 3 ? a[2] : NULL);
     else if (!strcmp(cmd, "export"))
         rc = cmd_export(&s, a[2], a[3], out, csv);
     else if (!strcmp(cmd, "import"))

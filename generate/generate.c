@@ -15,7 +15,7 @@
  * feature, and written into a copy of a template skeleton whose first
  * frame gives every other channel (the root translation, joints outside
  * the state). The loop itself is pg_moe_gen's. */
-#include "store/pg_store_sql.h"
+#include "store/pg_session_store.h"
 #include "cli/pg_cli.h"
 #include "models/moe/pg_moe.h"
 #include "motion/pg_bvh.h"
@@ -288,34 +288,6 @@ out:
     return rc;
 }
 
-/* Sessions of a split with a main-agent clip. */
-static int split_sessions(pg_store *s, const char *split, char (**out)[128], size_t *n, pg_err *e)
-{
-    *out = NULL;
-    *n = 0;
-    sqlite3_stmt *st;
-    if (pg_store_prepare(s, &st, "SELECT session FROM clip WHERE split = ? AND role = 'main-agent' "
-                                 "AND session IS NOT NULL ORDER BY session", e) != 0)
-        return -1;
-    sqlite3_bind_text(st, 1, split, -1, SQLITE_TRANSIENT);
-    size_t cap = 0;
-    int r;
-    while ((r = sqlite3_step(st)) == SQLITE_ROW) {
-        if (*n == cap) {
-            cap = cap ? 2 * cap : 16;
-            char (*nv)[128] = realloc(*out, cap * sizeof *nv);
-            if (!nv) {
-                sqlite3_finalize(st);
-                return pg_err_fail(e, "out of memory");
-            }
-            *out = nv;
-        }
-        snprintf((*out)[(*n)++], 128, "%s", (const char *)sqlite3_column_text(st, 0));
-    }
-    sqlite3_finalize(st);
-    return r == SQLITE_DONE ? 0 : pg_store_fail(s, e, "cannot list sessions");
-}
-
 int main(int argc, char **argv)
 {
     enum { O_SPLIT = 256, O_TEMPLATE, O_LAMBDA, O_SMOOTH, O_SEED, O_TOGETHER, O_BATCH, O_THREADS };
@@ -409,7 +381,7 @@ int main(int argc, char **argv)
     }
     if (split) {
         free(sessions);
-        if (split_sessions(&s, split, &sessions, &nsess, &e) != 0)
+        if (pg_session_store_main_sessions(&s, split, &sessions, &nsess, &e) != 0)
             goto fail;
         if (nsess == 0) {
             pg_err_fail(&e, "%s: no session of split %s has a main-agent clip", store, split);

@@ -6,8 +6,8 @@
  * natural set, against the paired natural clip, and pooled generated
  * against pooled natural as the GENEA scripts report it). Prints a table or
  * JSON; with --store, writes the run into the store in one transaction. */
-#include "store/pg_store_sql.h"
 #include "cli/pg_cli.h"
+#include "cli/pg_opt.h"
 #include "motion/pg_bvh.h"
 #include "dataset/pg_clipname.h"
 #include "util/pg_file.h"
@@ -15,10 +15,12 @@
 #include "eval/pg_metrics.h"
 #include "motion/pg_motion.h"
 #include "cli/pg_progress.h"
+#include "store/pg_metric_store.h"
 #include "store/pg_store.h"
 
 #include <dirent.h>
 #include <errno.h>
+#include <float.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
@@ -720,63 +722,24 @@ static int print_json(const clip *clips, size_t n, const summary *s, const optio
 
 /* ---- store ---- */
 
-static int bind_text(sqlite3_stmt *st, int i, const char *s)
+static int put_metric(pg_metric_store_writer *w, const char *run, const char *clipname, int kind,
+                      const char *name, double v, pg_err *e)
 {
-    return sqlite3_bind_text(st, i, s, -1, SQLITE_TRANSIENT);
+    return pg_metric_store_put(w, run, clipname, kind_name[kind], name, v, e);
 }
 
-static int bind_real(sqlite3_stmt *st, int i, double v)
+static int put_joint(pg_metric_store_writer *w, const char *run, const char *clipname, int kind,
+                     const char *joint, const char *name, double v, pg_err *e)
 {
-    return isnan(v) ? sqlite3_bind_null(st, i) : sqlite3_bind_double(st, i, v);
-}
-
-static int put_metric(pg_store *s, sqlite3_stmt *st, const char *run, const char *clipname,
-                      int kind, const char *name, double v, pg_err *e)
-{
-    sqlite3_reset(st);
-    bind_text(st, 1, run);
-    bind_text(st, 2, clipname);
-    bind_text(st, 3, kind_name[kind]);
-    bind_text(st, 4, name);
-    bind_real(st, 5, v);
-    if (sqlite3_step(st) != SQLITE_DONE)
-        return pg_store_fail(s, e, "writing a metric row");
-    return 0;
-}
-
-static int put_joint(pg_store *s, sqlite3_stmt *st, const char *run, const char *clipname,
-                     int kind, const char *joint, const char *name, double v, pg_err *e)
-{
-    sqlite3_reset(st);
-    bind_text(st, 1, run);
-    bind_text(st, 2, clipname);
-    bind_text(st, 3, kind_name[kind]);
-    bind_text(st, 4, joint);
-    bind_text(st, 5, name);
-    bind_real(st, 6, v);
-    if (sqlite3_step(st) != SQLITE_DONE)
-        return pg_store_fail(s, e, "writing a metric_joint row");
-    return 0;
+    return pg_metric_store_put_joint(w, run, clipname, kind_name[kind], joint, name, v, e);
 }
 
 static int store_rows(pg_store *s, const clip *clips, size_t n, const summary *sm,
                       const options *o, const pg_jointset *js, pg_err *e)
 {
     const char *run = o->run;
-    static const char *const tables[] = {"speed_histogram", "metric_joint", "metric",
-                                         "metric_clip", "metric_run"};
-    for (size_t t = 0; t < sizeof tables / sizeof *tables; t++) {
-        char sql[96];
-        snprintf(sql, sizeof sql, "DELETE FROM %s WHERE run = ?1", tables[t]);
-        sqlite3_stmt *st;
-        if (pg_store_prepare(s, &st, sql, e) != 0)
-            return -1;
-        bind_text(st, 1, run);
-        int rc = sqlite3_step(st);
-        sqlite3_finalize(st);
-        if (rc != SQLITE_DONE)
-            return pg_store_fail(s, e, "replacing the run's rows");
-    }
+    if (pg_metric_store_delete_run(s, run, e) != 0)
+        return -1;
     pg_json pj;
     pg_json_init(&pj);
     json_params(&pj, o, js, n ? clips[0].fps : 0);
@@ -784,70 +747,40 @@ static int store_rows(pg_store *s, const clip *clips, size_t n, const summary *s
         pg_json_free(&pj);
         return -1;
     }
-    sqlite3_stmt *st_run = NULL, *st_clip = NULL, *st_m = NULL, *st_j = NULL, *st_h = NULL;
+    pg_metric_store_writer w;
     int rc = -1;
-    if (pg_store_prepare(s, &st_run,
-                         "INSERT INTO metric_run(run, params, code_version, generated, natural) "
-                         "VALUES (?1, ?2, ?3, ?4, ?5)", e) != 0 ||
-        pg_store_prepare(s, &st_clip,
-                         "INSERT INTO metric_clip(run, clip, kind, path, frames, fps, pair) "
-                         "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)", e) != 0 ||
-        pg_store_prepare(s, &st_m,
-                         "INSERT INTO metric(run, clip, kind, name, value) VALUES (?1, ?2, ?3, ?4, ?5)",
-                         e) != 0 ||
-        pg_store_prepare(s, &st_j,
-                         "INSERT INTO metric_joint(run, clip, kind, joint, name, value) "
-                         "VALUES (?1, ?2, ?3, ?4, ?5, ?6)", e) != 0 ||
-        pg_store_prepare(s, &st_h,
-                         "INSERT INTO speed_histogram(run, clip, kind, joint, bin, lo, hi, count) "
-                         "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)", e) != 0)
+    if (pg_metric_store_writer_open(&w, s, e) != 0)
         goto done;
-    bind_text(st_run, 1, run);
-    bind_text(st_run, 2, pj.buf);
-    bind_text(st_run, 3, METRICS_CODE_VERSION);
-    sqlite3_bind_int64(st_run, 4, (sqlite3_int64)sm->n[GEN]);
-    sqlite3_bind_int64(st_run, 5, (sqlite3_int64)sm->n[NAT]);
-    if (sqlite3_step(st_run) != SQLITE_DONE) {
-        pg_store_fail(s, e, "writing the metric_run row");
+    pg_metric_store_run mr = {run, pj.buf, METRICS_CODE_VERSION, (int64_t)sm->n[GEN],
+                              (int64_t)sm->n[NAT]};
+    if (pg_metric_store_put_run(&w, &mr, e) != 0)
         goto done;
-    }
     for (size_t i = 0; i < n; i++) {
         const clip *c = &clips[i];
         const char *nm = c->cn.name;
-        sqlite3_reset(st_clip);
-        bind_text(st_clip, 1, run);
-        bind_text(st_clip, 2, nm);
-        bind_text(st_clip, 3, kind_name[c->kind]);
-        bind_text(st_clip, 4, c->path);
-        sqlite3_bind_int64(st_clip, 5, (sqlite3_int64)c->frames);
-        sqlite3_bind_double(st_clip, 6, c->fps);
-        if (c->kind == GEN && c->pair >= 0)
-            bind_text(st_clip, 7, clips[c->pair].cn.name);
-        else
-            sqlite3_bind_null(st_clip, 7);
-        if (sqlite3_step(st_clip) != SQLITE_DONE) {
-            pg_store_fail(s, e, "writing a metric_clip row");
+        pg_metric_store_clip mc = {run, nm, kind_name[c->kind], c->path, (int64_t)c->frames, c->fps,
+                                   c->kind == GEN && c->pair >= 0 ? clips[c->pair].cn.name : NULL};
+        if (pg_metric_store_put_clip(&w, &mc, e) != 0)
             goto done;
-        }
-        if (put_metric(s, st_m, run, nm, c->kind, "acceleration", c->acc, e) != 0 ||
-            put_metric(s, st_m, run, nm, c->kind, "jerk", c->jerk, e) != 0 ||
-            put_metric(s, st_m, run, nm, c->kind, "speed", c->speed, e) != 0 ||
-            put_metric(s, st_m, run, nm, c->kind, "dropped_speeds", (double)c->dropped, e) != 0)
+        if (put_metric(&w, run, nm, c->kind, "acceleration", c->acc, e) != 0 ||
+            put_metric(&w, run, nm, c->kind, "jerk", c->jerk, e) != 0 ||
+            put_metric(&w, run, nm, c->kind, "speed", c->speed, e) != 0 ||
+            put_metric(&w, run, nm, c->kind, "dropped_speeds", (double)c->dropped, e) != 0)
             goto done;
         if (sm->have_pool[NAT] &&
-            put_metric(s, st_m, run, nm, c->kind, "hellinger_speed", c->h_pool, e) != 0)
+            put_metric(&w, run, nm, c->kind, "hellinger_speed", c->h_pool, e) != 0)
             goto done;
         if (c->kind == GEN && c->pair >= 0 &&
-            put_metric(s, st_m, run, nm, c->kind, "hellinger_speed_pair", c->h_pair, e) != 0)
+            put_metric(&w, run, nm, c->kind, "hellinger_speed_pair", c->h_pair, e) != 0)
             goto done;
         for (size_t j = 0; j < js->n; j++) {
             const char *jn = js->names[j];
-            if (put_joint(s, st_j, run, nm, c->kind, jn, "acceleration", c->acc_j[j], e) != 0 ||
-                put_joint(s, st_j, run, nm, c->kind, jn, "jerk", c->jerk_j[j], e) != 0 ||
-                put_joint(s, st_j, run, nm, c->kind, jn, "speed", c->speed_j[j], e) != 0)
+            if (put_joint(&w, run, nm, c->kind, jn, "acceleration", c->acc_j[j], e) != 0 ||
+                put_joint(&w, run, nm, c->kind, jn, "jerk", c->jerk_j[j], e) != 0 ||
+                put_joint(&w, run, nm, c->kind, jn, "speed", c->speed_j[j], e) != 0)
                 goto done;
             if (sm->have_pool[NAT] &&
-                put_joint(s, st_j, run, nm, c->kind, jn, "hellinger_speed", c->hell_j[j], e) != 0)
+                put_joint(&w, run, nm, c->kind, jn, "hellinger_speed", c->hell_j[j], e) != 0)
                 goto done;
             if (o->no_histograms)
                 continue;
@@ -856,66 +789,53 @@ static int store_rows(pg_store *s, const clip *clips, size_t n, const summary *s
                 int64_t cnt = h->counts[j * h->nbins + b];
                 if (!cnt)
                     continue;
-                sqlite3_reset(st_h);
-                bind_text(st_h, 1, run);
-                bind_text(st_h, 2, nm);
-                bind_text(st_h, 3, kind_name[c->kind]);
-                bind_text(st_h, 4, jn);
-                sqlite3_bind_int64(st_h, 5, (sqlite3_int64)b);
-                sqlite3_bind_double(st_h, 6, pg_metrics_speed_hist_edge(h, b));
-                if (b + 1 < h->nedges)
-                    sqlite3_bind_double(st_h, 7, pg_metrics_speed_hist_edge(h, b + 1));
-                else
-                    sqlite3_bind_null(st_h, 7);
-                sqlite3_bind_int64(st_h, 8, (sqlite3_int64)cnt);
-                if (sqlite3_step(st_h) != SQLITE_DONE) {
-                    pg_store_fail(s, e, "writing a speed_histogram row");
+                pg_metric_store_bin mb = {run, nm, kind_name[c->kind], jn, (int64_t)b,
+                                          pg_metrics_speed_hist_edge(h, b),
+                                          b + 1 < h->nedges ? pg_metrics_speed_hist_edge(h, b + 1)
+                                                            : NAN,
+                                          cnt};
+                if (pg_metric_store_put_bin(&w, &mb, e) != 0)
                     goto done;
-                }
             }
         }
     }
     for (int k = 0; k < 2; k++) {
         if (!sm->n[k])
             continue;
-        if (put_metric(s, st_m, run, "*", k, "clips", (double)sm->n[k], e) != 0 ||
-            put_metric(s, st_m, run, "*", k, "acceleration_mean", sm->acc_m[k], e) != 0 ||
-            put_metric(s, st_m, run, "*", k, "acceleration_std", sm->acc_s[k], e) != 0 ||
-            put_metric(s, st_m, run, "*", k, "jerk_mean", sm->jerk_m[k], e) != 0 ||
-            put_metric(s, st_m, run, "*", k, "jerk_std", sm->jerk_s[k], e) != 0 ||
-            put_metric(s, st_m, run, "*", k, "speed_mean", sm->speed_m[k], e) != 0 ||
-            put_metric(s, st_m, run, "*", k, "speed_std", sm->speed_s[k], e) != 0 ||
-            put_metric(s, st_m, run, "*", k, "dropped_speeds", (double)sm->dropped[k], e) != 0)
+        if (put_metric(&w, run, "*", k, "clips", (double)sm->n[k], e) != 0 ||
+            put_metric(&w, run, "*", k, "acceleration_mean", sm->acc_m[k], e) != 0 ||
+            put_metric(&w, run, "*", k, "acceleration_std", sm->acc_s[k], e) != 0 ||
+            put_metric(&w, run, "*", k, "jerk_mean", sm->jerk_m[k], e) != 0 ||
+            put_metric(&w, run, "*", k, "jerk_std", sm->jerk_s[k], e) != 0 ||
+            put_metric(&w, run, "*", k, "speed_mean", sm->speed_m[k], e) != 0 ||
+            put_metric(&w, run, "*", k, "speed_std", sm->speed_s[k], e) != 0 ||
+            put_metric(&w, run, "*", k, "dropped_speeds", (double)sm->dropped[k], e) != 0)
             goto done;
         if (sm->have_pool[NAT] &&
-            (put_metric(s, st_m, run, "*", k, "hellinger_speed_mean", sm->hp_m[k], e) != 0 ||
-             put_metric(s, st_m, run, "*", k, "hellinger_speed_std", sm->hp_s[k], e) != 0))
+            (put_metric(&w, run, "*", k, "hellinger_speed_mean", sm->hp_m[k], e) != 0 ||
+             put_metric(&w, run, "*", k, "hellinger_speed_std", sm->hp_s[k], e) != 0))
             goto done;
         for (size_t j = 0; j < js->n; j++)
-            if (put_joint(s, st_j, run, "*", k, js->names[j], "acceleration", sm->acc_j[k][j], e) != 0 ||
-                put_joint(s, st_j, run, "*", k, js->names[j], "jerk", sm->jerk_j[k][j], e) != 0)
+            if (put_joint(&w, run, "*", k, js->names[j], "acceleration", sm->acc_j[k][j], e) != 0 ||
+                put_joint(&w, run, "*", k, js->names[j], "jerk", sm->jerk_j[k][j], e) != 0)
                 goto done;
     }
     if (sm->have_pool[GEN] && sm->have_pool[NAT]) {
-        if (put_metric(s, st_m, run, "*", GEN, "hellinger_speed", sm->h_total, e) != 0 ||
-            put_metric(s, st_m, run, "*", GEN, "hellinger_speed_joint_mean", sm->h_joint_mean, e) != 0)
+        if (put_metric(&w, run, "*", GEN, "hellinger_speed", sm->h_total, e) != 0 ||
+            put_metric(&w, run, "*", GEN, "hellinger_speed_joint_mean", sm->h_joint_mean, e) != 0)
             goto done;
         if (sm->npair &&
-            (put_metric(s, st_m, run, "*", GEN, "hellinger_speed_pair_mean", sm->hpair_m, e) != 0 ||
-             put_metric(s, st_m, run, "*", GEN, "hellinger_speed_pair_std", sm->hpair_s, e) != 0))
+            (put_metric(&w, run, "*", GEN, "hellinger_speed_pair_mean", sm->hpair_m, e) != 0 ||
+             put_metric(&w, run, "*", GEN, "hellinger_speed_pair_std", sm->hpair_s, e) != 0))
             goto done;
         for (size_t j = 0; j < js->n; j++)
-            if (put_joint(s, st_j, run, "*", GEN, js->names[j], "hellinger_speed", sm->h_joint[j],
+            if (put_joint(&w, run, "*", GEN, js->names[j], "hellinger_speed", sm->h_joint[j],
                           e) != 0)
                 goto done;
     }
     rc = 0;
 done:
-    sqlite3_finalize(st_run);
-    sqlite3_finalize(st_clip);
-    sqlite3_finalize(st_m);
-    sqlite3_finalize(st_j);
-    sqlite3_finalize(st_h);
+    pg_metric_store_writer_free(&w);
     pg_json_free(&pj);
     return rc;
 }
@@ -940,14 +860,6 @@ static int store_write(const clip *clips, size_t n, const summary *sm, const opt
 }
 
 /* ---- main ---- */
-
-static int parse_positive(const char *s, double *v)
-{
-    char *end;
-    errno = 0;
-    *v = strtod(s, &end);
-    return (*end || end == s || errno || !isfinite(*v) || *v <= 0) ? -1 : 0;
-}
 
 int main(int argc, char **argv)
 {
@@ -988,7 +900,7 @@ int main(int argc, char **argv)
         case O_NATURAL: cur = NAT; break;
         case O_GENERATED: cur = GEN; break;
         case O_FPS:
-            if (parse_positive(optarg, &o.fps) != 0) {
+            if (pg_opt_num(optarg, DBL_TRUE_MIN, DBL_MAX, &o.fps) != 0) {
                 fprintf(stderr, "%s: --fps: expected a positive frame rate, got '%s'\n", prog,
                         optarg);
                 return 2;
@@ -996,14 +908,14 @@ int main(int argc, char **argv)
             break;
         case 'j': joints_spec = optarg; break;
         case 'w':
-            if (parse_positive(optarg, &o.hist.bin_width) != 0) {
+            if (pg_opt_num(optarg, DBL_TRUE_MIN, DBL_MAX, &o.hist.bin_width) != 0) {
                 fprintf(stderr, "%s: --bin-width: expected a positive number of cm/s, got '%s'\n",
                         prog, optarg);
                 return 2;
             }
             break;
         case 'm':
-            if (parse_positive(optarg, &o.hist.max_speed) != 0) {
+            if (pg_opt_num(optarg, DBL_TRUE_MIN, DBL_MAX, &o.hist.max_speed) != 0) {
                 fprintf(stderr, "%s: --max-speed: expected a positive number of cm/s, got '%s'\n",
                         prog, optarg);
                 return 2;
