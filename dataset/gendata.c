@@ -57,20 +57,6 @@ static int usage_error(const char *fmt, ...)
     return 2;
 }
 
-/* Parses a non-negative integer no larger than max; -1 if invalid. */
-static int parse_count(const char *s, unsigned long long max, unsigned long long *out)
-{
-    if (!s || !*s || *s == '-' || *s == '+')
-        return -1;
-    char *end;
-    errno = 0;
-    unsigned long long v = strtoull(s, &end, 10);
-    if (errno || *end || v > max)
-        return -1;
-    *out = v;
-    return 0;
-}
-
 typedef struct report_ctx {
     int quiet;
     size_t root_len;
@@ -108,14 +94,14 @@ int main(int argc, char **argv)
             o.out = optarg;
             break;
         case 's':
-            if (parse_count(optarg, UINT64_MAX, &v) != 0)
+            if (pg_opt_count(optarg, UINT64_MAX, &v) != 0)
                 return usage_error("--seed: expected a non-negative integer, got '%s'", optarg);
             o.seed = v;
             break;
         case 1:
         case 2:
         case 3:
-            if (parse_count(optarg, PG_SYNTH_MAX_SESSIONS - 1, &v) != 0)
+            if (pg_opt_count(optarg, PG_SYNTH_MAX_SESSIONS - 1, &v) != 0)
                 return usage_error("expected a session count 0..999, got '%s'", optarg);
             o.sessions[c - 1] = (size_t)v;
             break;
@@ -137,7 +123,7 @@ int main(int argc, char **argv)
             if (np != 3 || commas != 2)
                 return usage_error("--sessions: expected T,V,S (three counts), got '%s'", optarg);
             for (int i = 0; i < 3; i++) {
-                if (parse_count(parts[i], PG_SYNTH_MAX_SESSIONS - 1, &v) != 0)
+                if (pg_opt_count(parts[i], PG_SYNTH_MAX_SESSIONS - 1, &v) != 0)
                     return usage_error("--sessions: expected counts 0..999, got '%s'", optarg);
                 o.sessions[i] = (size_t)v;
             }

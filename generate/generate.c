@@ -310,7 +310,7 @@ int main(int argc, char **argv)
     }
     while ((c = getopt_long(argc, argv, "s:m:S:o:h", lopts, NULL)) != -1) {
         const char *bad = NULL;
-        char *end;
+        long long seed; /* accepted for scripts; generation is deterministic */
         switch (c) {
         case 's': store = optarg; break;
         case 'm': model = optarg; break;
@@ -319,20 +319,17 @@ int main(int argc, char **argv)
             else snprintf(sessions[nsess++], 128, "%s", optarg);
             break;
         case O_SPLIT:
-            if (strcmp(optarg, "trn") && strcmp(optarg, "val") && strcmp(optarg, "tst")) bad = "split: expected trn, val or tst";
+            if (!pg_opt_is_split(optarg)) bad = "split: expected trn, val or tst";
             else split = optarg;
             break;
         case 'o': outdir = optarg; break;
         case O_TEMPLATE: tpath = optarg; break;
         case O_LAMBDA:
-            errno = 0;
-            lambda = strtod(optarg, &end);
-            if (*end || end == optarg || errno || !(lambda >= 0 && lambda <= 1)) bad = "lambda: expected a number in 0..1";
+            if (pg_opt_num(optarg, 0, 1, &lambda)) bad = "lambda: expected a number in 0..1";
             break;
         case O_SMOOTH: smooth = 1; break;
         case O_SEED:
-            errno = 0;
-            if (strtoll(optarg, &end, 10) < 0 || *end || end == optarg || errno) bad = "seed: expected a non-negative integer";
+            if (pg_opt_seed(optarg, &seed)) bad = "seed: expected a non-negative integer";
             break;
         case O_TOGETHER: if (pg_opt_int(optarg, 1, 4096, &together)) bad = "together: expected 1..4096"; break;
         case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &batch)) bad = "batch: expected 1..65536"; break;

@@ -71,6 +71,19 @@ int pg_opt_seed(const char *s, long long *v)
     return 0;
 }
 
+int pg_opt_count(const char *s, unsigned long long max, unsigned long long *v)
+{
+    if (!s || !*s || *s == '-' || *s == '+')
+        return -1;
+    char *end;
+    errno = 0;
+    unsigned long long x = strtoull(s, &end, 10);
+    if (errno || *end || x > max)
+        return -1;
+    *v = x;
+    return 0;
+}
+
 int pg_opt_is_split(const char *s)
 {
     return !strcmp(s, "trn") || !strcmp(s, "val") || !strcmp(s, "tst");

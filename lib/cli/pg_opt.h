@@ -25,6 +25,9 @@ int pg_opt_choice(const char *s, const char *const *names, int *v);
 int pg_opt_seed(const char *s, long long *v);
 /* A split name: trn, val or tst. 1 when it is one. */
 int pg_opt_is_split(const char *s);
+/* A count 0..max in decimal digits only (no sign, no blank; up to 2^64 - 1);
+ * 0 ok, -1 not. */
+int pg_opt_count(const char *s, unsigned long long max, unsigned long long *v);
 /* A clip role: main-agent or interloctr. 1 when it is one. */
 int pg_opt_is_role(const char *s);
 /* Copies src into dst[cap]; a value that does not fit is an error naming
