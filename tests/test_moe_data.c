@@ -161,7 +161,7 @@ static void test_store(void)
     snprintf(fc.control[2], PG_MOE_NAME_MAX, "codes");
     pg_moe_clip tmp;
     CHECK(pg_moe_store_clip_load(&tmp, &s, a, &fc, 1, &e) != 0);
-    CHECK(has(&e, "has no feature 'codes' (run the codes stage (pg-vqvae codes), or leave it out of --control, e.g. --control mfcc,glove)"));
+    CHECK(has(&e, "has no feature 'codes' (run the codes stage (pg-codes), or leave it out of --control, e.g. --control mfcc,glove)"));
     snprintf(fc.control[2], PG_MOE_NAME_MAX, "glove2");
     fc.ncontrol = 2;
     snprintf(fc.control[1], PG_MOE_NAME_MAX, "glove2");

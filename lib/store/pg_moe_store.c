@@ -16,7 +16,7 @@ static const char *stage_hint(const char *f)
     if (!strcmp(f, "glove"))
         return "run the text stage (pg-text)";
     if (!strcmp(f, "codes"))
-        return "run the codes stage (pg-vqvae codes), or leave it out of --control, e.g. "
+        return "run the codes stage (pg-codes), or leave it out of --control, e.g. "
                "--control mfcc,glove";
     if (!strncmp(f, "phase", 5))
         return "run the phases stage (pg-pae phases)";

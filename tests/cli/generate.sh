@@ -49,7 +49,7 @@ expect_exit "no phases yet" 1 "clip trn_2023_v0_000_main-agent has no feature 'p
   "$BIN/pg-moe" train --store "$S" --name m $M --control mfcc,glove
 expect_ok "pae" "$BIN/pg-pae" train --store "$S" --name pae --epochs 3 --lr 3e-3 --batch 256 --max-batches 2 --threads 1 --log-every 0
 expect_ok "phases" "$BIN/pg-phases" --store "$S" --model pae
-expect_exit "no codes yet" 1 "has no feature 'codes' \\(run the codes stage \\(pg-vqvae codes\\), or leave it out of --control" \
+expect_exit "no codes yet" 1 "has no feature 'codes' \\(run the codes stage \\(pg-codes\\), or leave it out of --control" \
   "$BIN/pg-moe" train --store "$S" --name m $M
 expect_ok "vqvae" "$BIN/pg-vqvae" train --store "$S" --name vq --epochs 2 --hidden 32 --codes 64 --dim 32 --batch 64 --threads 1 --log-every 0
 expect_ok "codes" "$BIN/pg-codes" --store "$S" --model vq --all
