@@ -153,7 +153,7 @@ static void bench_gather(int B)
     double best = 1e30;
     for (int rep = 0; rep < 5; rep++) {
         double t0 = now();
-        pg_vqdata_gather(&d, idx, (size_t)B, x);
+        pg_vqvae_data_gather(&d, idx, (size_t)B, x);
         double t = now() - t0;
         if (t < best) best = t;
     }
@@ -161,7 +161,7 @@ static void bench_gather(int B)
            B, 1e3 * best);
 out:
     free(idx), free(x);
-    pg_vqdata_free(&d);
+    pg_vqvae_data_free(&d);
 }
 
 int main(void)

@@ -170,7 +170,7 @@ static int codes_clip(pg_store *s, const codes_opts *o, extractor *x, int64_t cl
     for (size_t i = 0; i < d.nblocks; i += B) {
         size_t n = d.nblocks - i < B ? d.nblocks - i : B;
         for (size_t b = 0; b < n; b++) which[b] = i + b;
-        pg_vqdata_gather(&d, which, n, xb);
+        pg_vqvae_data_gather(&d, which, n, xb);
         pg_vqvae_encode(&x->m, xb, (int)n, idx, NULL);
         for (size_t b = 0; b < n; b++) {
             const pg_vq_block *blk = &d.blocks[i + b];
@@ -209,7 +209,7 @@ out:
     pg_mat_free(&index);
     free(which);
     free(idx);
-    pg_vqdata_free(&d);
+    pg_vqvae_data_free(&d);
     return rc;
 }
 

@@ -108,7 +108,7 @@ static void test_data(void)
     /* gather: [C][T], the last frame repeated */
     size_t which[2] = {2, 0};
     float x[2 * COLS * FRAMES];
-    pg_vqdata_gather(&d, which, 2, x);
+    pg_vqvae_data_gather(&d, which, 2, x);
     int ok = 1;
     for (int c = 0; c < COLS; c++)
         for (int t = 0; t < FRAMES; t++) {
@@ -119,32 +119,32 @@ static void test_data(void)
     CHECK_MSG(ok, "gather: wrong rows, padding or layout");
     char key[17];
     memcpy(key, d.key, sizeof key);
-    pg_vqdata_free(&d);
+    pg_vqvae_data_free(&d);
 
     /* role filter; the key is stable and follows the data */
     CHECK(pg_vqdata_load_train(&d, &s, "trn", "main-agent", "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK(d.nblocks == 1 && d.clip_ids[0] == tm);
-    pg_vqdata_free(&d);
+    pg_vqvae_data_free(&d);
     CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK(strcmp(d.key, key) == 0);
-    pg_vqdata_free(&d);
+    pg_vqvae_data_free(&d);
     /* the key alone: the same key and shapes, no data */
     CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, PG_VQDATA_KEY_ONLY, &e) == 0);
     CHECK(strcmp(d.key, key) == 0 && d.nblocks == 4 && d.mats[1].rows == ROWS &&
           d.mats[1].cols == COLS && d.mats[1].data == NULL);
-    pg_vqdata_free(&d);
+    pg_vqvae_data_free(&d);
     CHECK(pg_vqdata_load_train(&d, &s, NULL, NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK(d.nblocks == 5 && d.nclips == 3 && strcmp(d.key, key) != 0);
-    pg_vqdata_free(&d);
+    pg_vqvae_data_free(&d);
     put_feature(&s, ti, 2, ROWS, COLS, 0.5f);
     CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK_MSG(strcmp(d.key, key) != 0, "the data key ignores a changed feature");
-    pg_vqdata_free(&d);
+    pg_vqvae_data_free(&d);
     put_feature(&s, ti, 2, ROWS, COLS, 0);
     block(&s, ti, "train", ti, 0, 5, 10);
     CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK_MSG(strcmp(d.key, key) != 0, "the data key ignores a changed block");
-    pg_vqdata_free(&d);
+    pg_vqvae_data_free(&d);
     block(&s, ti, "train", ti, 0, 6, 10);
 
     /* errors */
@@ -182,7 +182,7 @@ static void test_data(void)
     CHECK(pg_vqdata_load_infer(&d, &s, tm, "vq_rotvec", FRAMES, &partner, &e) == 0);
     CHECK(partner == ti && d.nblocks == 3 && d.nclips == 1 && d.clip_ids[0] == ti);
     CHECK(d.blocks[1].start == 4 && d.blocks[1].len == 3 && d.blocks[2].start == 7);
-    pg_vqdata_free(&d);
+    pg_vqvae_data_free(&d);
     expect_err(pg_vqdata_load_infer(&d, &s, ti, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
                "clip trn_2023_v0_000_interloctr: not a main-agent clip");
     expect_err(pg_vqdata_load_infer(&d, &s, vm, "vq_rotvec", FRAMES, &partner, &e), -1, &e,

@@ -301,7 +301,7 @@ static eval_sums evaluate(trainer *t, const pg_vqdata *d, int batch)
     for (size_t i = 0; i < d->nblocks; i += (size_t)batch) {
         size_t B = d->nblocks - i < (size_t)batch ? d->nblocks - i : (size_t)batch;
         for (size_t b = 0; b < B; b++) idx[b] = i + b;
-        pg_vqdata_gather(d, idx, B, t->x);
+        pg_vqvae_data_gather(d, idx, B, t->x);
         double l = pg_vqvae_forward(&t->m, t->x, (int)B, 0);
         r.loss += l * (double)B;
         r.recon += (double)t->m.recon * (double)B;
@@ -329,7 +329,7 @@ static int count_usage(trainer *t, const pg_vqdata *d, int batch)
     for (size_t i = 0; i < d->nblocks; i += (size_t)batch) {
         size_t B = d->nblocks - i < (size_t)batch ? d->nblocks - i : (size_t)batch;
         for (size_t b = 0; b < B; b++) idx[b] = i + b;
-        pg_vqdata_gather(d, idx, B, t->x);
+        pg_vqvae_data_gather(d, idx, B, t->x);
         pg_vqvae_encode(&t->m, t->x, (int)B, codes, NULL);
         for (size_t b = 0; b < B; b++) t->usage[codes[b]] += 1.0f;
     }
@@ -588,7 +588,7 @@ static int cmd_train(int argc, char **argv)
         for (size_t j = 0; j < nb; j++) {
             size_t b0 = j * (size_t)o.c.batch;
             size_t B = n - b0 < (size_t)o.c.batch ? n - b0 : (size_t)o.c.batch;
-            pg_vqdata_gather(&train, t.perm + b0, B, t.x);
+            pg_vqvae_data_gather(&train, t.perm + b0, B, t.x);
             double l = pg_vqvae_forward(&t.m, t.x, (int)B, 1);
             pg_vqvae_zero_grad(&t.m);
             pg_vqvae_backward(&t.m);
@@ -691,8 +691,8 @@ fail:
 done:
     free(cfg);
     trainer_free(&t);
-    pg_vqdata_free(&train);
-    pg_vqdata_free(&val);
+    pg_vqvae_data_free(&train);
+    pg_vqvae_data_free(&val);
     pg_model_info_free(&info);
     if (have_parent) pg_model_info_free(&parent);
     pg_store_close(&s);

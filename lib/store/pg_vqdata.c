@@ -8,15 +8,6 @@
 
 #include "util/pg_hash.h"
 
-void pg_vqdata_free(pg_vqdata *d)
-{
-    for (size_t i = 0; i < d->nclips; i++) pg_mat_free(&d->mats[i]);
-    free(d->mats);
-    free(d->clip_ids);
-    free(d->blocks);
-    memset(d, 0, sizeof *d);
-}
-
 static uint64_t mix(uint64_t h, const void *p, size_t n) { return pg_hash64(p, n, h); }
 
 static uint64_t mix_i64(uint64_t h, int64_t v) { return mix(h, &v, sizeof v); }
@@ -91,17 +82,6 @@ static int check_block(pg_store *s, const pg_vqdata *d, const pg_vq_block *b, in
                    name, b->idx, (long long)start, (long long)end, m->rows);
 }
 
-static int init_sets(pg_vqdata *d, size_t nblocks, size_t nclips, int frames, pg_err *err)
-{
-    d->frames = frames;
-    d->blocks = calloc(nblocks ? nblocks : 1, sizeof *d->blocks);
-    d->mats = calloc(nclips ? nclips : 1, sizeof *d->mats);
-    d->clip_ids = calloc(nclips ? nclips : 1, sizeof *d->clip_ids);
-    if (!d->blocks || !d->mats || !d->clip_ids)
-        return pg_err_fail(err, "out of memory for %zu blocks of %zu clips", nblocks, nclips);
-    return 0;
-}
-
 /* count(*) of sql with either two text parameters (either may be NULL) or
  * two integers. */
 static int count_rows(pg_store *s, const char *sql, const char *t1, const char *t2, int64_t a,
@@ -140,7 +120,7 @@ int pg_vqdata_load_train(pg_vqdata *d, pg_store *s, const char *split, const cha
                 role ? " and role " : "", role ? role : "");
         return 1;
     }
-    if (init_sets(d, (size_t)nb, (size_t)nc, frames, err) != 0) goto fail;
+    if (pg_vqvae_data_alloc(d, (size_t)nb, (size_t)nc, frames, err) != 0) goto fail;
     sqlite3_stmt *st;
     snprintf(sql, sizeof sql, "SELECT b.clip_id, b.source_clip_id, b.idx, b.start_frame, "
              "b.end_frame %s ORDER BY b.clip_id, b.source_clip_id, b.idx", where);
@@ -185,7 +165,7 @@ int pg_vqdata_load_train(pg_vqdata *d, pg_store *s, const char *split, const cha
     pg_hash_hex(h, d->key);
     return 0;
 fail:
-    pg_vqdata_free(d);
+    pg_vqvae_data_free(d);
     return -1;
 }
 
@@ -210,7 +190,7 @@ int pg_vqdata_load_infer(pg_vqdata *d, pg_store *s, int64_t main_clip, const cha
     if (nb == 0)
         return pg_err_fail(err, "clip %s: no inference blocks over %s (run pg-blocks first)",
                        mi.name, pi.name);
-    if (init_sets(d, (size_t)nb, 1, frames, err) != 0) goto fail;
+    if (pg_vqvae_data_alloc(d, (size_t)nb, 1, frames, err) != 0) goto fail;
     uint64_t h = mix(0x7671646174610002ull, feature, strlen(feature));
     h = mix_i64(h, frames);
     if (add_clip(d, s, *partner, feature, 0, &h, err) != 0) goto fail;
@@ -260,21 +240,6 @@ int pg_vqdata_load_infer(pg_vqdata *d, pg_store *s, int64_t main_clip, const cha
     pg_hash_hex(h, d->key);
     return 0;
 fail:
-    pg_vqdata_free(d);
+    pg_vqvae_data_free(d);
     return -1;
-}
-
-void pg_vqdata_gather(const pg_vqdata *d, const size_t *which, size_t n, float *x)
-{
-    size_t C = (size_t)d->channels, T = (size_t)d->frames;
-    for (size_t i = 0; i < n; i++) {
-        const pg_vq_block *b = &d->blocks[which[i]];
-        const pg_mat *m = &d->mats[b->clip];
-        float *dst = x + i * C * T;
-        for (size_t t = 0; t < T; t++) {
-            size_t row = (size_t)b->start + (t < (size_t)b->len ? t : (size_t)b->len - 1);
-            const float *src = pg_mat_row(m, row);
-            for (size_t c = 0; c < C; c++) dst[c * T + t] = src[c];
-        }
-    }
 }
