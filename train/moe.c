@@ -16,7 +16,6 @@
 #include "nn/nn_optim.h"
 #include "nn/nn_rng.h"
 #include "store/pg_ckpt.h"
-#include "util/pg_hash.h"
 #include "util/pg_json.h"
 #include "cli/pg_opt.h"
 #include "store/pg_moe_ckpt.h"
@@ -27,6 +26,7 @@
 
 #include <cblas.h>
 #include <getopt.h>
+#include <stddef.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -206,7 +206,8 @@ static int parse_train(int argc, char **argv, void *opts, const char **store);
 
 static const pg_trainer_opts_ops opts_ops = {
     .defaults = train_defaults, .from_json = opts_from_json, .parse = parse_train,
-    .key = key_json, .names = key_names, .n = sizeof key_names / sizeof key_names[0]};
+    .key = key_json, .names = key_names, .n = sizeof key_names / sizeof key_names[0],
+    .size = sizeof(train_opts), .shared = offsetof(train_opts, c)};
 
 typedef pg_moe_store_info data_info; /* what generation needs to know about the data */
 
@@ -241,22 +242,24 @@ static int opts_from_json(void *opts, const char *json, pg_err *e)
 {
     train_opts *o = opts;
     const pg_config_str strs[] = {
-        {"split", o->c.split, sizeof o->c.split}, {"val_split", o->c.val_split, sizeof o->c.val_split},
-        {"state_features", o->state, sizeof o->state},
-        {"control_features", o->control, sizeof o->control},
-        {"phase_feature", o->phase, sizeof o->phase},
-        {"init_from", o->c.init_from, sizeof o->c.init_from}};
+        PG_CONFIG_STR("split", o->c.split), PG_CONFIG_STR("val_split", o->c.val_split),
+        PG_CONFIG_STR("state_features", o->state), PG_CONFIG_STR("control_features", o->control),
+        PG_CONFIG_STR("phase_feature", o->phase), PG_CONFIG_STR("init_from", o->c.init_from)};
     if (pg_train_opts_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
         return -1;
     const pg_config_int ints[] = {
-        {"batch", &o->c.batch}, {"hidden_opt", &o->hidden}, {"experts_opt", &o->experts},
-        {"gating_hidden_opt", &o->gating_hidden}, {"enc_width_opt", &o->enc_width},
-        {"include_last", &o->include_last}, {"max_batches", &o->c.max_batches},
-        {"epochs", &o->c.epochs}, {"threads", &o->c.threads}};
+        PG_CONFIG_VAL("batch", &o->c.batch), PG_CONFIG_VAL("hidden_opt", &o->hidden),
+        PG_CONFIG_VAL("experts_opt", &o->experts),
+        PG_CONFIG_VAL("gating_hidden_opt", &o->gating_hidden),
+        PG_CONFIG_VAL("enc_width_opt", &o->enc_width),
+        PG_CONFIG_VAL("include_last", &o->include_last),
+        PG_CONFIG_VAL("max_batches", &o->c.max_batches), PG_CONFIG_VAL("epochs", &o->c.epochs),
+        PG_CONFIG_VAL("threads", &o->c.threads)};
     if (pg_train_opts_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
         return -1;
     const pg_config_num nums[] = {
-        {"lr", &o->c.lr}, {"dropout_opt", &o->dropout}, {"enc_dropout_opt", &o->enc_dropout}};
+        PG_CONFIG_VAL("lr", &o->c.lr), PG_CONFIG_VAL("dropout_opt", &o->dropout),
+        PG_CONFIG_VAL("enc_dropout_opt", &o->enc_dropout)};
     if (pg_train_opts_config_get_nums(json, nums, sizeof nums / sizeof nums[0], 1e9, e) != 0)
         return -1;
     return pg_train_opts_config_get_seed(json, &o->c.seed, e);
@@ -398,12 +401,12 @@ static int cb_restore(void *p, int64_t id, pg_err *e)
     unsigned char blob[PG_MOE_STATE_BYTES];
     if (pg_ckpt_load(t->s, id, t->tt.t, t->tt.n, blob, sizeof blob, e) != 0 ||
         pg_moe_ckpt_state_decode(&t->st, blob, e) != 0)
-        return -1;
+        return pg_err_prefix(e, "cannot resume model '%s'", t->o->c.name);
     t->opt.t = (long)t->st.adam_t;
     return 0;
 }
 
-static float cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
+static double cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
 {
     trainer *t = p;
     (void)ep, (void)j;
@@ -449,10 +452,7 @@ typedef struct run_args {
     const train_opts *o;
     const pg_moe_config *mc;
     const data_info *di;
-    const pg_model_info *info;
-    int resume;
-    int64_t parent_id;
-    uint64_t parent_hash;
+    const pg_trainer_start *st;
     const char *keyhex;
     split_data *trn, *val; /* val NULL without validation */
 } run_args;
@@ -466,34 +466,29 @@ static int train_run(const run_args *a, pg_err *e)
     const train_opts *o = a->o;
     const pg_moe_config *mc = a->mc;
     split_data *trn = a->trn, *val = a->val;
-    int64_t parent_id = a->parent_id;
-    uint64_t parent_hash = a->parent_hash;
     trainer t;
     size_t n = pg_moe_set_count(&trn->set);
-    size_t per_epoch = n;
-    if (o->c.max_batches > 0 && (size_t)o->c.max_batches * (size_t)o->c.batch < n)
-        per_epoch = (size_t)o->c.max_batches * (size_t)o->c.batch;
-    int batches = (int)((per_epoch + (size_t)o->c.batch - 1) / (size_t)o->c.batch);
+    pg_trainer run;
+    pg_trainer_init(&run, prog, &o->c, n);
+    size_t per_epoch = run.per_epoch;
+    int batches = run.batches;
     if (trainer_init(&t, mc, o->c.batch, n, e) != 0) {
         trainer_free(&t);
         return -1;
     }
     t.s = s, t.o = o, t.trn = trn, t.val = val;
-    t.parent_id = parent_id, t.parent_hash = parent_hash;
+    t.parent_id = a->st->parent_id, t.parent_hash = a->st->parent_hash;
     openblas_set_num_threads(o->c.threads);
-    pg_trainer run = {.prog = prog, .name = o->c.name, .epochs = o->c.epochs,
-                      .batch = o->c.batch, .batches = batches, .log_every = o->c.log_every,
-                      .n = n, .per_epoch = per_epoch, .perm = t.perm, .validate = val != NULL,
-                      .rng = &t.st.rng, .best_val = &t.st.best_val,
-                      .best_epoch = &t.st.best_epoch};
-    char phex[17] = "", *cfg = NULL;
-    if (parent_id > 0)
-        pg_hash_hex(parent_hash, phex);
+    /* no early stopping (moe takes no --early-stopping: 0) */
+    run.perm = t.perm, run.validate = val != NULL, run.rng = &t.st.rng;
+    run.best_val = &t.st.best_val, run.best_epoch = &t.st.best_epoch;
+    char phex[17], *cfg = NULL;
+    pg_trainer_parent_hex(a->st, phex);
     int rc = -1, epoch0 = 0;
     int64_t id = 0;
     if (config_json(o, mc, a->di, a->keyhex, phex, &cfg, e) != 0 ||
-        pg_trainer_open(&run, &moe_ops, &t, s, "moe", cfg, a->info, a->resume, parent_id, &id,
-                        &epoch0, e) != 0)
+        pg_trainer_open(&run, &moe_ops, &t, s, "moe", cfg, &a->st->info, a->st->resume,
+                        a->st->parent_id, &id, &epoch0, e) != 0)
         goto done;
     for (size_t i = 0; i < trn->set.nclips; i++)
         pg_moe_data_norm_apply(&t.norm, &trn->set.clips[i]);
@@ -542,44 +537,32 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
-    int rc = 1, resume = o.c.resume;
-    pg_model_info info, parent;
-    memset(&info, 0, sizeof info);
+    int rc = 1;
+    pg_model_info parent;
     memset(&parent, 0, sizeof parent);
     split_data trn, val;
     memset(&trn, 0, sizeof trn);
     memset(&val, 0, sizeof val);
     data_info di;
     memset(&di, 0, sizeof di);
-    uint64_t parent_hash = 0;
-    int64_t parent_id = 0;
     char keyhex[17];
 
-    int have = 0;
-    if (pg_trainer_find_run(&s, o.c.name, "moe", resume, &info, &have, &e) != 0)
+    pg_trainer_start st;
+    int r = pg_trainer_begin(&st, &opts_ops, prog, &s, o.c.name, "moe", o.c.resume, argc, argv, &o,
+                             &e);
+    if (r < 0)
         goto fail;
+    if (r == 2) {
+        rc = 2;
+        goto out;
+    }
+    int resume = st.resume;
     if (resume) {
-        /* the stored configuration, with the command line applied over it:
-         * only options outside the key (epochs, threads, ...) may change */
-        train_opts stored, merged;
-        int r = pg_trainer_resume_opts(&opts_ops, prog, &info, argc, argv, &stored, &merged,
-                                       sizeof merged, &e);
-        if (r < 0)
-            goto fail;
-        if (r == 2) {
-            rc = 2;
-            goto out;
-        }
-        o = merged;
-        o.c.resume = 1;
+        /* the stored feature lists */
         memset(&feats, 0, sizeof feats);
         if (pg_moe_data_parse_list(feats.state, &feats.nstate, o.state, "--state", &e) != 0 ||
             pg_moe_data_parse_list(feats.control, &feats.ncontrol, o.control, "--control", &e) != 0)
             goto fail;
-        char ph[32] = "";
-        pg_json_get(info.config_json, "parent_hash", ph, sizeof ph);
-        parent_hash = ph[0] ? strtoull(ph, NULL, 16) : 0;
-        parent_id = info.parent_id;
     }
     snprintf(feats.phase, sizeof feats.phase, "%s", o.phase);
 
@@ -617,7 +600,7 @@ static int cmd_train(int argc, char **argv)
         goto fail;
     if (resume) {
         pg_moe_config sc;
-        if (pg_moe_ckpt_config_parse(&sc, info.config_json, &e) != 0) {
+        if (pg_moe_ckpt_config_parse(&sc, st.info.config_json, &e) != 0) {
             pg_err_prefix(&e, "model '%s'", o.c.name);
             goto fail;
         }
@@ -639,47 +622,30 @@ static int cmd_train(int argc, char **argv)
             pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.c.init_from);
             goto fail;
         }
-        parent_hash = pg_moe_ckpt_params_hash(&tmp.m);
-        parent_id = parent.id;
+        st.parent_hash = pg_moe_ckpt_params_hash(&tmp.m);
+        st.parent_id = parent.id;
         trainer_free(&tmp);
     }
     if (pg_trainer_key(key_json, &o, 0x6d6f656b6579ull, trn.key, validate_on ? val.key : 0,
-                       parent_hash, keyhex, &e) != 0)
+                       st.parent_hash, keyhex, &e) != 0)
         goto fail;
     if (o.c.print_key) {
         printf("%s\n", keyhex);
         rc = 0;
         goto out;
     }
-    char stored_key[64] = "";
-    if (have)
-        pg_json_get(info.config_json, "train_key", stored_key, sizeof stored_key);
 
-    if (resume) {
-        if (strcmp(stored_key, keyhex) != 0) {
-            pg_err_fail(&e, "model '%s': its training data changed since the run started (the "
-                        "main-agent clips of %s/%s or their features); start again with "
-                        "--replace or --update", o.c.name, o.c.split, validate_on ? o.c.val_split : "-");
-            goto fail;
-        }
-    } else if (have) {
-        int r = pg_trainer_existing(&s, prog, &info, o.c.update, o.c.replace,
-                                    strcmp(stored_key, keyhex) == 0, o.c.epochs, 0, &resume, &e);
-        if (r < 0)
-            goto fail;
-        if (r == 1) {
-            rc = 0;
-            goto out;
-        }
-    }
-    if (pg_trainer_nothing_to_do(prog, &info, resume, o.c.epochs)) {
-        rc = 0;
-        goto out;
-    }
-    run_args ra = {.s = &s, .o = &o, .mc = &mc, .di = &di, .info = &info, .resume = resume,
-                   .parent_id = parent_id, .parent_hash = parent_hash, .keyhex = keyhex,
+    /* an existing model: resume, skip, replace or refuse */
+    char data[512];
+    snprintf(data, sizeof data, "the main-agent clips of %s/%s or their features", o.c.split,
+             validate_on ? o.c.val_split : "-");
+    r = pg_trainer_decide(&st, &opts_ops, prog, &s, o.c.name, keyhex, o.c.update, o.c.replace,
+                          o.c.epochs, 0, data, &e);
+    if (r < 0)
+        goto fail;
+    run_args ra = {.s = &s, .o = &o, .mc = &mc, .di = &di, .st = &st, .keyhex = keyhex,
                    .trn = &trn, .val = validate_on ? &val : NULL};
-    if (train_run(&ra, &e) == 0) {
+    if (r == 1 || train_run(&ra, &e) == 0) {
         rc = 0;
         goto out;
     }
@@ -690,8 +656,8 @@ out:
     pg_moe_store_info_free(&di);
     pg_moe_data_set_free(&trn.set);
     pg_moe_data_set_free(&val.set);
-    pg_model_info_free(&info);
     pg_model_info_free(&parent);
+    pg_trainer_start_free(&st);
     pg_store_close(&s);
     return rc;
 }

@@ -15,7 +15,6 @@
 #include "models/pae/pg_pae.h"
 #include "nn/nn_rng.h"
 #include "store/pg_ckpt.h"
-#include "util/pg_hash.h"
 #include "util/pg_json.h"
 #include "cli/pg_opt.h"
 #include "store/pg_pae_ckpt.h"
@@ -26,6 +25,7 @@
 
 #include <cblas.h>
 #include <getopt.h>
+#include <stddef.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -176,6 +176,15 @@ static int parse_train(int argc, char **argv, void *opts, const char **store)
     return pg_train_opts_parse(argc, argv, prog, train_lopts, &o->c, store, train_own, o, usage);
 }
 
+/* The architecture the options describe. */
+static pg_pae_config arch_of(const train_opts *o)
+{
+    return (pg_pae_config){.in_channels = o->in_channels, .hidden_channels = o->hidden,
+                           .phase_channels = o->phases, .frames = o->frames,
+                           .kernel = o->kernel, .window = o->window,
+                           .phase_mode = o->phase_mode};
+}
+
 /* The options that shape the weights, as canonical JSON (the training key
  * is its hash with the data's). Epochs, threads and the log interval are
  * left out: a longer run passes through the same weights, and --resume may
@@ -183,7 +192,7 @@ static int parse_train(int argc, char **argv, void *opts, const char **store)
 static void key_json(const void *opts, pg_json *j)
 {
     const train_opts *o = opts;
-    pg_pae_config c = {o->in_channels, o->hidden, o->phases, o->frames, o->kernel, o->window, o->phase_mode};
+    pg_pae_config c = arch_of(o);
     pg_pae_ckpt_config_json(&c, j);
     pg_json_kv_num(j, "fps", o->fps);
     pg_json_kv_str(j, "feature", o->c.feature);
@@ -210,9 +219,10 @@ static const char *const key_names[] = {
 static int opts_from_json(void *opts, const char *json, pg_err *e);
 static int parse_train(int argc, char **argv, void *opts, const char **store);
 
-static const pg_trainer_opts_ops opts_ops = {train_defaults, opts_from_json, parse_train, key_json,
-                                             key_names, sizeof key_names / sizeof key_names[0],
-                                             1};
+static const pg_trainer_opts_ops opts_ops = {
+    .defaults = train_defaults, .from_json = opts_from_json, .parse = parse_train,
+    .key = key_json, .names = key_names, .n = sizeof key_names / sizeof key_names[0],
+    .pretty = 1, .size = sizeof(train_opts), .shared = offsetof(train_opts, c)};
 
 static int config_json(const train_opts *o, const char *train_key, const char *parent_hash,
                        char **out, pg_err *e)
@@ -249,20 +259,22 @@ static int opts_from_json(void *opts, const char *json, pg_err *e)
     o->window = c.window;
     o->phase_mode = c.phase_mode;
     const pg_config_str strs[] = {
-        {"feature", o->c.feature, sizeof o->c.feature}, {"split", o->c.split, sizeof o->c.split},
-        {"val_split", o->c.val_split, sizeof o->c.val_split}, {"role", o->c.role, sizeof o->c.role},
-        {"init_from", o->c.init_from, sizeof o->c.init_from}};
+        PG_CONFIG_STR("feature", o->c.feature), PG_CONFIG_STR("split", o->c.split),
+        PG_CONFIG_STR("val_split", o->c.val_split), PG_CONFIG_STR("role", o->c.role),
+        PG_CONFIG_STR("init_from", o->c.init_from)};
     if (pg_train_opts_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
         return -1;
     const pg_config_int ints[] = {
-        {"batch", &o->c.batch}, {"restart_period", &o->restart_period},
-        {"early_stopping", &o->c.early_stopping}, {"max_batches", &o->c.max_batches},
-        {"epochs", &o->c.epochs}, {"threads", &o->c.threads}};
+        PG_CONFIG_VAL("batch", &o->c.batch), PG_CONFIG_VAL("restart_period", &o->restart_period),
+        PG_CONFIG_VAL("early_stopping", &o->c.early_stopping),
+        PG_CONFIG_VAL("max_batches", &o->c.max_batches), PG_CONFIG_VAL("epochs", &o->c.epochs),
+        PG_CONFIG_VAL("threads", &o->c.threads)};
     if (pg_train_opts_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
         return -1;
     const pg_config_num nums[] = {
-        {"fps", &o->fps}, {"lr", &o->c.lr}, {"lr_min", &o->lr_min}, {"wd", &o->wd},
-        {"restart_mult", &o->restart_mult}};
+        PG_CONFIG_VAL("fps", &o->fps), PG_CONFIG_VAL("lr", &o->c.lr),
+        PG_CONFIG_VAL("lr_min", &o->lr_min), PG_CONFIG_VAL("wd", &o->wd),
+        PG_CONFIG_VAL("restart_mult", &o->restart_mult)};
     if (pg_train_opts_config_get_nums(json, nums, sizeof nums / sizeof nums[0], 1e9, e) != 0)
         return -1;
     return pg_train_opts_config_get_seed(json, &o->c.seed, e);
@@ -301,8 +313,7 @@ static void trainer_free(trainer *t)
 static int trainer_init(trainer *t, const train_opts *o, size_t nsamples, int validate, pg_err *e)
 {
     memset(t, 0, sizeof *t);
-    pg_pae_config c = {o->in_channels, o->hidden, o->phases, o->frames, o->kernel, o->window,
-                       o->phase_mode};
+    pg_pae_config c = arch_of(o);
     if (pg_pae_init(&t->m, &c, o->c.batch, e) != 0 || nn_optim_adam_init(&t->opt, t->m.n_params, e) != 0)
         return -1;
     t->best = calloc(t->m.n_params, sizeof *t->best);
@@ -362,12 +373,12 @@ static int cb_restore(void *p, int64_t id, pg_err *e)
     unsigned char blob[PG_PAE_STATE_BYTES];
     if (pg_ckpt_load(t->s, id, t->tt.t, t->tt.n, blob, sizeof blob, e) != 0 ||
         pg_pae_ckpt_state_decode(&t->st, blob, e) != 0)
-        return -1;
+        return pg_err_prefix(e, "cannot resume model '%s'", t->o->c.name);
     t->opt.t = (long)t->st.adam_t;
     return 0;
 }
 
-static float cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
+static double cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
 {
     trainer *t = p;
     double wd = 0;
@@ -408,7 +419,8 @@ static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
              "{\"wd\":%.9g,\"lr_last\":%.9g,\"seconds\":%.3f,\"samples_per_s\":%.1f,"
              "\"batches\":%d,\"samples\":%zu}", t->wd0, t->lr, ep->seconds,
              (double)ep->samples / ep->seconds, ep->batches, ep->samples);
-    pg_train_log lg = {ep->epoch, ep->train_loss, ep->val_loss, t->lr0, extra};
+    pg_train_log lg = {.epoch = ep->epoch, .train_loss = ep->train_loss,
+                       .val_loss = ep->val_loss, .lr = t->lr0, .extra_json = extra};
     return pg_ckpt_save(t->s, id, ep->epoch, ep->last ? "done" : "training", t->tt.t, t->tt.n,
                         blob, sizeof blob, &lg, e);
 }
@@ -419,20 +431,21 @@ static void cb_note(void *p, char *buf, size_t cap)
     snprintf(buf, cap, ", lr %.3g", t->lr0);
 }
 
-static const pg_trainer_ops pae_ops = {cb_fresh, cb_restore, cb_step, cb_validate, cb_improved,
-                                       cb_save, cb_note};
+static const pg_trainer_ops pae_ops = {.fresh = cb_fresh, .restore = cb_restore,
+                                       .step = cb_step, .validate = cb_validate,
+                                       .improved = cb_improved, .save = cb_save,
+                                       .note = cb_note};
 
 /* Runs (or continues) a training: epochs from the model's checkpoint (or
  * 0) to o->c.epochs, a checkpoint after each. */
-static int train_run(pg_store *s, const train_opts *o, const pg_model_info *info, int resume,
-                     int64_t parent_id, uint64_t parent_hash, const char *keyhex,
-                     const pg_pae_data *trn, const pg_pae_data *val, pg_err *e)
+static int train_run(pg_store *s, const train_opts *o, const pg_trainer_start *st,
+                     const char *keyhex, const pg_pae_data *trn, const pg_pae_data *val, pg_err *e)
 {
     trainer t;
     size_t n = pg_pae_windows_count(&trn->w);
-    size_t per_epoch = n;
-    if (o->c.max_batches > 0 && (size_t)o->c.max_batches * (size_t)o->c.batch < n)
-        per_epoch = (size_t)o->c.max_batches * (size_t)o->c.batch;
+    pg_trainer run;
+    pg_trainer_init(&run, prog, &o->c, n);
+    size_t per_epoch = run.per_epoch;
     if (per_epoch > (size_t)0x7fffffff)
         return pg_err_fail(e, "%zu training samples per epoch (at most %d; use --max-batches)",
                        per_epoch, 0x7fffffff);
@@ -445,20 +458,19 @@ static int train_run(pg_store *s, const train_opts *o, const pg_model_info *info
         return -1;
     }
     t.s = s, t.o = o, t.trn = trn, t.val = val, t.sched = sched;
-    t.parent_id = parent_id, t.parent_hash = parent_hash;
+    t.parent_id = st->parent_id, t.parent_hash = st->parent_hash;
     openblas_set_num_threads(o->c.threads);
-    pg_trainer run = {prog, o->c.name, "PG_PAE_TEST_KILL_AFTER_EPOCH", o->c.epochs, o->c.batch,
-                      sched.batches, o->c.early_stopping, o->c.log_every, n, per_epoch, t.perm,
-                      val != NULL, &t.st.rng, &t.st.best_val, &t.st.best_epoch,
-                      &t.st.bad_epochs};
-    char phex[17] = "", *cfg = NULL;
-    if (parent_id > 0)
-        pg_hash_hex(parent_hash, phex);
+    run.batches = sched.batches; /* the schedule's count: the same ceil(per_epoch / batch) */
+    run.perm = t.perm, run.validate = val != NULL, run.rng = &t.st.rng;
+    run.best_val = &t.st.best_val, run.best_epoch = &t.st.best_epoch;
+    run.bad_epochs = &t.st.bad_epochs;
+    char phex[17], *cfg = NULL;
+    pg_trainer_parent_hex(st, phex);
     int rc = -1, epoch0 = 0;
     int64_t id = 0;
     if (config_json(o, keyhex, phex, &cfg, e) != 0 ||
-        pg_trainer_open(&run, &pae_ops, &t, s, "pae", cfg, info, resume, parent_id, &id, &epoch0,
-                        e) != 0)
+        pg_trainer_open(&run, &pae_ops, &t, s, "pae", cfg, &st->info, st->resume, st->parent_id,
+                        &id, &epoch0, e) != 0)
         goto done;
     fprintf(stderr, "%s: model %s: %zu training windows from %zu clips (%zu per epoch, %d batches "
                     "of %d), %zu validation windows, %d threads\n",
@@ -497,39 +509,25 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: %s\n", prog, e.msg);
         return 1;
     }
-    int rc = 1, resume = o.c.resume;
-    pg_model_info info, parent;
-    memset(&info, 0, sizeof info);
+    int rc = 1;
+    pg_model_info parent;
     memset(&parent, 0, sizeof parent);
     pg_pae_data trn, val;
     memset(&trn, 0, sizeof trn);
     memset(&val, 0, sizeof val);
-    uint64_t parent_hash = 0;
-    int64_t parent_id = 0;
     char keyhex[17];
 
-    int have = 0;
-    if (pg_trainer_find_run(&s, o.c.name, "pae", resume, &info, &have, &e) != 0)
+    pg_trainer_start st;
+    int r = pg_trainer_begin(&st, &opts_ops, prog, &s, o.c.name, "pae", o.c.resume, argc, argv, &o,
+                             &e);
+    if (r < 0)
         goto fail;
-    if (resume) {
-        /* the stored configuration, with the command line applied over it:
-         * only options outside the key (epochs, threads, ...) may change */
-        train_opts stored, merged;
-        int r = pg_trainer_resume_opts(&opts_ops, prog, &info, argc, argv, &stored, &merged,
-                                       sizeof merged, &e);
-        if (r < 0)
-            goto fail;
-        if (r == 2) {
-            rc = 2;
-            goto out;
-        }
-        o = merged;
-        o.c.resume = 1;
-        char ph[32] = "";
-        pg_json_get(info.config_json, "parent_hash", ph, sizeof ph);
-        parent_hash = ph[0] ? strtoull(ph, NULL, 16) : 0;
-        parent_id = info.parent_id;
-    } else {
+    if (r == 2) {
+        rc = 2;
+        goto out;
+    }
+    int resume = st.resume;
+    if (!resume) {
         o.frames = (int)(o.fps * o.window) + 1;
         if (o.frames % 2 == 0) {
             fprintf(stderr, "%s: a window of %g s at %g fps is %d frames; a centred window needs "
@@ -589,8 +587,7 @@ static int cmd_train(int argc, char **argv)
     if (!resume && o.c.init_from[0]) {
         if (pg_trainer_find_parent(&s, o.c.init_from, "pae", &parent, &e) != 0)
             goto fail;
-        pg_pae_config pc = {o.in_channels, o.hidden, o.phases, o.frames, o.kernel, o.window,
-                            o.phase_mode};
+        pg_pae_config pc = arch_of(&o);
         pg_pae tmp;
         if (pg_pae_init(&tmp, &pc, 1, &e) != 0)
             goto fail;
@@ -599,50 +596,23 @@ static int cmd_train(int argc, char **argv)
             pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.c.init_from);
             goto fail;
         }
-        parent_hash = pg_pae_ckpt_params_hash(&tmp);
-        parent_id = parent.id;
+        st.parent_hash = pg_pae_ckpt_params_hash(&tmp);
+        st.parent_id = parent.id;
         pg_pae_free(&tmp);
     }
     if (pg_trainer_key(key_json, &o, 0x7061656b6579ull, trn.key, validate_on ? val.key : 0,
-                       parent_hash, keyhex, &e) != 0)
+                       st.parent_hash, keyhex, &e) != 0)
         goto fail;
-    char stored_key[64] = "";
-    if (have)
-        pg_json_get(info.config_json, "train_key", stored_key, sizeof stored_key);
 
     /* an existing model: resume, skip, replace or refuse */
-    if (resume) {
-        if (strcmp(stored_key, keyhex) != 0) {
-            pg_err_fail(&e, "model '%s': its training data changed since the run started (the clips "
-                        "of %s/%s or their '%s'); start again with --replace or --update",
-                    o.c.name, o.c.split, validate_on ? o.c.val_split : "-", o.c.feature);
-            goto fail;
-        }
-    } else if (have) {
-        int same = strcmp(stored_key, keyhex) == 0, stopped = 0;
-        if (o.c.update && same) {
-            train_opts so;
-            train_defaults(&so);
-            if (opts_from_json(&so, info.config_json, &e) != 0)
-                goto fail;
-            /* done before its epochs: early stopping ended it */
-            stopped = !strcmp(info.status, "done") && info.epoch < so.c.epochs;
-        }
-        int r = pg_trainer_existing(&s, prog, &info, o.c.update, o.c.replace, same, o.c.epochs, stopped,
-                                    &resume, &e);
-        if (r < 0)
-            goto fail;
-        if (r == 1) {
-            rc = 0;
-            goto out;
-        }
-    }
-    if (pg_trainer_nothing_to_do(prog, &info, resume, o.c.epochs)) {
-        rc = 0;
-        goto out;
-    }
-    if (train_run(&s, &o, &info, resume, parent_id, parent_hash, keyhex, &trn,
-                  validate_on ? &val : NULL, &e) == 0) {
+    char data[1024];
+    snprintf(data, sizeof data, "the clips of %s/%s or their '%s'", o.c.split,
+             validate_on ? o.c.val_split : "-", o.c.feature);
+    r = pg_trainer_decide(&st, &opts_ops, prog, &s, o.c.name, keyhex, o.c.update, o.c.replace,
+                          o.c.epochs, 1, data, &e);
+    if (r < 0)
+        goto fail;
+    if (r == 1 || train_run(&s, &o, &st, keyhex, &trn, validate_on ? &val : NULL, &e) == 0) {
         rc = 0;
         goto out;
     }
@@ -652,8 +622,8 @@ fail:
 out:
     pg_pae_data_free(&trn);
     pg_pae_data_free(&val);
-    pg_model_info_free(&info);
     pg_model_info_free(&parent);
+    pg_trainer_start_free(&st);
     pg_store_close(&s);
     return rc;
 }

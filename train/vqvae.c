@@ -15,10 +15,8 @@
 #include "nn/nn_rng.h"
 #include "models/vqvae/pg_vqvae.h"
 #include "store/pg_ckpt.h"
-#include "util/pg_hash.h"
 #include "util/pg_json.h"
 #include "cli/pg_opt.h"
-#include "cli/pg_progress.h"
 #include "store/pg_stage.h"
 #include "store/pg_store.h"
 #include "cli/pg_train_opts.h"
@@ -225,17 +223,19 @@ static int opts_from_json(train_opts *o, const char *json, pg_err *e)
 {
     if (pg_vqvae_ckpt_config_parse(&o->arch, json, e) != 0) return -1;
     const pg_config_str strs[] = {
-        {"feature", o->c.feature, sizeof o->c.feature}, {"split", o->c.split, sizeof o->c.split},
-        {"val_split", o->c.val_split, sizeof o->c.val_split}, {"role", o->c.role, sizeof o->c.role},
-        {"init_from", o->c.init_from, sizeof o->c.init_from}};
+        PG_CONFIG_STR("feature", o->c.feature), PG_CONFIG_STR("split", o->c.split),
+        PG_CONFIG_STR("val_split", o->c.val_split), PG_CONFIG_STR("role", o->c.role),
+        PG_CONFIG_STR("init_from", o->c.init_from)};
     if (pg_train_opts_config_get_strs(json, strs, sizeof strs / sizeof strs[0], e) != 0)
         return -1;
     const pg_config_int ints[] = {
-        {"batch", &o->c.batch}, {"early_stopping", &o->c.early_stopping},
-        {"max_batches", &o->c.max_batches}, {"epochs", &o->c.epochs}, {"threads", &o->c.threads}};
+        PG_CONFIG_VAL("batch", &o->c.batch), PG_CONFIG_VAL("early_stopping", &o->c.early_stopping),
+        PG_CONFIG_VAL("max_batches", &o->c.max_batches), PG_CONFIG_VAL("epochs", &o->c.epochs),
+        PG_CONFIG_VAL("threads", &o->c.threads)};
     if (pg_train_opts_config_get_ints(json, ints, sizeof ints / sizeof ints[0], e) != 0)
         return -1;
-    const pg_config_num nums[] = {{"lr", &o->c.lr}};
+    const pg_config_num nums[] = {
+        PG_CONFIG_VAL("lr", &o->c.lr)};
     if (pg_train_opts_config_get_nums(json, nums, 1, 10, e) != 0)
         return -1;
     return pg_train_opts_config_get_seed(json, &o->c.seed, e);
@@ -252,6 +252,15 @@ typedef struct trainer {
     float *x;               /* [batch][C][T] */
     float *fresh;           /* [N][D] draws for re-initialised codes */
     size_t *perm;           /* [train samples] */
+    /* the run, for pg_trainer's callbacks */
+    pg_store *s;
+    const train_opts *o;
+    const pg_vqdata *trn, *val;
+    int64_t parent_id;      /* 0: no parent */
+    /* the epoch's figures, for its log row and line */
+    double recon, qloss;    /* summed over the epoch's samples */
+    double val_recon;       /* NaN without validation */
+    int used, reset, train_used;
 } trainer;
 
 static void trainer_free(trainer *t)
@@ -295,9 +304,9 @@ typedef struct eval_sums {
  * counting. */
 static eval_sums evaluate(trainer *t, const pg_vqdata *d, int batch)
 {
-    eval_sums r = {0, 0, 0};
+    eval_sums r = {.loss = 0, .recon = 0, .qloss = 0};
     size_t *idx = malloc((size_t)batch * sizeof *idx);
-    if (!idx) return (eval_sums){NAN, NAN, NAN};
+    if (!idx) return (eval_sums){.loss = NAN, .recon = NAN, .qloss = NAN};
     for (size_t i = 0; i < d->nblocks; i += (size_t)batch) {
         size_t B = d->nblocks - i < (size_t)batch ? d->nblocks - i : (size_t)batch;
         for (size_t b = 0; b < B; b++) idx[b] = i + b;
@@ -350,15 +359,164 @@ static int train_key_of(const train_opts *o, const char *data_key, const char *v
     return 0;
 }
 
-static void print_epoch(int epoch, int epochs, const pg_train_log *l, double recon, double ql,
-                        double val, int used, int codes, int reset, double sps)
+/* pg_trainer's callbacks over a trainer. */
+
+static int cb_fresh(void *p, pg_err *e)
 {
-    fprintf(stderr, "%s: epoch %d/%d: loss %.6g (recon %.6g, q %.6g)", prog, epoch, epochs,
-            l->train_loss, recon, ql);
-    if (!isnan(val)) fprintf(stderr, ", val %.6g", val);
-    fprintf(stderr, ", codes used %d/%d (%.1f%%), %d re-initialised, %.0f samples/s\n", used,
-            codes, 100.0 * used / codes, reset, sps);
+    trainer *t = p;
+    nn_rng_seed(&t->st.rng, (uint64_t)t->o->c.seed);
+    pg_vqvae_init_params(&t->m, &t->st.rng);
+    if (!t->parent_id)
+        return 0;
+    /* the parent's weights and EMA statistics, not its optimiser */
+    pg_vqvae_tensors pt;
+    memset(&pt, 0, sizeof pt);
+    pg_vqvae_ckpt_tensors_add(&pt, &t->m, "param/", t->m.params_mem);
+    pg_vqvae_ckpt_tensors_add_state(&pt, &t->m, t->usage);
+    if (pg_ckpt_load_prefix(t->s, t->parent_id, pt.t, pt.n, "param/", e) != 0 ||
+        pg_ckpt_load_prefix(t->s, t->parent_id, pt.t, pt.n, "ema/", e) != 0)
+        return pg_err_prefix(e, "--init-from %s", t->o->c.init_from);
+    return 0;
 }
+
+static int cb_restore(void *p, int64_t id, pg_err *e)
+{
+    trainer *t = p;
+    unsigned char blob[PG_VQVAE_STATE_BYTES];
+    if (pg_ckpt_load(t->s, id, t->tt.t, t->tt.n, blob, sizeof blob, e) != 0 ||
+        pg_vqvae_ckpt_state_decode(&t->st, blob, e) != 0)
+        return pg_err_prefix(e, "model %s", t->o->c.name);
+    t->opt.t = t->st.adam_t;
+    return 0;
+}
+
+/* One batch: forward (EMA and usage counts), backward, Adam over the
+ * parameters pg_vqvae_optim_params names (the codebook only with
+ * --codebook-adam). The optimiser steps even on a non-finite loss, which
+ * then ends the run. */
+static double cb_step(void *p, const size_t *idx, size_t B, int ep, int j)
+{
+    trainer *t = p;
+    if (j == 0)
+        t->recon = t->qloss = 0;
+    (void)ep;
+    pg_vqvae_data_gather(t->trn, idx, B, t->x);
+    double l = pg_vqvae_forward(&t->m, t->x, (int)B, 1);
+    pg_vqvae_zero_grad(&t->m);
+    pg_vqvae_backward(&t->m);
+    nn_optim_adam sub = t->opt;
+    sub.n = pg_vqvae_optim_params(&t->m);
+    nn_optim_adam_step(&sub, t->m.params_mem, t->m.grads_mem, (float)t->o->c.lr);
+    t->opt.t = sub.t;
+    t->recon += (double)t->m.recon * (double)B;
+    t->qloss += (double)t->m.qloss * (double)B;
+    return l;
+}
+
+static int cb_diverged(void *p, int ep, int j, double loss, pg_err *e)
+{
+    (void)p;
+    return pg_err_fail(e, "epoch %d, batch %d: the loss is %g (training diverged; try a lower "
+                       "--lr)", ep + 1, j + 1, loss);
+}
+
+static double cb_validate(void *p)
+{
+    trainer *t = p;
+    eval_sums v = evaluate(t, t->val, t->o->c.batch);
+    t->val_recon = v.recon;
+    return v.loss;
+}
+
+/* After validation, as Lightning orders it: the codes no sample chose this
+ * epoch get new vectors; after the last epoch the codes used over the
+ * training blocks are counted with the final weights. */
+static int cb_epoch_end(void *p, const pg_trainer_epoch *ep, pg_err *e)
+{
+    trainer *t = p;
+    t->used = pg_vqvae_used(&t->m);
+    pg_vqvae_draw_fresh(&t->m, &t->st.rng, t->fresh);
+    t->reset = pg_vqvae_reset_unused(&t->m, t->fresh);
+    pg_vqvae_zero_usage(&t->m);
+    t->train_used = 0;
+    if (ep->last) {
+        t->train_used = count_usage(t, t->trn, t->o->c.batch);
+        if (t->train_used < 0)
+            return pg_err_fail(e, "out of memory counting the codes");
+    }
+    return 0;
+}
+
+static double per_second(const pg_trainer_epoch *ep)
+{
+    return (double)ep->samples / (ep->seconds > 0 ? ep->seconds : 1e-9);
+}
+
+static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
+{
+    trainer *t = p;
+    t->st.stopped = ep->stopped;
+    t->st.adam_t = t->opt.t;
+    double seen = (double)ep->samples;
+    pg_json x;
+    pg_json_init(&x);
+    pg_json_begin_object(&x);
+    pg_json_kv_num(&x, "recon", t->recon / seen);
+    pg_json_kv_num(&x, "qloss", t->qloss / seen);
+    pg_json_kv_num(&x, "val_recon", t->val_recon); /* null without validation */
+    pg_json_kv_int(&x, "codes_used", t->used);
+    pg_json_kv_num(&x, "usage", (double)t->used / t->o->arch.codes);
+    pg_json_kv_int(&x, "reset", t->reset);
+    pg_json_kv_int(&x, "samples", (long long)ep->samples);
+    pg_json_kv_num(&x, "seconds", ep->seconds);
+    pg_json_kv_num(&x, "samples_per_s", per_second(ep));
+    if (ep->last)
+        pg_json_kv_int(&x, "train_codes_used", t->train_used);
+    pg_json_end_object(&x);
+    if (pg_json_finish(&x, e) != 0) {
+        pg_json_free(&x);
+        return -1;
+    }
+    pg_train_log log = {.epoch = ep->epoch, .train_loss = ep->train_loss,
+                        .val_loss = ep->val_loss, .lr = t->o->c.lr, .extra_json = x.buf};
+    unsigned char blob[PG_VQVAE_STATE_BYTES];
+    pg_vqvae_ckpt_state_encode(&t->st, blob);
+    int rc = pg_ckpt_save(t->s, id, ep->epoch, ep->last ? "done" : "training", t->tt.t, t->tt.n,
+                          blob, sizeof blob, &log, e);
+    pg_json_free(&x);
+    return rc;
+}
+
+static void cb_batch_line(void *p, int ep, int batch, int batches, double loss, double sps)
+{
+    (void)p, (void)sps;
+    fprintf(stderr, "%s: epoch %d: batch %d/%d, loss %.6g\n", prog, ep + 1, batch, batches, loss);
+}
+
+static void cb_report(void *p, const pg_trainer_epoch *ep)
+{
+    const trainer *t = p;
+    int N = t->o->arch.codes;
+    double seen = (double)ep->samples;
+    fprintf(stderr, "%s: epoch %d/%d: loss %.6g (recon %.6g, q %.6g)", prog, ep->epoch,
+            t->o->c.epochs, ep->train_loss, t->recon / seen, t->qloss / seen);
+    if (!isnan(ep->val_loss)) fprintf(stderr, ", val %.6g", ep->val_loss);
+    fprintf(stderr, ", codes used %d/%d (%.1f%%), %d re-initialised, %.0f samples/s\n", t->used,
+            N, 100.0 * t->used / N, t->reset, per_second(ep));
+    if (!ep->last)
+        return;
+    if (ep->stopped)
+        fprintf(stderr, "%s: early stopping: no lower validation loss for %d epochs (best %.6g at "
+                "epoch %d)\n", prog, t->st.bad_epochs, t->st.best_val, t->st.best_epoch);
+    fprintf(stderr, "%s: model %s: done after epoch %d; %d of %d codes used over the training "
+            "blocks (%.1f%%), the others are disabled at extraction\n", prog, t->o->c.name,
+            ep->epoch, t->train_used, N, 100.0 * t->train_used / N);
+}
+
+static const pg_trainer_ops vqvae_ops = {
+    .fresh = cb_fresh, .restore = cb_restore, .step = cb_step, .diverged = cb_diverged,
+    .validate = cb_validate, .epoch_end = cb_epoch_end, .save = cb_save,
+    .batch_line = cb_batch_line, .report = cb_report};
 
 static int cmd_train(int argc, char **argv)
 {
@@ -391,7 +549,9 @@ static int cmd_train(int argc, char **argv)
         return 1;
     }
     int exit_code = 1;
-    pg_vqdata train = {0}, val = {0};
+    pg_vqdata train, val;
+    memset(&train, 0, sizeof train);
+    memset(&val, 0, sizeof val);
     trainer t;
     memset(&t, 0, sizeof t);
     pg_model_info info, parent;
@@ -532,158 +692,32 @@ static int cmd_train(int argc, char **argv)
     }
 
     if (trainer_init(&t, &o, train.nblocks, &e) != 0) goto fail;
+    t.s = &s, t.o = &o, t.trn = &train, t.val = validate ? &val : NULL;
+    t.parent_id = have_parent ? parent.id : 0;
+    t.val_recon = NAN;
+    pg_trainer run;
+    pg_trainer_init(&run, prog, &o.c, train.nblocks);
+    run.perm = t.perm, run.validate = validate, run.rng = &t.st.rng;
+    run.best_val = &t.st.best_val, run.best_epoch = &t.st.best_epoch;
+    run.bad_epochs = &t.st.bad_epochs;
+    run.lenient_val = 1;    /* a non-finite validation loss is only logged */
+    run.restore_always = 1; /* a resumed run needs its checkpoint */
+    run.progress = 1;
     int64_t id;
-    if (resume) {
-        id = info.id;
-        unsigned char blob[PG_VQVAE_STATE_BYTES];
-        if (pg_ckpt_load(&s, id, t.tt.t, t.tt.n, blob, sizeof blob, &e) != 0 ||
-            pg_vqvae_ckpt_state_decode(&t.st, blob, &e) != 0) {
-            pg_err_prefix(&e, "model %s", o.c.name);
-            goto fail;
-        }
-        t.opt.t = t.st.adam_t;
-        fprintf(stderr, "%s: model %s: resuming after epoch %d\n", prog, o.c.name, info.epoch);
-        /* the configuration records the epochs now asked for (the key is unchanged) */
-        if (config_json(&o, key, train.key, parent_hash, &cfg, &e) != 0 ||
-            pg_model_set_config(&s, id, cfg, &e) != 0)
-            goto fail;
-    } else {
-        if (config_json(&o, key, train.key, parent_hash, &cfg, &e) != 0 ||
-            pg_model_create(&s, o.c.name, "vqvae", cfg, have_parent ? parent.id : 0, &id, &e) != 0)
-            goto fail;
-        nn_rng_seed(&t.st.rng, (uint64_t)o.c.seed);
-        pg_vqvae_init_params(&t.m, &t.st.rng);
-        if (have_parent) {
-            /* the parent's weights and EMA statistics, not its optimiser */
-            pg_vqvae_tensors pt;
-            memset(&pt, 0, sizeof pt);
-            pg_vqvae_ckpt_tensors_add(&pt, &t.m, "param/", t.m.params_mem);
-            pg_vqvae_ckpt_tensors_add_state(&pt, &t.m, t.usage);
-            if (pg_ckpt_load_prefix(&s, parent.id, pt.t, pt.n, "param/", &e) != 0 ||
-                pg_ckpt_load_prefix(&s, parent.id, pt.t, pt.n, "ema/", &e) != 0) {
-                pg_err_prefix(&e, "--init-from %s", o.c.init_from);
-                goto fail;
-            }
-        }
-        info.epoch = 0;
-    }
-
-    size_t n = train.nblocks;
-    size_t nb = (n + (size_t)o.c.batch - 1) / (size_t)o.c.batch;
-    if (o.c.max_batches > 0 && (size_t)o.c.max_batches < nb) nb = (size_t)o.c.max_batches;
+    int epoch0;
+    if (config_json(&o, key, train.key, parent_hash, &cfg, &e) != 0 ||
+        pg_trainer_open(&run, &vqvae_ops, &t, &s, "vqvae", cfg, &info, resume, t.parent_id, &id,
+                        &epoch0, &e) != 0)
+        goto fail;
     fprintf(stderr, "%s: model %s: %zu training blocks (%zu clips)%s%zu%s, batch %d, %zu "
-            "batches per epoch, %d threads\n", prog, o.c.name, n, train.nclips,
+            "batches per epoch, %d threads\n", prog, o.c.name, train.nblocks, train.nclips,
             validate ? ", " : "", validate ? val.nblocks : (size_t)0,
-            validate ? " validation blocks" : "", o.c.batch, nb, o.c.threads);
-    int epoch = info.epoch;
-    int N = o.arch.codes;
-    while (epoch < o.c.epochs && !t.st.stopped) {
-        double t0 = pg_progress_now(), last_log = t0;
-        for (size_t i = 0; i < n; i++) t.perm[i] = i;
-        nn_rng_shuffle_size(&t.st.rng, t.perm, n);
-        eval_sums sum = {0, 0, 0};
-        size_t seen = 0;
-        pg_progress pr;
-        pg_progress_init(&pr, prog, nb);
-        for (size_t j = 0; j < nb; j++) {
-            size_t b0 = j * (size_t)o.c.batch;
-            size_t B = n - b0 < (size_t)o.c.batch ? n - b0 : (size_t)o.c.batch;
-            pg_vqvae_data_gather(&train, t.perm + b0, B, t.x);
-            double l = pg_vqvae_forward(&t.m, t.x, (int)B, 1);
-            pg_vqvae_zero_grad(&t.m);
-            pg_vqvae_backward(&t.m);
-            nn_optim_adam sub = t.opt;
-            sub.n = pg_vqvae_optim_params(&t.m);
-            nn_optim_adam_step(&sub, t.m.params_mem, t.m.grads_mem, (float)o.c.lr);
-            t.opt.t = sub.t;
-            sum.loss += l * (double)B;
-            sum.recon += (double)t.m.recon * (double)B;
-            sum.qloss += (double)t.m.qloss * (double)B;
-            seen += B;
-            if (!isfinite(l)) {
-                pg_err_fail(&e, "epoch %d, batch %zu: the loss is %g (training diverged; try a "
-                            "lower --lr)", epoch + 1, j + 1, l);
-                goto fail;
-            }
-            pg_progress_update(&pr, j + 1, "batches");
-            double now = pg_progress_now();
-            if (o.c.log_every > 0 && now - last_log >= o.c.log_every && j + 1 < nb) {
-                fprintf(stderr, "%s: epoch %d: batch %zu/%zu, loss %.6g\n", prog, epoch + 1,
-                        j + 1, nb, sum.loss / (double)seen);
-                last_log = now;
-            }
-        }
-        pg_progress_done(&pr);
-        double secs = pg_progress_now() - t0;
-        int used = pg_vqvae_used(&t.m);
-        eval_sums v = {NAN, NAN, NAN};
-        if (validate) {
-            v = evaluate(&t, &val, o.c.batch);
-            if (isnan(t.st.best_val) || v.loss < t.st.best_val) {
-                t.st.best_val = v.loss;
-                t.st.best_epoch = epoch + 1;
-                t.st.bad_epochs = 0;
-            } else {
-                t.st.bad_epochs++;
-            }
-            if (o.c.early_stopping > 0 && t.st.bad_epochs >= o.c.early_stopping) t.st.stopped = 1;
-        }
-        /* codes no sample chose this epoch get new vectors */
-        pg_vqvae_draw_fresh(&t.m, &t.st.rng, t.fresh);
-        int reset = pg_vqvae_reset_unused(&t.m, t.fresh);
-        pg_vqvae_zero_usage(&t.m);
-        epoch++;
-        int last = epoch >= o.c.epochs || t.st.stopped;
-        int train_used = 0;
-        if (last) {
-            train_used = count_usage(&t, &train, o.c.batch);
-            if (train_used < 0) {
-                pg_err_fail(&e, "out of memory counting the codes");
-                goto fail;
-            }
-        }
-        t.st.adam_t = t.opt.t;
-        pg_json x;
-        pg_json_init(&x);
-        pg_json_begin_object(&x);
-        pg_json_kv_num(&x, "recon", sum.recon / (double)seen);
-        pg_json_kv_num(&x, "qloss", sum.qloss / (double)seen);
-        pg_json_kv_num(&x, "val_recon", v.recon); /* null without validation */
-        pg_json_kv_int(&x, "codes_used", used);
-        pg_json_kv_num(&x, "usage", (double)used / N);
-        pg_json_kv_int(&x, "reset", reset);
-        pg_json_kv_int(&x, "samples", (long long)seen);
-        pg_json_kv_num(&x, "seconds", secs);
-        pg_json_kv_num(&x, "samples_per_s", (double)seen / (secs > 0 ? secs : 1e-9));
-        if (last) pg_json_kv_int(&x, "train_codes_used", train_used);
-        pg_json_end_object(&x);
-        if (pg_json_finish(&x, &e) != 0) {
-            pg_json_free(&x);
-            goto fail;
-        }
-        pg_train_log log = {.epoch = epoch, .train_loss = sum.loss / (double)seen,
-                            .val_loss = v.loss, .lr = o.c.lr, .extra_json = x.buf};
-        unsigned char blob[PG_VQVAE_STATE_BYTES];
-        pg_vqvae_ckpt_state_encode(&t.st, blob);
-        int saved = pg_ckpt_save(&s, id, epoch, last ? "done" : "training", t.tt.t, t.tt.n, blob,
-                                 sizeof blob, &log, &e);
-        pg_json_free(&x);
-        if (saved != 0) goto fail;
-        print_epoch(epoch, o.c.epochs, &log, sum.recon / (double)seen, sum.qloss / (double)seen,
-                    v.loss, used, N, reset, (double)seen / (secs > 0 ? secs : 1e-9));
-        if (last) {
-            if (t.st.stopped)
-                fprintf(stderr, "%s: early stopping: no lower validation loss for %d epochs "
-                        "(best %.6g at epoch %d)\n", prog, t.st.bad_epochs, t.st.best_val,
-                        t.st.best_epoch);
-            fprintf(stderr, "%s: model %s: done after epoch %d; %d of %d codes used over the "
-                    "training blocks (%.1f%%), the others are disabled at extraction\n", prog,
-                    o.c.name, epoch, train_used, N, 100.0 * train_used / N);
-        }
-    }
-    if (resume && epoch == info.epoch) /* no epoch ran */
+            validate ? " validation blocks" : "", o.c.batch, (size_t)run.batches, o.c.threads);
+    if (epoch0 >= o.c.epochs || t.st.stopped) /* a resumed run with nothing to do */
         fprintf(stderr, "%s: model %s: %s at epoch %d, nothing to do\n", prog, o.c.name,
-                t.st.stopped ? "stopped early" : "already", epoch);
+                t.st.stopped ? "stopped early" : "already", epoch0);
+    else if (pg_trainer_epochs(&run, &vqvae_ops, &t, id, epoch0, &e) != 0)
+        goto fail;
     exit_code = 0;
     goto done;
 fail:

@@ -61,6 +61,11 @@ typedef struct pg_config_str { const char *key; char *dst; size_t cap; } pg_conf
 typedef struct pg_config_int { const char *key; int *dst; } pg_config_int;
 typedef struct pg_config_num { const char *key; double *dst; } pg_config_num;
 
+/* Table rows: PG_CONFIG_STR("split", o->split) for a char array,
+ * PG_CONFIG_VAL("batch", &o->batch) for an int or a double. */
+#define PG_CONFIG_STR(k, array) {.key = (k), .dst = (array), .cap = sizeof(array)}
+#define PG_CONFIG_VAL(k, ptr) {.key = (k), .dst = (ptr)}
+
 int pg_train_opts_config_get_strs(const char *json, const pg_config_str *f, size_t n, pg_err *err);
 int pg_train_opts_config_get_ints(const char *json, const pg_config_int *f, size_t n, pg_err *err);
 int pg_train_opts_config_get_nums(const char *json, const pg_config_num *f, size_t n, double hi,
