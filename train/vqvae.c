@@ -9,7 +9,10 @@
  *           counted with the final weights; extraction (pg-codes) disables
  *           the others.
  *
- * Batches are gathered on the fly from the clips' matrices (pg_vqdata). */
+ * Batches are gathered on the fly from the clips' matrices (read by
+ * store/pg_vqdata, gathered by pg_vqvae_data); the run's lifecycle and
+ * epoch loop are pg_trainer's, with callbacks for the codebook upkeep and
+ * pg-vqvae's own lines. */
 #include "cli/pg_cli.h"
 #include "nn/nn_optim.h"
 #include "nn/nn_rng.h"
