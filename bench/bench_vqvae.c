@@ -12,7 +12,7 @@
 #include "nn/nn_optim.h"
 #include "nn/nn_rng.h"
 #include "models/vqvae/pg_vqvae.h"
-#include "store/pg_vqdata.h"
+#include "store/pg_vqvae_store.h"
 
 #include <cblas.h>
 #include <stdio.h>
@@ -128,7 +128,7 @@ static void bench_training(int threads, int B, int steps)
 static void bench_gather(int B)
 {
     enum { CLIPS = 8, ROWS = 2700, COLS = 54, FRAMES = 18 };
-    pg_vqdata d;
+    pg_vqvae_data d;
     memset(&d, 0, sizeof d);
     nn_rng r;
     nn_rng_seed(&r, 3);

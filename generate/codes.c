@@ -6,14 +6,14 @@
  * frames (T x 256), and the code indices (T x 1). Codes unused over the
  * model's training blocks are disabled.
  *
- * Blocks are gathered from the interlocutor's matrix (pg_vqdata). */
+ * Blocks are gathered from the interlocutor's matrix (pg_vqvae_data). */
 #include "cli/pg_cli.h"
 #include "cli/pg_opt.h"
 #include "models/vqvae/pg_vqvae.h"
-#include "store/pg_clip_list.h"
+#include "store/pg_clip_select_store.h"
 #include "store/pg_stage.h"
 #include "store/pg_store.h"
-#include "store/pg_vqdata.h"
+#include "store/pg_vqvae_store.h"
 #include "store/pg_vqvae_ckpt.h"
 #include "util/pg_hash.h"
 #include "util/pg_json.h"
@@ -117,14 +117,14 @@ static int codes_clip(pg_store *s, const codes_opts *o, extractor *x, int64_t cl
 {
     pg_clip_info ci;
     if (pg_store_clip_get(s, clip, &ci, e) != 0) return -1;
-    pg_vqdata d;
+    pg_vqvae_data d;
     int64_t partner = 0;
     pg_stage st;
     int stage_ok = 0, rc = -1;
     pg_mat codes = {0}, index = {0};
     size_t *which = NULL;
     int *idx = NULL;
-    if (pg_vqdata_load_infer(&d, s, clip, x->feature, x->m.cfg.frames, &partner, e) != 0) {
+    if (pg_vqvae_store_load_infer(&d, s, clip, x->feature, x->m.cfg.frames, &partner, e) != 0) {
         memset(&d, 0, sizeof d);
         /* a clip that cannot be read is recorded as failed too */
         if (o->record_failure) {
@@ -297,7 +297,7 @@ static int cmd_codes(int argc, char **argv)
         }
         n = nclips;
     } else {
-        if (pg_clip_list_main_agents(&s, split, &ids, &n, &e) != 0) goto fail;
+        if (pg_clip_select_store_main_agents(&s, split, &ids, &n, &e) != 0) goto fail;
         if (n == 0) {
             pg_err_fail(&e, "%s: no main-agent clips%s%s", o.store, split ? " in split " : "",
                     split ? split : "");

@@ -1,6 +1,6 @@
 /* test_vqvae_store: the VQ-VAE's side of the store.
  *
- * pg_vqdata: training blocks of a split and role in the documented order,
+ * pg_vqvae_data: training blocks of a split and role in the documented order,
  * padding by the last frame and Conv1d's layout, the data key, inference
  * blocks covering the interlocutor once; one test per error message.
  * pg_vqvae_ckpt: tensor names and shapes, a checkpoint round trip, the
@@ -12,7 +12,7 @@
 #include "store/pg_ckpt.h"
 #include "store/pg_stage.h"
 #include "store/pg_store.h"
-#include "store/pg_vqdata.h"
+#include "store/pg_vqvae_store.h"
 #include "store/pg_vqvae_ckpt.h"
 
 #include <math.h>
@@ -94,8 +94,8 @@ static void test_data(void)
     block(&s, tm, "train", tm, 0, 1, 7);
     block(&s, vm, "train", vm, 0, 2, 5);
 
-    pg_vqdata d;
-    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
+    pg_vqvae_data d;
+    CHECK(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK(d.nblocks == 4 && d.nclips == 2 && d.channels == COLS && d.frames == FRAMES);
     /* order: motion clip, source clip, index */
     int want[4][3] = {{0, 1, 6}, {1, 0, 3}, {1, 3, 5}, {1, 6, 4}}; /* clip slot, start, len */
@@ -122,54 +122,54 @@ static void test_data(void)
     pg_vqvae_data_free(&d);
 
     /* role filter; the key is stable and follows the data */
-    CHECK(pg_vqdata_load_train(&d, &s, "trn", "main-agent", "vq_rotvec", FRAMES, 0, &e) == 0);
+    CHECK(pg_vqvae_store_load_train(&d, &s, "trn", "main-agent", "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK(d.nblocks == 1 && d.clip_ids[0] == tm);
     pg_vqvae_data_free(&d);
-    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
+    CHECK(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK(strcmp(d.key, key) == 0);
     pg_vqvae_data_free(&d);
     /* the key alone: the same key and shapes, no data */
-    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, PG_VQDATA_KEY_ONLY, &e) == 0);
+    CHECK(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, PG_VQDATA_KEY_ONLY, &e) == 0);
     CHECK(strcmp(d.key, key) == 0 && d.nblocks == 4 && d.mats[1].rows == ROWS &&
           d.mats[1].cols == COLS && d.mats[1].data == NULL);
     pg_vqvae_data_free(&d);
-    CHECK(pg_vqdata_load_train(&d, &s, NULL, NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
+    CHECK(pg_vqvae_store_load_train(&d, &s, NULL, NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK(d.nblocks == 5 && d.nclips == 3 && strcmp(d.key, key) != 0);
     pg_vqvae_data_free(&d);
     put_feature(&s, ti, 2, ROWS, COLS, 0.5f);
-    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
+    CHECK(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK_MSG(strcmp(d.key, key) != 0, "the data key ignores a changed feature");
     pg_vqvae_data_free(&d);
     put_feature(&s, ti, 2, ROWS, COLS, 0);
     block(&s, ti, "train", ti, 0, 5, 10);
-    CHECK(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
+    CHECK(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e) == 0);
     CHECK_MSG(strcmp(d.key, key) != 0, "the data key ignores a changed block");
     pg_vqvae_data_free(&d);
     block(&s, ti, "train", ti, 0, 6, 10);
 
     /* errors */
-    expect_err(pg_vqdata_load_train(&d, &s, "tst", NULL, "vq_rotvec", FRAMES, 0, &e), 1, &e,
+    expect_err(pg_vqvae_store_load_train(&d, &s, "tst", NULL, "vq_rotvec", FRAMES, 0, &e), 1, &e,
                "no training blocks of split 'tst' (run pg-blocks first)");
-    expect_err(pg_vqdata_load_train(&d, &s, "val", "interloctr", "vq_rotvec", FRAMES, 0, &e), 1, &e,
+    expect_err(pg_vqvae_store_load_train(&d, &s, "val", "interloctr", "vq_rotvec", FRAMES, 0, &e), 1, &e,
                "no training blocks of split 'val' and role interloctr");
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "rot6d", FRAMES, 0, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "rot6d", FRAMES, 0, &e), -1, &e,
                "clip trn_2023_v0_000_main-agent: no feature 'rot6d' (run pg-motion first)");
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", 0, 0, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "vq_rotvec", 0, 0, &e), -1, &e,
                "0 frames per sample (expected >= 1)");
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", 5, 0, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "vq_rotvec", 5, 0, &e), -1, &e,
                "clip trn_2023_v0_000_main-agent: block 0 has frames 1..7 (expected 1..5 frames");
     block(&s, ti, "train", ti, 0, 6, 11);
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e), -1, &e,
                "clip trn_2023_v0_000_interloctr: block 0 (frames 6..11) runs past the 10 rows of "
                "its feature");
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, PG_VQDATA_KEY_ONLY,
+    expect_err(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, PG_VQDATA_KEY_ONLY,
                                     &e), -1, &e, "block 0 (frames 6..11) runs past the 10 rows");
     block(&s, ti, "train", ti, 0, 7, 7);
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e), -1, &e,
                "block 0 has frames 7..7");
     block(&s, ti, "train", ti, 0, 6, 10);
     put_feature(&s, ti, 2, ROWS, COLS + 1, 0);
-    expect_err(pg_vqdata_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_train(&d, &s, "trn", NULL, "vq_rotvec", FRAMES, 0, &e), -1, &e,
                "clip trn_2023_v0_000_interloctr: feature 'vq_rotvec' has 4 columns, other "
                "clips' have 3");
     put_feature(&s, ti, 2, ROWS, COLS, 0);
@@ -179,31 +179,31 @@ static void test_data(void)
     block(&s, ti, "infer", tm, 2, 7, 10);
     block(&s, ti, "infer", tm, 1, 4, 7);
     int64_t partner = 0;
-    CHECK(pg_vqdata_load_infer(&d, &s, tm, "vq_rotvec", FRAMES, &partner, &e) == 0);
+    CHECK(pg_vqvae_store_load_infer(&d, &s, tm, "vq_rotvec", FRAMES, &partner, &e) == 0);
     CHECK(partner == ti && d.nblocks == 3 && d.nclips == 1 && d.clip_ids[0] == ti);
     CHECK(d.blocks[1].start == 4 && d.blocks[1].len == 3 && d.blocks[2].start == 7);
     pg_vqvae_data_free(&d);
-    expect_err(pg_vqdata_load_infer(&d, &s, ti, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_infer(&d, &s, ti, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
                "clip trn_2023_v0_000_interloctr: not a main-agent clip");
-    expect_err(pg_vqdata_load_infer(&d, &s, vm, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_infer(&d, &s, vm, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
                "clip val_2023_v0_000_main-agent: no inference blocks over "
                "val_2023_v0_000_interloctr (run pg-blocks first)");
     int64_t lone = clip(&s, "loose_main-agent", "loose", "trn", "main-agent");
-    expect_err(pg_vqdata_load_infer(&d, &s, lone, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_infer(&d, &s, lone, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
                "clip loose_main-agent: no interlocutor clip in its session");
     block(&s, ti, "infer", tm, 1, 5, 7);
-    expect_err(pg_vqdata_load_infer(&d, &s, tm, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_infer(&d, &s, tm, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
                "clip trn_2023_v0_000_main-agent: inference block 1 starts at frame 5, expected 4");
     block(&s, ti, "infer", tm, 1, 4, 7);
     block(&s, ti, "infer", tm, 2, 7, 9);
-    expect_err(pg_vqdata_load_infer(&d, &s, tm, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_infer(&d, &s, tm, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
                "the inference blocks cover frames 0..9 of trn_2023_v0_000_interloctr's 10");
     block(&s, ti, "infer", tm, 2, 7, 15);
-    expect_err(pg_vqdata_load_infer(&d, &s, tm, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_infer(&d, &s, tm, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
                "block 2 has frames 7..15 (expected 1..6 frames");
     exec(&s, "DELETE FROM feature WHERE name = 'vq_rotvec' AND clip_id = "
              "(SELECT id FROM clip WHERE name = 'trn_2023_v0_000_interloctr')");
-    expect_err(pg_vqdata_load_infer(&d, &s, tm, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
+    expect_err(pg_vqvae_store_load_infer(&d, &s, tm, "vq_rotvec", FRAMES, &partner, &e), -1, &e,
                "clip trn_2023_v0_000_interloctr: no feature 'vq_rotvec'");
     pg_store_close(&s);
 }

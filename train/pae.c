@@ -7,7 +7,7 @@
  *           starts from an earlier model (incremental retraining).
  *
  * Windows are gathered per batch from the clips' matrices (pg_pae_windows,
- * read by store/pg_pae_data); inputs are raw velocities, as in the
+ * read by store/pg_pae_store_data); inputs are raw velocities, as in the
  * reference (no normalisation). The phases of a trained model are
  * pg-phases' (generate/phases.c), its pictures pg-plot's (evaluate/plot.c). */
 #include "cli/pg_cli.h"
@@ -18,7 +18,7 @@
 #include "util/pg_json.h"
 #include "cli/pg_opt.h"
 #include "store/pg_pae_ckpt.h"
-#include "store/pg_pae_data.h"
+#include "store/pg_pae_store.h"
 #include "store/pg_store.h"
 #include "cli/pg_train_opts.h"
 #include "cli/pg_trainer.h"
@@ -293,7 +293,7 @@ typedef struct trainer {
     /* the run, for pg_trainer's callbacks */
     pg_store *s;
     const train_opts *o;
-    const pg_pae_data *trn, *val;
+    const pg_pae_store_data *trn, *val;
     nn_optim_cosine_wr sched;
     double lr, lr0, wd0;   /* the last batch's rate; the epoch's first rate and decay */
     int64_t parent_id;
@@ -439,7 +439,7 @@ static const pg_trainer_ops pae_ops = {.fresh = cb_fresh, .restore = cb_restore,
 /* Runs (or continues) a training: epochs from the model's checkpoint (or
  * 0) to o->c.epochs, a checkpoint after each. */
 static int train_run(pg_store *s, const train_opts *o, const pg_trainer_start *st,
-                     const char *keyhex, const pg_pae_data *trn, const pg_pae_data *val, pg_err *e)
+                     const char *keyhex, const pg_pae_store_data *trn, const pg_pae_store_data *val, pg_err *e)
 {
     trainer t;
     size_t n = pg_pae_windows_count(&trn->w);
@@ -512,7 +512,7 @@ static int cmd_train(int argc, char **argv)
     int rc = 1;
     pg_model_info parent;
     memset(&parent, 0, sizeof parent);
-    pg_pae_data trn, val;
+    pg_pae_store_data trn, val;
     memset(&trn, 0, sizeof trn);
     memset(&val, 0, sizeof val);
     char keyhex[17];
@@ -541,7 +541,7 @@ static int cmd_train(int argc, char **argv)
     /* the data */
     int validate_on = strcmp(o.c.val_split, "none") != 0;
     const char *role = o.c.role[0] ? o.c.role : NULL;
-    if (pg_pae_data_load(&s, o.c.split, role, o.c.feature, o.fps, o.frames, &trn, &e) != 0)
+    if (pg_pae_store_load(&s, o.c.split, role, o.c.feature, o.fps, o.frames, &trn, &e) != 0)
         goto fail;
     if (pg_pae_windows_count(&trn.w) == 0) {
         pg_err_fail(&e, "%s: no clip of split %s%s%s has feature '%s' (run the motion stage first)",
@@ -552,7 +552,7 @@ static int cmd_train(int argc, char **argv)
         fprintf(stderr, "%s: %zu clip%s of split %s without '%s' left out\n", prog, trn.skipped,
                 trn.skipped > 1 ? "s" : "", o.c.split, o.c.feature);
     if (validate_on) {
-        if (pg_pae_data_load(&s, o.c.val_split, role, o.c.feature, o.fps, o.frames, &val, &e) != 0)
+        if (pg_pae_store_load(&s, o.c.val_split, role, o.c.feature, o.fps, o.frames, &val, &e) != 0)
             goto fail;
         if (pg_pae_windows_count(&val.w) == 0) {
             pg_err_fail(&e, "%s: no clip of validation split %s has feature '%s' (run the motion "
@@ -620,8 +620,8 @@ fail:
     fprintf(stderr, "%s: %s\n", prog, e.msg);
     rc = 1;
 out:
-    pg_pae_data_free(&trn);
-    pg_pae_data_free(&val);
+    pg_pae_store_free(&trn);
+    pg_pae_store_free(&val);
     pg_model_info_free(&parent);
     pg_trainer_start_free(&st);
     pg_store_close(&s);

@@ -10,7 +10,7 @@
  *           the others.
  *
  * Batches are gathered on the fly from the clips' matrices (read by
- * store/pg_vqdata, gathered by pg_vqvae_data); the run's lifecycle and
+ * store/pg_vqvae_data, gathered by pg_vqvae_data); the run's lifecycle and
  * epoch loop are pg_trainer's, with callbacks for the codebook upkeep and
  * pg-vqvae's own lines. */
 #include "cli/pg_cli.h"
@@ -24,7 +24,7 @@
 #include "store/pg_store.h"
 #include "cli/pg_train_opts.h"
 #include "cli/pg_trainer.h"
-#include "store/pg_vqdata.h"
+#include "store/pg_vqvae_store.h"
 #include "store/pg_vqvae_ckpt.h"
 
 #include <cblas.h>
@@ -258,7 +258,7 @@ typedef struct trainer {
     /* the run, for pg_trainer's callbacks */
     pg_store *s;
     const train_opts *o;
-    const pg_vqdata *trn, *val;
+    const pg_vqvae_data *trn, *val;
     int64_t parent_id;      /* 0: no parent */
     /* the epoch's figures, for its log row and line */
     double recon, qloss;    /* summed over the epoch's samples */
@@ -305,7 +305,7 @@ typedef struct eval_sums {
 
 /* Mean loss over every block of a set, in batches, in order; no EMA, no
  * counting. */
-static eval_sums evaluate(trainer *t, const pg_vqdata *d, int batch)
+static eval_sums evaluate(trainer *t, const pg_vqvae_data *d, int batch)
 {
     eval_sums r = {.loss = 0, .recon = 0, .qloss = 0};
     size_t *idx = malloc((size_t)batch * sizeof *idx);
@@ -327,7 +327,7 @@ static eval_sums evaluate(trainer *t, const pg_vqdata *d, int batch)
 
 /* Samples per code over every block of d with the current weights (all
  * codes enabled). Returns the codes used. */
-static int count_usage(trainer *t, const pg_vqdata *d, int batch)
+static int count_usage(trainer *t, const pg_vqvae_data *d, int batch)
 {
     int N = t->m.cfg.codes, used = 0;
     memset(t->usage, 0, sizeof(float) * (size_t)N);
@@ -552,7 +552,7 @@ static int cmd_train(int argc, char **argv)
         return 1;
     }
     int exit_code = 1;
-    pg_vqdata train, val;
+    pg_vqvae_data train, val;
     memset(&train, 0, sizeof train);
     memset(&val, 0, sizeof val);
     trainer t;
@@ -589,7 +589,7 @@ static int cmd_train(int argc, char **argv)
 
     /* the data */
     int dflags = o.c.print_key ? PG_VQDATA_KEY_ONLY : 0;
-    int dr = pg_vqdata_load_train(&train, &s, o.c.split, o.c.role[0] ? o.c.role : NULL, o.c.feature,
+    int dr = pg_vqvae_store_load_train(&train, &s, o.c.split, o.c.role[0] ? o.c.role : NULL, o.c.feature,
                                   o.arch.frames, dflags, &e);
     if (dr != 0) goto fail;
     if (o.c.resume && o.arch.in_channels != train.channels) {
@@ -600,7 +600,7 @@ static int cmd_train(int argc, char **argv)
     o.arch.in_channels = train.channels;
     int validate = 0;
     if (strcmp(o.c.val_split, "none") != 0) {
-        dr = pg_vqdata_load_train(&val, &s, o.c.val_split, o.c.role[0] ? o.c.role : NULL, o.c.feature,
+        dr = pg_vqvae_store_load_train(&val, &s, o.c.val_split, o.c.role[0] ? o.c.role : NULL, o.c.feature,
                                   o.arch.frames, dflags, &e);
         if (dr < 0) goto fail;
         if (dr == 1 && !o.c.print_key)

@@ -16,4 +16,9 @@ typedef enum pg_clip_select_by {
 int pg_clip_select_store_ids(pg_store *s, pg_clip_select_by by, const char *arg, int64_t **ids,
                              size_t *n, pg_err *err);
 
+/* The main-agent clips of a split (NULL: every split), by name: *ids
+ * malloc'ed (the caller frees it, also on error), *n entries. */
+int pg_clip_select_store_main_agents(pg_store *s, const char *split, int64_t **ids, size_t *n,
+                             pg_err *err);
+
 #endif

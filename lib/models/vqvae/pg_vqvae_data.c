@@ -1,10 +1,10 @@
-/* pg_vqvae_data: see pg_vqvae_data.h. */
+/* pg_vqvae_store: see pg_vqvae_store.h. */
 #include "models/vqvae/pg_vqvae_data.h"
 
 #include <stdlib.h>
 #include <string.h>
 
-int pg_vqvae_data_alloc(pg_vqdata *d, size_t nblocks, size_t nclips, int frames, pg_err *err)
+int pg_vqvae_data_alloc(pg_vqvae_data *d, size_t nblocks, size_t nclips, int frames, pg_err *err)
 {
     d->frames = frames;
     d->blocks = calloc(nblocks ? nblocks : 1, sizeof *d->blocks);
@@ -15,7 +15,7 @@ int pg_vqvae_data_alloc(pg_vqdata *d, size_t nblocks, size_t nclips, int frames,
     return 0;
 }
 
-void pg_vqvae_data_free(pg_vqdata *d)
+void pg_vqvae_data_free(pg_vqvae_data *d)
 {
     for (size_t i = 0; i < d->nclips; i++) pg_mat_free(&d->mats[i]);
     free(d->mats);
@@ -24,7 +24,7 @@ void pg_vqvae_data_free(pg_vqdata *d)
     memset(d, 0, sizeof *d);
 }
 
-void pg_vqvae_data_gather(const pg_vqdata *d, const size_t *which, size_t n, float *x)
+void pg_vqvae_data_gather(const pg_vqvae_data *d, const size_t *which, size_t n, float *x)
 {
     size_t C = (size_t)d->channels, T = (size_t)d->frames;
     for (size_t i = 0; i < n; i++) {

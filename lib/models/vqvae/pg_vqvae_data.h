@@ -1,4 +1,4 @@
-/* pg_vqvae_data: the VQ-VAE's samples in memory (read by store/pg_vqdata),
+/* pg_vqvae_data: the VQ-VAE's samples in memory (read by store/pg_vqvae_data),
  * and the batches gathered from them; nothing here knows the store.
  *
  * A sample is a beat block of a clip's motion feature (vq_rotvec, T x 54):
@@ -21,7 +21,7 @@ typedef struct pg_vq_block {
     int32_t idx;    /* block.idx */
 } pg_vq_block;
 
-typedef struct pg_vqdata {
+typedef struct pg_vqvae_data {
     int channels;        /* C: columns of the feature (the same in every clip) */
     int frames;          /* T: rows of a padded sample */
     size_t nclips;
@@ -30,14 +30,14 @@ typedef struct pg_vqdata {
     size_t nblocks;
     pg_vq_block *blocks; /* [nblocks] */
     char key[17];        /* data key (16 hex digits) */
-} pg_vqdata;
+} pg_vqvae_data;
 
 /* Room for nblocks blocks of nclips clips (both still counted 0), samples
  * of `frames` rows. */
-int pg_vqvae_data_alloc(pg_vqdata *d, size_t nblocks, size_t nclips, int frames, pg_err *err);
-void pg_vqvae_data_free(pg_vqdata *d);
+int pg_vqvae_data_alloc(pg_vqvae_data *d, size_t nblocks, size_t nclips, int frames, pg_err *err);
+void pg_vqvae_data_free(pg_vqvae_data *d);
 
 /* x[n][C][T]: the padded, transposed blocks which[0..n). */
-void pg_vqvae_data_gather(const pg_vqdata *d, const size_t *which, size_t n, float *x);
+void pg_vqvae_data_gather(const pg_vqvae_data *d, const size_t *which, size_t n, float *x);
 
 #endif

@@ -1,5 +1,5 @@
-/* pg_vqdata: the VQ-VAE's samples read out of the store, into
- * models/vqvae/pg_vqvae_data's pg_vqdata (which gathers the batches and
+/* pg_vqvae_store: the VQ-VAE's samples read out of the store, into
+ * models/vqvae/pg_vqvae_data's pg_vqvae_data (which gathers the batches and
  * frees it, and knows nothing of SQLite). A block is rows
  * [start_frame, end_frame) of the clip it belongs to.
  *
@@ -13,8 +13,8 @@
  *
  * The data key hashes the feature's data hash of every clip and every block
  * row, so a trainer can tell whether its training data changed. */
-#ifndef PG_VQDATA_H
-#define PG_VQDATA_H
+#ifndef PG_VQVAE_STORE_H
+#define PG_VQVAE_STORE_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -27,11 +27,11 @@
 
 /* Training blocks of the clips of `split` and `role` (NULL: every split,
  * both roles). 0 loaded, 1 no block at all (message set, d empty), -1 error. */
-int pg_vqdata_load_train(pg_vqdata *d, pg_store *s, const char *split, const char *role,
+int pg_vqvae_store_load_train(pg_vqvae_data *d, pg_store *s, const char *split, const char *role,
                          const char *feature, int frames, int flags, pg_err *err);
 /* Inference blocks of main-agent clip `main_clip` over its interlocutor's
  * feature; *partner receives the interlocutor's clip id. */
-int pg_vqdata_load_infer(pg_vqdata *d, pg_store *s, int64_t main_clip, const char *feature,
+int pg_vqvae_store_load_infer(pg_vqvae_data *d, pg_store *s, int64_t main_clip, const char *feature,
                          int frames, int64_t *partner, pg_err *err);
 
 #endif

@@ -1,6 +1,6 @@
-/* pg_vqdata: see pg_vqdata.h. */
+/* pg_vqvae_store: see pg_vqvae_store.h. */
 #include "store/pg_store_sql.h"
-#include "store/pg_vqdata.h"
+#include "store/pg_vqvae_store.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -22,7 +22,7 @@ static int clip_name(pg_store *s, int64_t id, char *out, size_t cap, pg_err *err
 
 /* Reads clip `id`'s feature into d (a new clip slot; with KEY_ONLY only its
  * shape) and mixes its data hash into *h. */
-static int add_clip(pg_vqdata *d, pg_store *s, int64_t id, const char *feature, int flags,
+static int add_clip(pg_vqvae_data *d, pg_store *s, int64_t id, const char *feature, int flags,
                     uint64_t *h, pg_err *err)
 {
     char name[256];
@@ -65,7 +65,7 @@ static int add_clip(pg_vqdata *d, pg_store *s, int64_t id, const char *feature, 
 }
 
 /* Checks a block against its clip's feature and the padded length. */
-static int check_block(pg_store *s, const pg_vqdata *d, const pg_vq_block *b, int64_t end,
+static int check_block(pg_store *s, const pg_vqvae_data *d, const pg_vq_block *b, int64_t end,
                        pg_err *err)
 {
     const pg_mat *m = &d->mats[b->clip];
@@ -101,7 +101,7 @@ static int count_rows(pg_store *s, const char *sql, const char *t1, const char *
     return r == SQLITE_ROW ? 0 : pg_store_fail(s, err, "cannot count blocks");
 }
 
-int pg_vqdata_load_train(pg_vqdata *d, pg_store *s, const char *split, const char *role,
+int pg_vqvae_store_load_train(pg_vqvae_data *d, pg_store *s, const char *split, const char *role,
                          const char *feature, int frames, int flags, pg_err *err)
 {
     memset(d, 0, sizeof *d);
@@ -169,7 +169,7 @@ fail:
     return -1;
 }
 
-int pg_vqdata_load_infer(pg_vqdata *d, pg_store *s, int64_t main_clip, const char *feature,
+int pg_vqvae_store_load_infer(pg_vqvae_data *d, pg_store *s, int64_t main_clip, const char *feature,
                          int frames, int64_t *partner, pg_err *err)
 {
     memset(d, 0, sizeof *d);

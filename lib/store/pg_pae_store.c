@@ -1,5 +1,5 @@
-/* pg_pae_data: see pg_pae_data.h. */
-#include "store/pg_pae_data.h"
+/* pg_pae_store: see pg_pae_store.h. */
+#include "store/pg_pae_store.h"
 #include "store/pg_store_sql.h"
 #include "util/pg_hash.h"
 
@@ -7,8 +7,8 @@
 #include <stdio.h>
 #include <string.h>
 
-int pg_pae_data_load(pg_store *s, const char *split, const char *role, const char *feature,
-                     double fps_model, int frames, pg_pae_data *d, pg_err *e)
+int pg_pae_store_load(pg_store *s, const char *split, const char *role, const char *feature,
+                     double fps_model, int frames, pg_pae_store_data *d, pg_err *e)
 {
     memset(d, 0, sizeof *d);
     if (pg_pae_windows_init(&d->w, frames, e) != 0)
@@ -69,4 +69,4 @@ int pg_pae_data_load(pg_store *s, const char *split, const char *role, const cha
     return 0;
 }
 
-void pg_pae_data_free(pg_pae_data *d) { pg_pae_windows_free(&d->w); }
+void pg_pae_store_free(pg_pae_store_data *d) { pg_pae_windows_free(&d->w); }
