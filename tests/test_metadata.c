@@ -2,7 +2,20 @@
 #include "check.h"
 #include "dataset/pg_metadata.h"
 
+#include <stdio.h>
 #include <string.h>
+
+/* a warning sink that counts and keeps the last line */
+typedef struct warned {
+    int n;
+    char last[256];
+} warned;
+static void keep(void *ctx, const char *msg)
+{
+    warned *w = ctx;
+    w->n++;
+    snprintf(w->last, sizeof w->last, "%s", msg);
+}
 
 static int parse(pg_metadata *m, const char *text, pg_err *e)
 {
@@ -24,6 +37,21 @@ int main(void)
     CHECK(m.rows[0].main_fingers == 1 && m.rows[0].interloc_fingers == 0);
     CHECK(strcmp(m.rows[0].extra_json, "{\"note\":\"a, quoted note\"}") == 0);
     CHECK(m.rows[1].line == 4 && m.rows[1].main_fingers == 1 && m.rows[1].interloc_fingers == 0);
+    pg_metadata_free(&m);
+
+    /* Finger flags: the GENEA README's fingers_incl/fingers_excl, the
+     * baseline's finger_incl; anything else is unknown (-1), with a warning
+     * naming file:line, column and value. */
+    warned w = {0};
+    pg_err we = {.warn = keep, .warn_ctx = &w};
+    CHECK(parse(&m, "prefix,main-agent_has_fingers,interloctr_has_fingers\n"
+                    "a,fingers_incl,fingers_excl\nb,fingers_excl,finger_incl\nc,maybe,\n", &we) == 0);
+    CHECK(m.nrows == 3 && m.rows[0].main_fingers == 1 && m.rows[0].interloc_fingers == 0);
+    CHECK(m.rows[1].main_fingers == 0 && m.rows[1].interloc_fingers == 1);
+    CHECK(m.rows[2].main_fingers == -1 && m.rows[2].interloc_fingers == -1);
+    CHECK_MSG(w.n == 1 && strcmp(w.last, "metadata.csv:4: column 'main-agent_has_fingers': expected "
+                                         "fingers_incl or fingers_excl, got 'maybe'; stored as unknown") == 0,
+              "%d warnings, last '%s'", w.n, w.last);
     pg_metadata_free(&m);
 
     /* Missing columns are tolerated; the first column is the session. */

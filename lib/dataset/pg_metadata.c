@@ -88,15 +88,36 @@ static void classify_header(parse_state *ps)
         ps->col_session = 0;
 }
 
+/* A "has fingers" value: the GENEA 2023 README's fingers_incl/fingers_excl,
+ * the 2023 baseline's finger_incl, plain booleans, and no_finger. Whole
+ * words only (case aside): a value that merely contains "no" or "incl"
+ * is not guessed at. 1, 0, -1 when empty, -2 when not understood. */
 static int parse_flag(const char *v)
 {
     if (!v || !*v)
         return -1;
-    if (!strcasecmp(v, "true") || !strcasecmp(v, "yes") || !strcmp(v, "1") || !strcasecmp(v, "finger_incl"))
-        return 1;
-    if (!strcasecmp(v, "false") || !strcasecmp(v, "no") || !strcmp(v, "0") || !strcasecmp(v, "no_finger"))
-        return 0;
-    return lower_contains(v, "no") ? 0 : 1;
+    static const char *const yes[] = {"fingers_incl", "finger_incl", "true", "yes", "1"};
+    static const char *const no[] = {"fingers_excl", "finger_excl", "no_finger", "false", "no", "0"};
+    for (size_t i = 0; i < sizeof yes / sizeof yes[0]; i++)
+        if (!strcasecmp(v, yes[i]))
+            return 1;
+    for (size_t i = 0; i < sizeof no / sizeof no[0]; i++)
+        if (!strcasecmp(v, no[i]))
+            return 0;
+    return -2;
+}
+
+/* An unknown value is stored as unknown (NULL), with a warning naming it. */
+static int flag_of(parse_state *ps, int col)
+{
+    const char *v = col >= 0 && (size_t)col < ps->nfields && ps->fields[col][0] ? ps->fields[col] : NULL;
+    int f = parse_flag(v);
+    if (f == -2) {
+        pg_err_warn(ps->err, "%s:%zu: column '%s': expected fingers_incl or fingers_excl, got '%.80s'; "
+                    "stored as unknown", ps->name, ps->line, ps->header[col], v);
+        f = -1;
+    }
+    return f;
 }
 
 static void clear_fields(parse_state *ps)
@@ -165,8 +186,8 @@ static void on_record(int c, void *ctx)
 #define FIELD(col) ((col) >= 0 && (size_t)(col) < ps->nfields && ps->fields[col][0] ? ps->fields[col] : NULL)
     r->main_speaker = dup_or_null(FIELD(ps->col_main_id));
     r->interloc_speaker = dup_or_null(FIELD(ps->col_int_id));
-    r->main_fingers = parse_flag(FIELD(ps->col_main_fingers));
-    r->interloc_fingers = parse_flag(FIELD(ps->col_int_fingers));
+    r->main_fingers = flag_of(ps, ps->col_main_fingers);
+    r->interloc_fingers = flag_of(ps, ps->col_int_fingers);
 #undef FIELD
     pg_json j;
     pg_json_init(&j);

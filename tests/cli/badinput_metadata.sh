@@ -36,7 +36,17 @@ row "binary (an executable)" 1 "d/trn/metadata.csv: binary data \(NUL byte\), ex
 meta 'prefix,a\r\nx,1\r\n'
 row "CRLF line ends (accepted)" 0 "d/trn/metadata.csv: 1 sessions" $R "$D"
 meta 'prefix,main-agent_has_fingers\nx,maybe\n'
-row "an unknown fingers value (accepted, NULL)" 0 "d/trn/metadata.csv: 1 sessions" $R "$D"
+row "an unknown fingers value (accepted, NULL, warned)" 0 "pg-register: warning: .*d/trn/metadata.csv:2: column 'main-agent_has_fingers': expected fingers_incl or fingers_excl, got 'maybe'; stored as unknown" env PG_QUIET=0 $R "$D"
+expect_eq "an unknown fingers value is stored as NULL" "$(sqlite3 "$S" "SELECT quote(main_fingers) FROM session WHERE name = 'x'")" "NULL"
+# the spellings of the GENEA README (fingers_incl/_excl) and of the 2023
+# baseline (finger_incl) are whole words: fingers_excl once counted as "has
+# fingers" because it lacks "no"
+for v in fingers_incl:1 fingers_excl:0 finger_incl:1 FINGERS_EXCL:0 no_finger:0 notafinger_incl:NULL; do
+  rm -f "$S"*
+  meta "prefix,main-agent_has_fingers\\ny,${v%%:*}\\n"
+  expect_ok "fingers value ${v%%:*}" $R "$D"
+  expect_eq "fingers value ${v%%:*} stored as ${v#*:}" "$(sqlite3 "$S" "SELECT quote(main_fingers) FROM session WHERE name = 'y'")" "${v#*:}"
+done
 rm -rf "$D"; mkdir -p "$D/trn"
 awk 'BEGIN{printf "prefix,a\n"; for(i=0;i<1048576;i++) printf "x"; print ",1"}' > "$D/trn/metadata.csv"
 row "a 1 MB session name (accepted)" 0 "d/trn/metadata.csv: 1 sessions" $R "$D"
