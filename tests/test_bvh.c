@@ -837,6 +837,43 @@ static void test_numfmt(void)
     CHECK(pg_numparse_fmt(b, 1.0 / 3, 99) == 19 && strcmp(b, "0.33333333333333331") == 0);
 }
 
+/* A real joint named like a generated End Site name (Spine_Nub beside
+ * Spine's End Site, in either order): the joint keeps its name, the End
+ * Site gets the first free suffix, and lookups find the joint. */
+static void test_end_site_names(void)
+{
+    static const char *const texts[2] = {
+        "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation "
+        "Xrotation Yrotation\nJOINT Spine\n{\nOFFSET 0 10 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"
+        "End Site\n{\nOFFSET 0 5 0\n}\nJOINT Spine_Nub\n{\nOFFSET 1 1 1\nCHANNELS 3 Zrotation Xrotation "
+        "Yrotation\nEnd Site\n{\nOFFSET 0 3 0\n}\n}\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.0333333\n"
+        "0 90 0 0 0 0 10 20 30 1 2 3\n",
+        /* the joint first, then the End Site, and a joint already named _1 */
+        "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\n"
+        "JOINT Spine_Nub\n{\nOFFSET 1 1 1\nCHANNELS 3 Zrotation Xrotation Yrotation\n}\n"
+        "JOINT Spine_Nub_1\n{\nOFFSET 1 1 1\nCHANNELS 3 Zrotation Xrotation Yrotation\n}\n"
+        "JOINT Spine\n{\nOFFSET 0 10 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"
+        "End Site\n{\nOFFSET 0 5 0\n}\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.0333333\n"
+        "0 0 0 0 0 0 0 0 0 0 0 0\n",
+    };
+    static const char *const end_name[2] = {"Spine_Nub_1", "Spine_Nub_2"};
+    for (int k = 0; k < 2; k++) {
+        pg_bvh b;
+        pg_err err = {0};
+        CHECK_MSG(parse_s(&b, texts[k], NULL, &err) == 0, "case %d: %s", k, err.msg);
+        long j = pg_bvh_find(&b, "Spine_Nub");
+        CHECK_MSG(j >= 0 && !b.joints[j].is_end_site, "case %d: Spine_Nub is joint %ld", k, j);
+        long e = pg_bvh_find(&b, end_name[k]);
+        CHECK_MSG(e >= 0 && b.joints[e].is_end_site && strcmp(b.joints[b.joints[e].parent].name, "Spine") == 0,
+                  "case %d: %s is %ld", k, end_name[k], e);
+        for (size_t x = 0; x < b.njoints; x++) /* every name unique */
+            for (size_t y = x + 1; y < b.njoints; y++)
+                CHECK_MSG(strcmp(b.joints[x].name, b.joints[y].name) != 0, "case %d: '%s' twice", k,
+                          b.joints[x].name);
+        pg_bvh_free(&b);
+    }
+}
+
 int main(void)
 {
     test_small_layout();
@@ -850,5 +887,6 @@ int main(void)
     test_synth();
     test_numparse();
     test_numfmt();
+    test_end_site_names();
     return check_report("test_bvh");
 }

@@ -442,6 +442,38 @@ static int read_channels(parser *ps, pg_joint *jt, size_t j, size_t line)
     return 0;
 }
 
+/* End Sites are named "<parent>_Nub" as the reference names them, but a
+ * real joint may carry that name (Spine_Nub beside Spine's End Site), and
+ * then every lookup by name would find whichever came first. Real joints
+ * keep their names; a generated name that is taken gets the first free
+ * suffix "_1", "_2", ... (a deviation from the reference, whose dictionary
+ * silently merges the two). Runs once the whole hierarchy is known. */
+static int unique_end_site_names(parser *ps)
+{
+    pg_bvh *b = ps->b;
+    for (size_t j = 0; j < b->njoints; j++) {
+        pg_joint *jt = &b->joints[j];
+        if (!jt->is_end_site)
+            continue;
+        size_t base = strlen(jt->name);
+        for (unsigned k = 1;; k++) {
+            long dup;
+            if (names_insert(ps, (long)j, &dup) != 0)
+                return oom(ps);
+            if (dup < 0)
+                break;
+            char *nn = malloc(base + 12);
+            if (!nn)
+                return oom(ps);
+            memcpy(nn, jt->name, base);
+            snprintf(nn + base, 12, "_%u", k);
+            free(jt->name);
+            jt->name = nn; /* the first base bytes stay "<parent>_Nub" */
+        }
+    }
+    return 0;
+}
+
 /* HIERARCHY ... up to and including the MOTION keyword. */
 static int parse_hierarchy(parser *ps)
 {
@@ -792,6 +824,8 @@ int pg_bvh_parse(pg_bvh *b, const char *text, size_t len, const char *name,
     if (len >= 3 && memcmp(text, "\xef\xbb\xbf", 3) == 0)
         ps.lx.p += 3;
     int rc = parse_hierarchy(&ps);
+    if (rc == 0)
+        rc = unique_end_site_names(&ps);
     if (rc == 0)
         rc = parse_motion(&ps, opts);
     parser_free(&ps);

@@ -93,4 +93,15 @@ expect_fail "missing file" "none.bvh: cannot read: expected a BVH file" "$BIN/pg
 cp "$P" "$T/good.bvh"
 expect_fail "one bad of two" "cut.bvh" "$BIN/pg-motion" --store "$S" "$T/cut.bvh" "$T/good.bvh"
 expect_eq "the good one stored" "$(q "SELECT count(*) FROM feature f JOIN clip c ON c.id = f.clip_id WHERE c.name='good'")" "4"
+
+# A real joint named like a generated End Site (Spine_Nub beside Spine's End
+# Site): its positions are its own forward kinematics (they once came from
+# the End Site), and the store's joint names are unique.
+rm -f "$S"*
+expect_ok "End Site name clash" "$BIN/pg-motion" --store "$S" --joints-file tests/data/bvh/all_joints.txt \
+  tests/data/bvh/endsite_name_clash.bvh
+"$BIN/pg-store" export "$S" endsite_name_clash positions --csv > "$T/pos.csv"
+expect_eq "Spine_Nub position (FK)" "$(tail -n 1 "$T/pos.csv" | cut -d, -f7-9)" "1.20383513,101.039337,0.685971498"
+expect_eq "joint names unique" "$(q "SELECT group_concat(name || ':' || end_site, ' ') FROM (SELECT name, end_site FROM joint ORDER BY idx)")" \
+  "Hips:0 Spine:0 Spine_Nub_1:1 Spine_Nub:0 Spine_Nub_Nub:1"
 finish motion
