@@ -247,7 +247,7 @@ static int run_clip(void *ctx, pg_store *s, const char *path, pg_err *e)
         return -1;
     const char *inputs[1] = {hash};
     pg_stage st;
-    int src = pg_stage_cli_start(&o->cli, &st, s, id, cn.name, inputs, 1, e);
+    int src = pg_stage_cli_start_file(&o->cli, &st, s, id, &cn, inputs, 1, e);
     if (src != 0)
         return src;
     results r;

@@ -187,7 +187,7 @@ static int run_clip(void *ctx, pg_store *s, const char *path, pg_err *e)
     const char *inputs[1] = {hash};
     int src = pg_stage_cli_clip_id(&o->cli, s, &cn, &id, e);
     if (src == 0)
-        src = pg_stage_cli_start(&o->cli, &st, s, id, cn.name, inputs, 1, e);
+        src = pg_stage_cli_start_file(&o->cli, &st, s, id, &cn, inputs, 1, e);
     if (src != 0) {
         pg_file_free(&fb);
         return src;

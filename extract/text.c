@@ -112,9 +112,9 @@ static int run_clip(void *ctx, pg_store *s, const char *path, pg_err *e)
     pg_stage st;
     const char *inputs[2] = {hash, ref->hash};
     /* the clip's split and role come from its name only (no --split, --role) */
-    int src = pg_stage_cli_clip_ensure(&o->cli, s, &cn, &id, e);
+    int src = pg_stage_cli_clip_id(&o->cli, s, &cn, &id, e);
     if (src == 0)
-        src = pg_stage_cli_start(&o->cli, &st, s, id, cn.name, inputs, 2, e);
+        src = pg_stage_cli_start_file(&o->cli, &st, s, id, &cn, inputs, 2, e);
     if (src != 0) {
         pg_file_free(&fb);
         return src;
@@ -151,6 +151,7 @@ static int run_clip(void *ctx, pg_store *s, const char *path, pg_err *e)
         pg_mat_labels_free(&labels);
         goto fail;
     }
+    id = st.clip; /* a new clip gets its row here */
     pg_feature_meta meta = pg_stage_meta(&st);
     if (pg_store_source_put(s, id, "tsv", path, hash, bytes, e) ||
         pg_text_store_put_words(s, id, &t, &g, e) ||

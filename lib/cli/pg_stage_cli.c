@@ -97,11 +97,12 @@ int pg_stage_cli_clip_ensure(const pg_stage_cli *c, pg_store *s, const pg_clipna
 int pg_stage_cli_clip_id(const pg_stage_cli *c, pg_store *s, const pg_clipname *cn, int64_t *id,
                          pg_err *e)
 {
+    (void)c;
     int found = pg_store_clip_find(s, cn->name, id, e);
     if (found < 0)
         return -1;
     if (found == 1)
-        return pg_stage_cli_clip_ensure(c, s, cn, id, e);
+        *id = 0; /* created with the results (pg_stage_cli_start_file), not before */
     return 0;
 }
 
@@ -114,6 +115,22 @@ int pg_stage_cli_clip_claim(const pg_stage_cli *c, pg_stage *st, const pg_clipna
         st->clip = *id;
         if (pg_store_delete_stage_features(st->store, *id, st->name, e) != 0)
             return -1;
+    }
+    return 0;
+}
+
+int pg_stage_cli_start_file(const pg_stage_cli *c, pg_stage *st, pg_store *s, int64_t clip,
+                            const pg_clipname *cn, const char *const *inputs, size_t ninputs,
+                            pg_err *e)
+{
+    int rc = pg_stage_cli_start(c, st, s, clip, cn->name, inputs, ninputs, e);
+    if (rc != 0 || clip != 0)
+        return rc;
+    const char *split = c->split ? c->split : cn->split;
+    const char *role = c->role ? c->role : cn->role;
+    if (pg_stage_defer_clip(st, cn->name, cn->session, split, role, e) != 0) {
+        pg_stage_free(st);
+        return -1;
     }
     return 0;
 }

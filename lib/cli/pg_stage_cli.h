@@ -79,8 +79,9 @@ void pg_stage_cli_clipname(const pg_stage_cli *c, const char *path, pg_clipname 
  * its name and the session of its name. */
 int pg_stage_cli_clip_ensure(const pg_stage_cli *c, pg_store *s, const pg_clipname *cn,
                              int64_t *id, pg_err *e);
-/* The clip's id; a clip not in the store yet (a loose file) is registered,
- * so that a failure can be recorded against it. */
+/* The clip's id, or 0 for a clip not in the store yet (a loose file): it is
+ * created with the stage's results, or its recorded failure, never before
+ * (pg_stage_cli_start_file), so a refused file leaves the store as it was. */
 int pg_stage_cli_clip_id(const pg_stage_cli *c, pg_store *s, const pg_clipname *cn, int64_t *id,
                          pg_err *e);
 /* Inside the stage's write transaction: registers the clip again and, when
@@ -95,5 +96,10 @@ int pg_stage_cli_clip_claim(const pg_stage_cli *c, pg_stage *st, const pg_clipna
  * -1 failed (message in e, st freed). */
 int pg_stage_cli_start(const pg_stage_cli *c, pg_stage *st, pg_store *s, int64_t clip,
                        const char *name, const char *const *inputs, size_t ninputs, pg_err *e);
+/* pg_stage_cli_start for a stage reading one file: clip 0 (from
+ * pg_stage_cli_clip_id) is created, named after cn, inside the write. */
+int pg_stage_cli_start_file(const pg_stage_cli *c, pg_stage *st, pg_store *s, int64_t clip,
+                            const pg_clipname *cn, const char *const *inputs, size_t ninputs,
+                            pg_err *e);
 
 #endif

@@ -60,6 +60,45 @@ void pg_stage_free(pg_stage *st)
     st->params_json = NULL;
     free(st->defaults_json);
     st->defaults_json = NULL;
+    free(st->new_name);
+    free(st->new_session);
+    free(st->new_split);
+    free(st->new_role);
+    st->new_name = st->new_session = st->new_split = st->new_role = NULL;
+}
+
+static int dup_opt(char **out, const char *v)
+{
+    *out = NULL;
+    if (!v || !*v)
+        return 0;
+    *out = strdup(v);
+    return *out ? 0 : -1;
+}
+
+int pg_stage_defer_clip(pg_stage *st, const char *name, const char *session, const char *split,
+                        const char *role, pg_err *err)
+{
+    free(st->new_name);
+    free(st->new_session);
+    free(st->new_split);
+    free(st->new_role);
+    if (dup_opt(&st->new_name, name) || dup_opt(&st->new_session, session) ||
+        dup_opt(&st->new_split, split) || dup_opt(&st->new_role, role) || !st->new_name)
+        return pg_err_fail(err, "out of memory");
+    return 0;
+}
+
+/* Inside the open transaction: the deferred clip, if any, gets its row. */
+static int create_deferred(pg_stage *st, pg_err *err)
+{
+    if (st->clip != 0 || !st->new_name)
+        return 0;
+    if (pg_store_clip_ensure(st->store, st->new_name, st->new_session, st->new_split, st->new_role,
+                             &st->clip, err) != 0)
+        return -1;
+    st->clip_is_new = 1;
+    return 0;
 }
 
 int pg_stage_set_defaults(pg_stage *st, const char *defaults_json, pg_err *err)
@@ -90,7 +129,8 @@ int pg_stage_write_begin(pg_stage *st, pg_err *err)
 {
     if (pg_store_begin(st->store, err) != 0)
         return -1;
-    if (pg_store_delete_stage_features(st->store, st->clip, st->name, err) != 0) {
+    if (create_deferred(st, err) != 0 ||
+        pg_store_delete_stage_features(st->store, st->clip, st->name, err) != 0) {
         pg_store_rollback(st->store);
         return -1;
     }
@@ -111,12 +151,16 @@ int pg_stage_write_commit(pg_stage *st, pg_err *err)
 void pg_stage_abort(pg_stage *st, int record_failure, const char *message)
 {
     pg_store_rollback(st->store);
+    if (st->clip_is_new) { /* its row went with the rollback */
+        st->clip = 0;
+        st->clip_is_new = 0;
+    }
     if (!record_failure)
         return;
     pg_err e;
     if (pg_store_begin(st->store, &e) != 0)
         return;
-    if (pg_store_stage_mark(st->store, st->clip, st->name, st->key, st->params_json,
+    if (create_deferred(st, &e) != 0 || pg_store_stage_mark(st->store, st->clip, st->name, st->key, st->params_json,
                             st->code_version, "failed", message, &e) != 0 ||
         pg_store_commit(st->store, &e) != 0)
         pg_store_rollback(st->store);

@@ -26,6 +26,11 @@ typedef struct pg_stage {
     char key[17];
     int up_to_date;
     char *defaults_json;       /* owned; the stage's parameters without options */
+    /* A clip not in the store yet (clip 0): created inside the write
+     * transaction, or with a recorded failure, and never before, so that a
+     * refused file leaves no row behind. Owned. */
+    char *new_name, *new_session, *new_split, *new_role;
+    int clip_is_new;           /* st->clip was created by this run's open transaction */
 } pg_stage;
 
 int pg_stage_init(pg_stage *st, pg_store *s, int64_t clip, const char *name,
@@ -38,6 +43,13 @@ void pg_stage_free(pg_stage *st);
  * away (view feature_nondefault). */
 int pg_stage_set_defaults(pg_stage *st, const char *defaults_json, pg_err *err);
 
+/* Names the clip to create for a run started with clip 0 (NULL or "" for
+ * what is unknown). */
+int pg_stage_defer_clip(pg_stage *st, const char *name, const char *session, const char *split,
+                        const char *role, pg_err *err);
+
+/* BEGIN IMMEDIATE; creates a deferred clip (st->clip is then its id) and
+ * drops the stage's old features of the clip. */
 int pg_stage_write_begin(pg_stage *st, pg_err *err);
 int pg_stage_write_commit(pg_stage *st, pg_err *err);
 /* Rolls back; with record_failure, stores status 'failed' and the message. */
