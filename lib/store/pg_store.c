@@ -85,6 +85,60 @@ static int user_version(pg_store *s, int *v, pg_err *err)
     return 0;
 }
 
+/* One integer query (a PRAGMA or a count). */
+static int query_int(pg_store *s, const char *sql, int *v, pg_err *err)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, sql, err) != 0)
+        return -1;
+    int rc = sqlite3_step(st);
+    *v = rc == SQLITE_ROW ? sqlite3_column_int(st, 0) : 0;
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 0 : pg_store_fail(s, err, "cannot read the store's header");
+}
+
+/* Whose database this is, before anything is written to it: ours (our
+ * application_id), a store made before stores carried the id (no id, but
+ * phasegest's clip and stage_run tables), a new database (no id, no
+ * schema), or another application's (refused: adding our 27 tables to
+ * someone's database is never what was meant). *mark = 1 when the id is
+ * still to be written. */
+static int check_owner(pg_store *s, int *mark, pg_err *err)
+{
+    int app, nschema, ours;
+    *mark = 0;
+    if (query_int(s, "PRAGMA application_id", &app, err) != 0)
+        return -1;
+    if (app == PG_STORE_APPLICATION_ID)
+        return 0;
+    if (app != 0)
+        return pg_err_fail(err, "%s: not a phasegest store: an SQLite database of another application "
+                           "(application_id 0x%08x); give --store a new file or a phasegest store",
+                           s->path, (unsigned)app);
+    if (query_int(s, "SELECT count(*) FROM sqlite_master", &nschema, err) != 0 ||
+        query_int(s, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND "
+                     "name IN ('clip', 'stage_run')", &ours, err) != 0)
+        return -1;
+    if (nschema > 0 && ours < 2) {
+        /* name a few of its tables, so the user sees whose file it is */
+        char names[200] = "";
+        sqlite3_stmt *st;
+        if (pg_store_prepare(s, &st, "SELECT name FROM sqlite_master WHERE type = 'table' "
+                                     "ORDER BY name LIMIT 4", err) != 0)
+            return -1;
+        size_t n = 0;
+        for (int i = 0; sqlite3_step(st) == SQLITE_ROW && n < sizeof names; i++)
+            n += (size_t)snprintf(names + n, sizeof names - n, "%s%s", i ? ", " : "",
+                                  i == 3 ? "..." : (const char *)sqlite3_column_text(st, 0));
+        sqlite3_finalize(st);
+        return pg_err_fail(err, "%s: not a phasegest store: an SQLite database of another application "
+                           "(tables: %s); give --store a new file or a phasegest store", s->path,
+                           names[0] ? names : "none, but other schema objects");
+    }
+    *mark = 1;
+    return 0;
+}
+
 static int migrate(pg_store *s, pg_err *err)
 {
     int v;
@@ -115,6 +169,21 @@ static int migrate(pg_store *s, pg_err *err)
 fail:
     pg_store_rollback(s);
     return -1;
+}
+
+/* Writes the application_id of a new store, or of one made before stores
+ * carried it. */
+static int mark_ours(pg_store *s, pg_err *err)
+{
+    char sql[64];
+    snprintf(sql, sizeof sql, "PRAGMA application_id = %d", PG_STORE_APPLICATION_ID);
+    if (pg_store_begin(s, err) != 0)
+        return -1;
+    if (pg_store_exec(s, sql, err) != 0) {
+        pg_store_rollback(s);
+        return -1;
+    }
+    return pg_store_commit(s, err);
 }
 
 /* Why a store cannot be written, or NULL: the file (or, for the WAL's side
@@ -213,6 +282,9 @@ int pg_store_open(pg_store *s, const char *path, int flags, pg_err *err)
                      "folder)", path, unwritable(path, why, sizeof why) ? why : "opened read-only");
         goto fail;
     }
+    int mark;
+    if (check_owner(s, &mark, err) != 0)
+        goto fail;
     if (pg_store_exec(s, "PRAGMA foreign_keys = ON", err) != 0)
         goto fail;
     if (!(flags & PG_STORE_READONLY)) {
@@ -220,6 +292,8 @@ int pg_store_open(pg_store *s, const char *path, int flags, pg_err *err)
             pg_store_exec(s, "PRAGMA synchronous = NORMAL", err) != 0)
             goto fail;
         if (migrate(s, err) != 0)
+            goto fail;
+        if (mark && mark_ours(s, err) != 0)
             goto fail;
     } else {
         if (v > pg_store_schema_version()) {

@@ -19,6 +19,9 @@
 #include "util/pg_mat.h"
 
 #define PG_STORE_READONLY 1 /* open read-only; no migration */
+/* The SQLite header's application_id of a phasegest store ("PGst"), so that
+ * `file` and the store itself tell it from other applications' databases. */
+#define PG_STORE_APPLICATION_ID 0x50477374
 
 struct sqlite3;
 

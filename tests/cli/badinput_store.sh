@@ -30,6 +30,26 @@ printf 'hello, I am not a database\n' > "$T/text.db"
 row "a text file" 1 "text.db: not a phasegest store \(or damaged\): file is not a database" $BIN/pg-motion --store "$T/text.db" "$TINY"
 head -c 3000 "$BIN/pg-store" > "$T/elf.db"
 row "binary (an executable)" 1 "elf.db: not a phasegest store \(or damaged\): file is not a database" $BIN/pg-store info "$T/elf.db"
+# Another application's SQLite database is refused before anything is
+# written to it (it once gained phasegest's 27 tables, silently).
+rm -f "$T/notes.db"*; sqlite3 "$T/notes.db" "CREATE TABLE notes(body TEXT); INSERT INTO notes VALUES ('mine')"
+cp "$T/notes.db" "$T/notes.orig"
+row "another application's SQLite database (a stage)" 1 "notes.db: not a phasegest store: an SQLite database of another application \(tables: notes\); give --store a new file or a phasegest store" \
+  $BIN/pg-motion --store "$T/notes.db" "$TINY"
+row "another application's SQLite database (init)" 1 "notes.db: not a phasegest store: an SQLite database of another application \(tables: notes\)" \
+  $BIN/pg-store init "$T/notes.db"
+cmp -s "$T/notes.db" "$T/notes.orig" && [ ! -e "$T/notes.db-wal" ] && ok || bad "the foreign database was changed"
+rm -f "$T/app.db"*; sqlite3 "$T/app.db" "PRAGMA application_id = 1234"
+row "an SQLite database with another application_id" 1 "app.db: not a phasegest store: an SQLite database of another application \(application_id 0x000004d2\)" \
+  $BIN/pg-store info "$T/app.db"
+: > "$T/empty.db"
+row "an empty file (accepted: a new store)" 0 "" $BIN/pg-store init "$T/empty.db"
+expect_eq "a new store carries phasegest's application_id" "$(sqlite3 "$T/empty.db" "PRAGMA application_id")" "1346859892"
+# a store made before stores carried the id: read as it is, marked on the first write
+good "$T/legacy.db"; sqlite3 "$T/legacy.db" "PRAGMA application_id = 0"
+row "a store without the application_id (made before it; accepted)" 0 "" $BIN/pg-store info "$T/legacy.db"
+expect_ok "a store without the application_id, written" $BIN/pg-motion --store "$T/legacy.db" $MJ --force "$TINY"
+expect_eq "... and marked by the write" "$(sqlite3 "$T/legacy.db" "PRAGMA application_id")" "1346859892"
 head -c 8192 "$T/ok.db" > "$T/cut.db"
 row "truncated to 8 KB" 1 "cut.db: not a phasegest store \(or damaged\): database disk image is malformed" $BIN/pg-store features "$T/cut.db"
 : > "$T/zero.db"
