@@ -388,6 +388,10 @@ static void test_skip_long_gap(void)
     CHECK(pg_segment_train(late, 1, NULL, NULL, 0, audio, 44100 * 10, 300, &o, fixed_beats, &fz,
                            &s, &e) == 0);
     CHECK(fz.calls == 0 && s.n_pieces == 1 && s.pieces[0].start_frame == 300 && s.n_blocks == 0);
+    /* ... and said so: skipped with the reason, not ok with tempo 0 */
+    CHECK(s.n_skipped == 1 && s.pieces[0].skipped);
+    CHECK_MSG(strcmp(s.pieces[0].reason, "no audio: the piece starts at sample 882000, the audio ends at "
+                                         "sample 441000") == 0, "reason '%s'", s.pieces[0].reason);
     pg_segments_free(&s);
     /* A phrase running past the end of the audio: numpy-style clipping. */
     pg_phrase over[1] = {{9.0, 12.0, 0, 0}};

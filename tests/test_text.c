@@ -318,6 +318,14 @@ static void test_vocab(void)
     CHECK(pg_vocab_find(&v, "na\xc3\xafve", 6) == 2);
     CHECK(pg_vocab_find(&v, "nope", 4) == -1);
     pg_vocab_free(&v);
+    /* A UTF-8 byte-order mark is not part of the first word (GloVe or a
+     * word2vec header line). */
+    CHECK(parse_vocab(&v, "\xef\xbb\xbfthe 1 2\nof 3 4\n", 0, &e) == 0);
+    CHECK(v.n == 2 && pg_vocab_find(&v, "the", 3) == 0 && pg_vocab_find(&v, "\xef\xbb\xbfthe", 6) == -1);
+    pg_vocab_free(&v);
+    CHECK(parse_vocab(&v, "\xef\xbb\xbf" "1 2\nthe 1 2\n", 0, &e) == 0);
+    CHECK(v.n == 1 && v.header_count == 1 && pg_vocab_find(&v, "the", 3) == 0);
+    pg_vocab_free(&v);
     /* GloVe without header, dimension inferred; CRLF, blank lines, tabs. */
     CHECK(parse_vocab(&v, "a 1 2 3\r\n\nb\t4 5 6\r\n", 0, &e) == 0);
     CHECK(v.dim == 3 && v.n == 2 && pg_vocab_vec(&v, 1)[2] == 6.0f);

@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <math.h>
 #include <sndfile.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -243,8 +244,59 @@ out:
     return rc;
 }
 
-static int open_failed(const char *name, pg_err *err)
+/* Reads n bytes at off into buf: 0 when all were read. */
+typedef int read_at_fn(void *ctx, uint64_t off, unsigned char *buf, size_t n);
+
+static int file_read_at(void *ctx, uint64_t off, unsigned char *buf, size_t n)
 {
+    FILE *f = ctx;
+    return fseeko(f, (off_t)off, SEEK_SET) != 0 || fread(buf, 1, n, f) != n;
+}
+
+static int mem_read_at(void *ctx, uint64_t off, unsigned char *buf, size_t n)
+{
+    const mem_io *m = ctx;
+    if (off > (uint64_t)m->len || n > (uint64_t)m->len - off)
+        return -1;
+    memcpy(buf, (const unsigned char *)m->buf + off, n);
+    return 0;
+}
+
+static uint32_t le32(const unsigned char *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+/* A RIFF/WAVE file whose 'data' chunk comes before its 'fmt ' chunk (legal
+ * RIFF, but libsndfile then reports "No 'data' chunk marker"): the byte
+ * offset of that 'data' chunk, or 0 when the file is not shaped so. */
+static uint64_t wav_data_before_fmt(read_at_fn *read_at, void *ctx)
+{
+    unsigned char h[12];
+    if (read_at(ctx, 0, h, 12) || memcmp(h, "RIFF", 4) || memcmp(h + 8, "WAVE", 4))
+        return 0;
+    uint64_t off = 12;
+    for (int i = 0; i < 4096; i++) { /* chunk headers, not a scan of the data */
+        unsigned char c[8];
+        if (read_at(ctx, off, c, 8))
+            return 0;
+        if (!memcmp(c, "fmt ", 4))
+            return 0;
+        if (!memcmp(c, "data", 4))
+            return off;
+        uint64_t size = le32(c + 4);
+        off += 8 + size + (size & 1);
+    }
+    return 0;
+}
+
+static int open_failed(const char *name, read_at_fn *read_at, void *ctx, pg_err *err)
+{
+    uint64_t at = read_at ? wav_data_before_fmt(read_at, ctx) : 0;
+    if (at)
+        return pg_err_fail(err, "%s: a WAV whose 'data' chunk (at byte %llu) comes before its 'fmt ' "
+                           "chunk, which libsndfile cannot read; expected 'fmt ' first (rewrite the "
+                           "file, e.g. with sox or ffmpeg)", name, (unsigned long long)at);
     return pg_err_fail(err, "%s: not an audio file libsndfile can read (%s)", name,
                    sf_strerror(NULL));
 }
@@ -262,8 +314,13 @@ int pg_audio_load(pg_audio *a, const char *path, const pg_audio_opts *o, pg_err 
     SF_INFO info;
     memset(&info, 0, sizeof info);
     SNDFILE *sf = sf_open(path, SFM_READ, &info);
-    if (!sf)
-        return open_failed(path, err);
+    if (!sf) {
+        FILE *f = fopen(path, "rb");
+        int rc = open_failed(path, f ? file_read_at : NULL, f, err);
+        if (f)
+            fclose(f);
+        return rc;
+    }
     return read_all(a, sf, &info, path, o, err);
 }
 
@@ -281,6 +338,6 @@ int pg_audio_load_mem(pg_audio *a, const void *buf, size_t len, const char *name
     memset(&info, 0, sizeof info);
     SNDFILE *sf = sf_open_virtual(&vio, SFM_READ, &info, &m);
     if (!sf)
-        return open_failed(name, err);
+        return open_failed(name, mem_read_at, &m, err);
     return read_all(a, sf, &info, name, o, err);
 }

@@ -336,11 +336,24 @@ static int read_name(parser *ps, const char *kw, size_t line, char **out)
         return fail_at(lx, t.p ? t.line : line, "expected a joint name after %s, got %s", kw,
                        show(&t, sb, sizeof sb));
     }
+    /* A control byte inside a name on an otherwise readable line is a
+     * naming problem, not binary data: say which byte and where. */
     for (const char *q = s; q < e; q++)
-        if ((unsigned char)*q < 0x20 || *q == 0x7f)
+        if ((unsigned char)*q < 0x20 || *q == 0x7f) {
+            int at = (int)(q - s);
+            if (*q == '\t')
+                return fail_at(lx, line,
+                               "expected a joint name without tabs (blanks inside a name are "
+                               "spaces), got a tab after '%.*s' in the name after %s",
+                               at > 60 ? 60 : at, s, kw);
+            if (*q == '\0') /* NUL: binary data, as anywhere else */
+                return fail_at(lx, line,
+                               "expected BVH text, got the control byte 0x00 (a binary file?)");
             return fail_at(lx, line,
-                           "expected BVH text, got the control byte 0x%02x (a binary file?)",
-                           (unsigned char)*q);
+                           "expected a joint name of printable characters, got the control byte "
+                           "0x%02x after '%.*s' in the name after %s",
+                           (unsigned char)*q, at > 60 ? 60 : at, s, kw);
+        }
     if (!valid_utf8((const unsigned char *)s, (size_t)(e - s)))
         return fail_at(lx, line, "expected a UTF-8 joint name after %s, got invalid bytes", kw);
     size_t n = (size_t)(e - s);

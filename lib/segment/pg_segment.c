@@ -320,6 +320,17 @@ int pg_segments_add_piece(pg_segments *s, int mode, int speaker, int64_t start, 
             return -1;
         }
     }
+    if (mode == PG_SEG_TRAIN && a1 <= a0) {
+        /* words wholly past the audio's end (a transcript longer than its
+         * WAV): no beats to cut at, so no blocks; said, not stored as ok
+         * with tempo 0 */
+        p->skipped = 1;
+        snprintf(p->reason, sizeof p->reason,
+                 "no audio: the piece starts at sample %lld, the audio ends at sample %lld",
+                 (long long)start, (long long)na);
+        s->n_skipped++;
+        return 0;
+    }
     if (mode == PG_SEG_TRAIN) {
         int64_t from = 0, to = 0;
         int rc = pg_segment_beats_correct_train(p->raw, p->n_raw, o, &p->beats, &p->n_beats, &from, &to,

@@ -64,7 +64,7 @@ typedef struct pg_piece {
     int64_t *raw;                     /* tracker beats, piece-local */
     size_t n_beats;
     int64_t *beats;                   /* corrected beats, piece-local */
-    int skipped;                      /* training: a beat gap > max_beat */
+    int skipped;                      /* training: a beat gap > max_beat, or no audio */
     char reason[160];                 /* why it was skipped */
 } pg_piece;
 

@@ -361,6 +361,13 @@ int pg_vocab_parse(pg_vocab *v, const char *buf, size_t len, const char *name, s
                        "binary data", name, nl, (size_t)(nul - buf));
     }
 
+    /* A UTF-8 byte-order mark (Windows editors write one) is not part of the
+     * first word: kept, it made that word (often "the") silently unknown.
+     * The reference's Python would keep it too; skipping it is a noted
+     * deviation (docs/pg-text.md). */
+    if (len >= 3 && memcmp(buf, "\xef\xbb\xbf", 3) == 0)
+        p += 3;
+
     while (p < end) {
         const char *eol = memchr(p, '\n', (size_t)(end - p));
         if (!eol)

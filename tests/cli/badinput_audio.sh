@@ -85,6 +85,10 @@ row "a sample of 3e38 (its power overflows float32)" 1 "huge.wav: feature mfcc: 
 row "all-zero audio (accepted: tempo 0, one silence)" 0 "" $A "$T/silent.wav"
 expect_eq "silent clip tempo" "$(sqlite3 "$S" "SELECT t.bpm FROM tempo t JOIN clip c ON c.id = t.clip_id WHERE c.name = 'silent'")" "0.0"
 
+# the 'data' chunk before 'fmt ' (legal RIFF; libsndfile said "No 'data' chunk marker")
+{ printf 'RIFF'; le32 $((4 + 8 + 8 + 8 + 16)); printf 'WAVEdata'; le32 8; printf '\000\020\000\020\000\360\000\360'
+  printf 'fmt '; le32 16; le16 1; le16 1; le32 44100; le32 88200; le16 2; le16 16; } > "$T/datafirst.wav"
+row "the 'data' chunk before 'fmt '" 1 "datafirst.wav: a WAV whose 'data' chunk \(at byte 12\) comes before its 'fmt ' chunk, which libsndfile cannot read; expected 'fmt ' first" $A "$T/datafirst.wav"
 expect_eq "failed clips left nothing" "$(sqlite3 "$S" "SELECT count(*) FROM feature f JOIN clip c ON c.id = f.clip_id WHERE c.name NOT IN ('ok', 'cut1000', 'claim4g', 'silent')")" "0"
 expect_eq "integrity" "$(sqlite3 "$S" "PRAGMA integrity_check")" "ok"
 finish badinput_audio

@@ -77,6 +77,10 @@ printf 'the 1 2\nthe 3 4\n' > "$T/vdup.txt"
 row "a duplicate word (accepted, first kept, warned)" 0 "^pg-text: warning: .*vdup.txt:2: duplicate word 'the' \(first at index 2\); keeping the first occurrence" env PG_QUIET=0 $V "$T/vdup.txt"
 awk 'BEGIN{for(i=0;i<1048576;i++) printf "w"; print " 1 2"}' > "$T/vlong.txt"
 row "a 1 MB word (accepted)" 0 "imported .*vlong.txt: 1 words x 2" $V "$T/vlong.txt"
+printf '\357\273\277the 1 2\nof 3 4\n' > "$T/vbom.txt"
+row "a UTF-8 byte-order mark (accepted: skipped, noted deviation)" 0 "imported .*vbom.txt: 2 words x 2" \
+  $BIN/pg-text --store "$T/vbom.db" --import-only --vectors "$T/vbom.txt"
+expect_eq "the first word after a byte-order mark is 'the'" "$(sqlite3 "$T/vbom.db" "SELECT hex(word) FROM vocab_word ORDER BY idx LIMIT 1")" "746865"
 row "--dim other than the file's" 1 "glove.6B.50d.first50.txt:1: 50 values for 'the', expected 300" \
   $BIN/pg-text --store "$T/v.db" --vectors $G --dim 300 --import-only
 

@@ -58,4 +58,19 @@ expect_eq "same rows after recompute" "$(q "SELECT count(*) FROM block")" "$befo
 expect_ok "train only" "$BIN/pg-blocks" --store "$S" --kind train --clip $M
 expect_eq "no infer rows of the clip" "$(q "SELECT count(*) FROM block b JOIN clip s ON s.id = b.source_clip_id WHERE s.name = '$M' AND kind = 'infer'")" "0"
 expect_ok "true rate" "$BIN/pg-blocks" --store "$S" --true-rate --force --session trn_2023_v0_001
+
+# A transcript whose words lie wholly past the audio (a TSV longer than its
+# WAV): its pieces are skipped and said so, not stored as ok with tempo 0.
+for r in main-agent interloctr; do
+  for k in bvh wav; do cp "$D/parity_clip.$k" "$T/data/trn/$r/$k/trn_2023_v0_002_$r.$k"; done
+  awk -F '\t' 'BEGIN { OFS = "\t" } { $1 += 1000; $2 += 1000; print }' "$D/parity_clip.tsv" > "$T/data/trn/$r/tsv/trn_2023_v0_002_$r.tsv"
+done
+expect_ok "register the late session" "$BIN/pg-register" --store "$S" "$T/data"
+expect_ok "text of the late session" "$BIN/pg-text" --store "$S" --vectors "$D/glove50.txt" \
+  "$T/data/trn/main-agent/tsv/trn_2023_v0_002_main-agent.tsv" "$T/data/trn/interloctr/tsv/trn_2023_v0_002_interloctr.tsv"
+expect_ok "motion of the late session" "$BIN/pg-motion" --store "$S" \
+  "$T/data/trn/main-agent/bvh/trn_2023_v0_002_main-agent.bvh" "$T/data/trn/interloctr/bvh/trn_2023_v0_002_interloctr.bvh"
+expect_ok "blocks of words past the audio" "$BIN/pg-blocks" --store "$S" --kind train --session trn_2023_v0_002
+grep -Eq "clip trn_2023_v0_002_main-agent: training piece 0 \(samples [0-9]+\.\.[0-9]+\) skipped: no audio: the piece starts at sample [0-9]+, the audio ends at sample [0-9]+" "$T/err" && ok || bad "no-audio pieces said: $(head -c 600 "$T/err")"
+expect_eq "no ok piece without audio" "$(q "SELECT count(*) FROM piece p JOIN clip c ON c.id = p.clip_id WHERE c.session = 'trn_2023_v0_002' AND p.kind = 'train' AND p.status = 'ok'")" "0"
 finish blocks
