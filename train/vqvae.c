@@ -704,7 +704,6 @@ static int cmd_train(int argc, char **argv)
     run.best_val = &t.st.best_val, run.best_epoch = &t.st.best_epoch;
     run.bad_epochs = &t.st.bad_epochs;
     run.lenient_val = 1;    /* a non-finite validation loss is only logged */
-    run.restore_always = 1; /* a resumed run needs its checkpoint */
     run.progress = 1;
     int64_t id;
     int epoch0;

@@ -304,7 +304,7 @@ int pg_trainer_open(const pg_trainer *t, const pg_trainer_ops *ops, void *m, pg_
                     int64_t parent_id, int64_t *id, int *epoch0, pg_err *err)
 {
     *epoch0 = 0;
-    if (!resume || (info->epoch == 0 && !t->restore_always)) {
+    if (!resume || info->epoch == 0) {
         if (resume) {
             *id = info->id;
             if (pg_model_set_config(s, *id, cfg, err) != 0)

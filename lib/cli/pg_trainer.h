@@ -156,8 +156,6 @@ typedef struct pg_trainer {
     size_t *perm;          /* [n], the trainer's */
     int validate;          /* ops->validate is run */
     int lenient_val;       /* a non-finite validation loss is logged, not an error */
-    int restore_always;    /* a resumed run without a checkpoint fails in
-                            * ops->restore instead of starting afresh */
     int progress;          /* a progress display over the batches (pg_progress) */
     nn_rng *rng;
     double *best_val;
@@ -172,7 +170,7 @@ void pg_trainer_init(pg_trainer *t, const char *prog, const pg_train_opts *c, si
 
 /* Opens the run's model row and its weights: a new run creates the row
  * (kind, cfg, parent) and calls ops->fresh, as does a resumed run that had
- * no checkpoint yet (its row gets cfg; not with restore_always); a resumed
+ * no checkpoint yet (its row gets cfg); a resumed
  * run calls ops->restore, writes the "resuming after epoch" line and
  * records cfg. *epoch0 is the epoch reached. */
 int pg_trainer_open(const pg_trainer *t, const pg_trainer_ops *ops, void *m, pg_store *s,

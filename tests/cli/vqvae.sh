@@ -67,6 +67,24 @@ expect_ok "plain resume: nothing to do" "$V" train --store "$S" --name b3 --resu
 grep -q "model b3: already at epoch 4, nothing to do" "$T/err" && ok || bad "plain resume after extension: $(cat "$T/err")"
 expect_exit "resume of nothing" 1 "--resume: .*no model named 'zz'" "$V" train --store "$S" --name zz --resume
 
+# killed before its first checkpoint (the model row exists, no tensor yet):
+# --update starts it afresh and reaches the uninterrupted bytes (it once
+# failed: "has no tensor")
+q "CREATE VIEW pg_test_stall AS WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c
+     WHERE x < 1000000000000) SELECT max(x) FROM c;
+   CREATE TRIGGER pg_test_stall BEFORE INSERT ON train_log WHEN NEW.epoch = 1
+     AND NEW.model_id = (SELECT id FROM model WHERE name = 'early') BEGIN SELECT * FROM pg_test_stall; END;"
+setsid "$V" train --store "$S" --name early --epochs 3 $SMALL >/dev/null 2>&1 &
+kp=$!
+while kill -0 "$kp" 2>/dev/null && [ "$(sqlite3 -cmd ".timeout 5000" "$S" "SELECT count(*) FROM model WHERE name = 'early'")" != 1 ]; do sleep 0.02; done
+kill -9 -"$kp" 2>/dev/null; wait "$kp" 2>/dev/null
+while kill -0 -"$kp" 2>/dev/null; do sleep 0.02; done
+sqlite3 -cmd ".timeout 5000" "$S" "DROP TRIGGER pg_test_stall; DROP VIEW pg_test_stall"
+expect_eq "killed before its first checkpoint" "$(q "SELECT epoch || ' ' || (SELECT count(*) FROM model_tensor t WHERE t.model_id = m.id) FROM model m WHERE name = 'early'")" "0 0"
+expect_ok "update after a kill before the first checkpoint" "$V" train --store "$S" --name early --update --epochs 3 $SMALL
+expect_eq "... = straight (tensors)" "$(tensors early)" "$(tensors a3)"
+expect_eq "... = straight (state)" "$(q "SELECT hex(rng_state) FROM model WHERE name = 'early'")" "$(q "SELECT hex(rng_state) FROM model WHERE name = 'a3'")"
+
 # --update: nothing when complete, more epochs resume, other options retrain
 expect_ok "update, same" "$V" train --store "$S" --name a3 --update --epochs 3 $SMALL
 grep -q "model a3: up to date (epoch 3), skipped" "$T/err" && ok || bad "update skip: $(cat "$T/err")"
