@@ -92,9 +92,9 @@ static void bench_expert(int B, int threads)
     double best[2][2] = {{1e30, 1e30}, {1e30, 1e30}};
     for (int rep = 0; rep < 3; rep++) {
         double t0 = pg_progress_now();
-        nn_expert_forward(out, cache, x, al, w, b, B, K, IC, OC);
+        nn_expert_forward(NULL, out, cache, x, al, w, b, B, K, IC, OC);
         double t1 = pg_progress_now();
-        nn_expert_backward(dx, dal, dw, db, scratch, dout, x, cache, al, w, b, B, K, IC, OC);
+        nn_expert_backward(NULL, dx, dal, dw, db, scratch, dout, x, cache, al, w, b, B, K, IC, OC);
         double t2 = pg_progress_now();
         expert_cat_forward(out, cache, x, al, w, b, B, K, IC, OC);
         double t3 = pg_progress_now();
@@ -132,9 +132,9 @@ static void bench_gru(int B, int threads)
     double bf = 1e30, bb = 1e30, bfull = 1e30;
     for (int rep = 0; rep < 2; rep++) {
         double t0 = pg_progress_now();
-        nn_gru_forward(out, cache, x, p, &s, B);
+        nn_gru_forward(NULL, out, cache, x, p, &s, B);
         double t1 = pg_progress_now();
-        nn_gru_backward(dx, dp, scratch, dout, cache, p, &s, B);
+        nn_gru_backward(NULL, dx, dp, scratch, dout, cache, p, &s, B);
         double t2 = pg_progress_now();
         if (t1 - t0 < bf) bf = t1 - t0;
         if (t2 - t1 < bb) bb = t2 - t1;
@@ -145,7 +145,7 @@ static void bench_gru(int B, int threads)
     float *outfull = falloc((size_t)B * s.steps * 2 * s.hid);
     for (int rep = 0; rep < 2; rep++) {
         double t0 = pg_progress_now();
-        nn_gru_forward(outfull, cache, x, p, &full, B);
+        nn_gru_forward(NULL, outfull, cache, x, p, &full, B);
         double t1 = pg_progress_now();
         if (t1 - t0 < bfull) bfull = t1 - t0;
     }

@@ -121,11 +121,11 @@ static void bench_conv_paths(int threads, int B)
     double flops = 2.0 * B * T * K * IC * OC, best_i = 1e30, best_e = 1e30, best_x = 1e30;
     for (int rep = 0; rep < 3; rep++) {
         double t0 = now();
-        nn_conv1d_forward(y, x, w, b, B, IC, OC, T, K, scratch);
+        nn_conv1d_forward(NULL, y, x, w, b, B, IC, OC, T, K, scratch);
         double t1 = now();
         nn_conv1d_expand(wt, w, IC, OC, T, K);
         double t2 = now();
-        nn_conv1d_forward_expanded(y, x, wt, b, B, IC, OC, T);
+        nn_conv1d_forward_expanded(NULL, y, x, wt, b, B, IC, OC, T);
         double t3 = now();
         if (t1 - t0 < best_i) best_i = t1 - t0;
         if (t2 - t1 < best_x) best_x = t2 - t1;

@@ -523,8 +523,8 @@ static void check_gru(nn_rng *r, int NI, int H, int L, int D, int T, int B, int 
             memcpy(want_y + dst, g->y[L - 1] + src, sizeof(double) * DH);
             for (size_t j = 0; j < DH; j++) fdout[dst + j] = fwy[src + j];
         }
-    nn_gru_forward(fy, cache, fx, fp, &s, B);
-    nn_gru_backward(fdx, fdp, scratch, fdout, cache, fp, &s, B);
+    nn_gru_forward(NULL, fy, cache, fx, fp, &s, B);
+    nn_gru_backward(NULL, fdx, fdp, scratch, fdout, cache, fp, &s, B);
     char name[128];
     snprintf(name, sizeof name, "%s out (naive steps)", what);
     GRAD_CMP_F(name, fy, want_y, nout, tol);
@@ -533,7 +533,7 @@ static void check_gru(nn_rng *r, int NI, int H, int L, int D, int T, int B, int 
     snprintf(name, sizeof name, "%s dparams", what);
     GRAD_CMP_F(name, fdp, c.dp, np, tol);
     /* backward accumulates; a NULL dinp skips the input gradient */
-    nn_gru_backward(NULL, fdp, scratch, fdout, cache, fp, &s, B);
+    nn_gru_backward(NULL, NULL, fdp, scratch, fdout, cache, fp, &s, B);
     for (size_t i = 0; i < np; i++) c.dp[i] *= 2;
     snprintf(name, sizeof name, "%s dparams accumulate", what);
     GRAD_CMP_F(name, fdp, c.dp, np, tol);
@@ -601,15 +601,15 @@ static void test_expert(nn_rng *r)
     float *fy = grad_falloc(ny), *xa = grad_falloc(nx * c.K), *dxa = grad_falloc(nx * c.K),
           *fdx = grad_falloc(nx);
     float *fdal = grad_falloc(na), *fdW = grad_falloc(nW), *fdb = grad_falloc(nb);
-    nn_expert_forward(fy, xa, fx, fal, fW, fb, c.B, c.K, c.IC, c.OC);
-    nn_expert_backward(fdx, fdal, fdW, fdb, dxa, fwy, fx, xa, fal, fW, fb, c.B, c.K, c.IC, c.OC);
+    nn_expert_forward(NULL, fy, xa, fx, fal, fW, fb, c.B, c.K, c.IC, c.OC);
+    nn_expert_backward(NULL, fdx, fdal, fdW, fdb, dxa, fwy, fx, xa, fal, fW, fb, c.B, c.K, c.IC, c.OC);
     GRAD_CMP_F("expert out (one GEMM vs per-expert loop)", fy, c.y, ny, 1e-6);
     GRAD_CMP_F("expert dx", fdx, c.dx, nx, 1e-6);
     GRAD_CMP_F("expert dalpha", fdal, c.dal, na, 1e-6);
     GRAD_CMP_F("expert dW", fdW, c.dW, nW, 1e-6);
     GRAD_CMP_F("expert db", fdb, c.db, nb, 1e-6);
     /* NULL outputs are skipped, the rest still accumulate */
-    nn_expert_backward(NULL, NULL, fdW, NULL, dxa, fwy, fx, xa, fal, fW, fb, c.B, c.K, c.IC, c.OC);
+    nn_expert_backward(NULL, NULL, NULL, fdW, NULL, dxa, fwy, fx, xa, fal, fW, fb, c.B, c.K, c.IC, c.OC);
     for (size_t i = 0; i < nW; i++) c.dW[i] *= 2;
     GRAD_CMP_F("expert dW accumulates", fdW, c.dW, nW, 1e-6);
 

@@ -342,14 +342,14 @@ static void test_linear(nn_rng *r)
     lin_run(&c, 1);
     float *fy = grad_falloc(ny), *fdx = grad_falloc(nx), *fdW = grad_falloc(nW),
           *fdb = grad_falloc(c.OC);
-    nn_linear_forward(fy, fx, fW, fb, c.B, c.IC, c.OC);
-    nn_linear_backward(fdx, fdW, fdb, fw, fx, fW, c.B, c.IC, c.OC);
+    nn_linear_forward(NULL, fy, fx, fW, fb, c.B, c.IC, c.OC);
+    nn_linear_backward(NULL, fdx, fdW, fdb, fw, fx, fW, c.B, c.IC, c.OC);
     GRAD_CMP_F("linear out", fy, c.y, ny, 1e-6);
     GRAD_CMP_F("linear dx", fdx, c.dx, nx, 1e-6);
     GRAD_CMP_F("linear dW", fdW, c.dW, nW, 1e-6);
     GRAD_CMP_F("linear db", fdb, c.db, c.OC, 1e-6);
     /* Backward accumulates: a second call doubles the gradients. */
-    nn_linear_backward(fdx, fdW, fdb, fw, fx, fW, c.B, c.IC, c.OC);
+    nn_linear_backward(NULL, fdx, fdW, fdb, fw, fx, fW, c.B, c.IC, c.OC);
     for (size_t i = 0; i < nW; i++) c.dW[i] *= 2;
     GRAD_CMP_F("linear dW accumulates", fdW, c.dW, nW, 1e-6);
     free(fx), free(fW), free(fb), free(fw), free(fy), free(fdx), free(fdW), free(fdb);
@@ -408,11 +408,11 @@ static void check_conv(nn_rng *r, int B, int IC, int OC, int T, int K, int trans
     float *scratch = grad_falloc(nn_conv1d_scratch_floats(IC, OC, T, K));
     char name[160];
     if (transposed) {
-        nn_conv1d_transposed_forward(fy, fx, fW, fb, B, IC, OC, T, K, scratch);
-        nn_conv1d_transposed_backward(fdx, fdW, fdb, fw, fx, fW, B, IC, OC, T, K, scratch);
+        nn_conv1d_transposed_forward(NULL, fy, fx, fW, fb, B, IC, OC, T, K, scratch);
+        nn_conv1d_transposed_backward(NULL, fdx, fdW, fdb, fw, fx, fW, B, IC, OC, T, K, scratch);
     } else {
-        nn_conv1d_forward(fy, fx, fW, fb, B, IC, OC, T, K, scratch);
-        nn_conv1d_backward(fdx, fdW, fdb, fw, fx, fW, B, IC, OC, T, K, scratch);
+        nn_conv1d_forward(NULL, fy, fx, fW, fb, B, IC, OC, T, K, scratch);
+        nn_conv1d_backward(NULL, fdx, fdW, fdb, fw, fx, fW, B, IC, OC, T, K, scratch);
     }
     snprintf(name, sizeof name, "%s out", what), GRAD_CMP_F(name, fy, c.y, ny, tol);
     snprintf(name, sizeof name, "%s dx", what), GRAD_CMP_F(name, fdx, c.dx, nx, tol);
@@ -425,8 +425,8 @@ static void check_conv(nn_rng *r, int B, int IC, int OC, int T, int K, int trans
         memset(fdx, 0, sizeof(float) * nx), memset(fdW, 0, sizeof(float) * nW);
         memset(fdb, 0, sizeof(float) * OC);
         nn_conv1d_expand(wt, fW, IC, OC, T, K);
-        nn_conv1d_forward_expanded(fy, fx, wt, fb, B, IC, OC, T);
-        nn_conv1d_backward_expanded(fdx, fdW, fdb, dwt, fw, fx, wt, B, IC, OC, T, K);
+        nn_conv1d_forward_expanded(NULL, fy, fx, wt, fb, B, IC, OC, T);
+        nn_conv1d_backward_expanded(NULL, fdx, fdW, fdb, dwt, fw, fx, wt, B, IC, OC, T, K);
         snprintf(name, sizeof name, "%s expanded out", what), GRAD_CMP_F(name, fy, c.y, ny, tol);
         snprintf(name, sizeof name, "%s expanded dx", what), GRAD_CMP_F(name, fdx, c.dx, nx, tol);
         snprintf(name, sizeof name, "%s expanded dW", what), GRAD_CMP_F(name, fdW, c.dW, nW, tol);
@@ -467,8 +467,8 @@ static void test_convt_is_flipped_conv(nn_rng *r)
         for (int o = 0; o < OC; o++)
             for (int k = 0; k < K; k++) Wc[(o * IC + i) * K + k] = W[(i * OC + o) * K + (K - 1 - k)];
     float *scratch = grad_falloc(nn_conv1d_scratch_floats(IC, OC, T, K));
-    nn_conv1d_transposed_forward(y1, x, W, b, B, IC, OC, T, K, scratch);
-    nn_conv1d_forward(y2, x, Wc, b, B, IC, OC, T, K, scratch);
+    nn_conv1d_transposed_forward(NULL, y1, x, W, b, B, IC, OC, T, K, scratch);
+    nn_conv1d_forward(NULL, y2, x, Wc, b, B, IC, OC, T, K, scratch);
     double md = 0;
     for (size_t i = 0; i < ny; i++) md = fmax(md, fabs(y1[i] - y2[i]));
     CHECK_MSG(md == 0.0, "convT1d vs conv1d with flipped weights: max diff %g", md);
@@ -707,8 +707,8 @@ static void check_spectral(nn_rng *r, int T, int mode)
           *y = grad_falloc(nz);
     float *dA = grad_falloc(N), *dF = grad_falloc(N), *dS = grad_falloc(N), *dB = grad_falloc(N);
     c.part = 0, spec_run(&c, 1);
-    nn_spectral_forward(A, F, Bo, dft, fz, &s, N);
-    nn_spectral_backward(dz, ddft, fwA, fwF, fwB, dft, F, &s, N);
+    nn_spectral_forward(NULL, A, F, Bo, dft, fz, &s, N);
+    nn_spectral_backward(NULL, dz, ddft, fwA, fwF, fwB, dft, F, &s, N);
     snprintf(what, sizeof what, "spectral T%d A", T), GRAD_CMP_F(what, A, c.A, N, 1e-6);
     snprintf(what, sizeof what, "spectral T%d F", T), GRAD_CMP_F(what, F, c.F, N, 1e-6);
     snprintf(what, sizeof what, "spectral T%d B", T), GRAD_CMP_F(what, Bo, c.Bo, N, 1e-6);
@@ -759,15 +759,15 @@ static void test_spectral(nn_rng *r)
     /* A pure sinusoid of bin 4 (2 Hz): F = 2, A = its amplitude, B = offset. */
     float z[61], A, F, Bo, dft[62];
     for (int t = 0; t < 61; t++) z[t] = 0.7f * (float)cos(2 * M_PI * 4 * t / 61.0) + 0.25f;
-    nn_spectral_forward(&A, &F, &Bo, dft, z, &s, 1);
+    nn_spectral_forward(NULL, &A, &F, &Bo, dft, z, &s, 1);
     CHECK_NEAR(F, 2.0, 1e-5);
     CHECK_NEAR(A, 0.7, 1e-5);
     CHECK_NEAR(Bo, 0.25, 1e-6);
     /* All-zero curve: the reference's 0/0 becomes 0, and no NaN gradient. */
     float z0[61] = {0}, dz[61] = {0}, ddft[62], one = 1.0f;
-    nn_spectral_forward(&A, &F, &Bo, dft, z0, &s, 1);
+    nn_spectral_forward(NULL, &A, &F, &Bo, dft, z0, &s, 1);
     CHECK(F == 0.0f && A == 0.0f && Bo == 0.0f);
-    nn_spectral_backward(dz, ddft, &one, &one, &one, dft, &F, &s, 1);
+    nn_spectral_backward(NULL, dz, ddft, &one, &one, &one, dft, &F, &s, 1);
     int finite = 1;
     for (int t = 0; t < 61; t++) finite &= isfinite(dz[t]) != 0;
     CHECK(finite);

@@ -9,7 +9,6 @@
 #include "nn/nn_conv1d.h"
 
 #include <assert.h>
-#include <cblas.h>
 #include <string.h>
 
 /* Floats of unrolled input per chunk; 4 MiB keeps a chunk near the caches. */
@@ -56,7 +55,7 @@ static void im2col(float *col, const float *inp, int b0, int nj, int N, int T, i
         }
 }
 
-static void conv_apply(float *out, const float *inp, const float *w, int B, int N, int M, int T,
+static void conv_apply(nn_gemm *gm, float *out, const float *inp, const float *w, int B, int N, int M, int T,
                        int K, float *scratch)
 {
     int nb = chunk_samples(N, M, T, K);
@@ -67,7 +66,7 @@ static void conv_apply(float *out, const float *inp, const float *w, int B, int 
         int nj = B - b0 < nb ? B - b0 : nb;
         int ld = nj * T;
         im2col(col, inp, b0, nj, N, T, K);
-        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, M, ld, N * K, 1.0f, w, N * K, col,
+        nn_gemm_sgemm(gm, CblasNoTrans, CblasNoTrans, M, ld, N * K, 1.0f, w, N * K, col,
                     ld, 0.0f, ybuf, ld);
         for (int j = 0; j < nj; j++)
             for (int m = 0; m < M; m++) {
@@ -78,7 +77,7 @@ static void conv_apply(float *out, const float *inp, const float *w, int B, int 
     }
 }
 
-static void conv_wgrad(float *dw, const float *a, const float *c, int B, int M, int N, int T,
+static void conv_wgrad(nn_gemm *gm, float *dw, const float *a, const float *c, int B, int M, int N, int T,
                        int K, float *scratch)
 {
     int nb = chunk_samples(N, M, T, K);
@@ -93,7 +92,7 @@ static void conv_wgrad(float *dw, const float *a, const float *c, int B, int M, 
                 memcpy(abuf + (size_t)m * ld + (size_t)j * T, a + ((size_t)(b0 + j) * M + m) * T,
                        sizeof(float) * (size_t)T);
         im2col(col, c, b0, nj, N, T, K);
-        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, M, N * K, ld, 1.0f, abuf, ld, col,
+        nn_gemm_sgemm(gm, CblasNoTrans, CblasTrans, M, N * K, ld, 1.0f, abuf, ld, col,
                     ld, 1.0f, dw, N * K);
     }
 }
@@ -135,48 +134,48 @@ static float *flip_buffer(float *scratch, int IC, int OC, int T, int K)
     return scratch + nn_conv1d_scratch_floats(IC, OC, T, K) - (size_t)IC * OC * K;
 }
 
-void nn_conv1d_forward(float *out, const float *inp, const float *weight, const float *bias,
+void nn_conv1d_forward(nn_gemm *gm, float *out, const float *inp, const float *weight, const float *bias,
                        int B, int IC, int OC, int T, int K, float *scratch)
 {
     assert(K % 2 == 1 && K >= 1 && T >= 1);
     fill_bias(out, bias, B, OC, T);
-    conv_apply(out, inp, weight, B, IC, OC, T, K, scratch);
+    conv_apply(gm, out, inp, weight, B, IC, OC, T, K, scratch);
 }
 
-void nn_conv1d_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+void nn_conv1d_backward(nn_gemm *gm, float *dinp, float *dweight, float *dbias, const float *dout,
                         const float *inp, const float *weight, int B, int IC, int OC, int T,
                         int K, float *scratch)
 {
     assert(K % 2 == 1 && K >= 1 && T >= 1);
     if (dbias) bias_grad(dbias, dout, B, OC, T);
-    if (dweight) conv_wgrad(dweight, dout, inp, B, OC, IC, T, K, scratch);
+    if (dweight) conv_wgrad(gm, dweight, dout, inp, B, OC, IC, T, K, scratch);
     if (dinp) {
         float *wf = flip_buffer(scratch, IC, OC, T, K);
         flip_transpose(wf, weight, OC, IC, K); /* [IC][OC][K] */
-        conv_apply(dinp, dout, wf, B, OC, IC, T, K, scratch);
+        conv_apply(gm, dinp, dout, wf, B, OC, IC, T, K, scratch);
     }
 }
 
-void nn_conv1d_transposed_forward(float *out, const float *inp, const float *weight, const float *bias,
+void nn_conv1d_transposed_forward(nn_gemm *gm, float *out, const float *inp, const float *weight, const float *bias,
                         int B, int IC, int OC, int T, int K, float *scratch)
 {
     assert(K % 2 == 1 && K >= 1 && T >= 1);
     float *wf = flip_buffer(scratch, IC, OC, T, K);
     flip_transpose(wf, weight, IC, OC, K); /* [OC][IC][K] */
     fill_bias(out, bias, B, OC, T);
-    conv_apply(out, inp, wf, B, IC, OC, T, K, scratch);
+    conv_apply(gm, out, inp, wf, B, IC, OC, T, K, scratch);
 }
 
-void nn_conv1d_transposed_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+void nn_conv1d_transposed_backward(nn_gemm *gm, float *dinp, float *dweight, float *dbias, const float *dout,
                          const float *inp, const float *weight, int B, int IC, int OC, int T,
                          int K, float *scratch)
 {
     assert(K % 2 == 1 && K >= 1 && T >= 1);
     if (dbias) bias_grad(dbias, dout, B, OC, T);
     /* dW[i][o][k] += Σ inp[j][i][s] · dout[j][o][s+k-P] */
-    if (dweight) conv_wgrad(dweight, inp, dout, B, IC, OC, T, K, scratch);
+    if (dweight) conv_wgrad(gm, dweight, inp, dout, B, IC, OC, T, K, scratch);
     /* dinp[j][i][t] += Σ W[i][o][k] · dout[j][o][t+k-P]: a plain conv by W. */
-    if (dinp) conv_apply(dinp, dout, weight, B, OC, IC, T, K, scratch);
+    if (dinp) conv_apply(gm, dinp, dout, weight, B, OC, IC, T, K, scratch);
 }
 
 void nn_conv1d_expand(float *wt, const float *weight, int IC, int OC, int T, int K)
@@ -199,16 +198,16 @@ void nn_conv1d_expand(float *wt, const float *weight, int IC, int OC, int T, int
         }
 }
 
-void nn_conv1d_forward_expanded(float *out, const float *inp, const float *wt, const float *bias,
+void nn_conv1d_forward_expanded(nn_gemm *gm, float *out, const float *inp, const float *wt, const float *bias,
                                 int B, int IC, int OC, int T)
 {
     int ICT = IC * T, OCT = OC * T;
     fill_bias(out, bias, B, OC, T);
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, B, OCT, ICT, 1.0f, inp, ICT, wt, ICT,
+    nn_gemm_sgemm(gm, CblasNoTrans, CblasTrans, B, OCT, ICT, 1.0f, inp, ICT, wt, ICT,
                 1.0f, out, OCT);
 }
 
-void nn_conv1d_backward_expanded(float *dinp, float *dweight, float *dbias, float *dwt,
+void nn_conv1d_backward_expanded(nn_gemm *gm, float *dinp, float *dweight, float *dbias, float *dwt,
                                  const float *dout, const float *inp, const float *wt, int B,
                                  int IC, int OC, int T, int K)
 {
@@ -216,10 +215,10 @@ void nn_conv1d_backward_expanded(float *dinp, float *dweight, float *dbias, floa
     int ICT = IC * T, OCT = OC * T, P = (K - 1) / 2;
     if (dbias) bias_grad(dbias, dout, B, OC, T);
     if (dinp)
-        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, ICT, OCT, 1.0f, dout, OCT, wt,
+        nn_gemm_sgemm(gm, CblasNoTrans, CblasNoTrans, B, ICT, OCT, 1.0f, dout, OCT, wt,
                     ICT, 1.0f, dinp, ICT);
     if (dweight) {
-        cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, OCT, ICT, B, 1.0f, dout, OCT, inp,
+        nn_gemm_sgemm(gm, CblasTrans, CblasNoTrans, OCT, ICT, B, 1.0f, dout, OCT, inp,
                     ICT, 0.0f, dwt, ICT);
         /* Fold: every band entry (o,t),(i,s) belongs to tap k = s - t + P. */
         for (int o = 0; o < OC; o++)

@@ -21,6 +21,8 @@
 #ifndef NN_CONV1D_H
 #define NN_CONV1D_H
 
+#include "nn/nn_gemm.h"
+
 #include <stddef.h>
 
 /* Floats of scratch the im2col functions need for these sizes (any batch). */
@@ -28,27 +30,27 @@ size_t nn_conv1d_scratch_floats(int IC, int OC, int T, int K);
 
 /* im2col path. scratch: nn_conv1d_scratch_floats(IC, OC, T, K) floats.
  * out[B][OC][T] from inp[B][IC][T], weight[OC][IC][K], bias[OC] (or NULL). */
-void nn_conv1d_forward(float *out, const float *inp, const float *weight, const float *bias,
+void nn_conv1d_forward(nn_gemm *gm, float *out, const float *inp, const float *weight, const float *bias,
                        int B, int IC, int OC, int T, int K, float *scratch);
-void nn_conv1d_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+void nn_conv1d_backward(nn_gemm *gm, float *dinp, float *dweight, float *dbias, const float *dout,
                         const float *inp, const float *weight, int B, int IC, int OC, int T,
                         int K, float *scratch);
 
 /* ConvTranspose1d, weight[IC][OC][K], im2col path; same scratch size. */
-void nn_conv1d_transposed_forward(float *out, const float *inp, const float *weight, const float *bias,
+void nn_conv1d_transposed_forward(nn_gemm *gm, float *out, const float *inp, const float *weight, const float *bias,
                         int B, int IC, int OC, int T, int K, float *scratch);
-void nn_conv1d_transposed_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+void nn_conv1d_transposed_backward(nn_gemm *gm, float *dinp, float *dweight, float *dbias, const float *dout,
                          const float *inp, const float *weight, int B, int IC, int OC, int T,
                          int K, float *scratch);
 
 /* Expanded path. wt[(OC·T)][(IC·T)] = the banded matrix of weight[OC][IC][K]. */
 void nn_conv1d_expand(float *wt, const float *weight, int IC, int OC, int T, int K);
 /* out[B][OC][T] = inp · wtᵀ + bias. */
-void nn_conv1d_forward_expanded(float *out, const float *inp, const float *wt, const float *bias,
+void nn_conv1d_forward_expanded(nn_gemm *gm, float *out, const float *inp, const float *wt, const float *bias,
                                 int B, int IC, int OC, int T);
 /* dwt: scratch of OC·T·IC·T floats (the gradient of wt before it is folded
  * back onto the K taps). */
-void nn_conv1d_backward_expanded(float *dinp, float *dweight, float *dbias, float *dwt,
+void nn_conv1d_backward_expanded(nn_gemm *gm, float *dinp, float *dweight, float *dbias, float *dwt,
                                  const float *dout, const float *inp, const float *wt, int B,
                                  int IC, int OC, int T, int K);
 

@@ -1,7 +1,6 @@
 /* nn_expert: see nn_expert.h. */
 #include "nn/nn_expert.h"
 
-#include <cblas.h>
 #include <math.h>
 #include <stddef.h>
 
@@ -12,7 +11,7 @@ void nn_expert_init(float *weight, float *bias, int K, int IC, int OC, nn_rng *r
     nn_rng_fill_uniform(rng, bias, (size_t)K * OC, -bb, bb);
 }
 
-void nn_expert_forward(float *out, float *xa, const float *inp, const float *alpha,
+void nn_expert_forward(nn_gemm *gm, float *out, float *xa, const float *inp, const float *alpha,
                        const float *weight, const float *bias, int B, int K, int IC, int OC)
 {
     size_t KI = (size_t)K * IC;
@@ -32,38 +31,38 @@ void nn_expert_forward(float *out, float *xa, const float *inp, const float *alp
      * path, which reads the operands in place: 3× faster at 8 samples on
      * OpenBLAS 0.3.21, and as fast as a matrix-vector product at 1
      * (docs/benchmarks.md). Larger batches (training) pack as usual. */
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, OC, K, 1.0f, alpha, K, bias, OC,
+    nn_gemm_sgemm(gm, CblasNoTrans, CblasNoTrans, B, OC, K, 1.0f, alpha, K, bias, OC,
                 0.0f, out, OC);
     if (B > PG_EXPERT_CHUNK_MAX) {
-        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, OC, (int)KI, 1.0f, xa, (int)KI,
+        nn_gemm_sgemm(gm, CblasNoTrans, CblasNoTrans, B, OC, (int)KI, 1.0f, xa, (int)KI,
                     weight, OC, 1.0f, out, OC);
         return;
     }
     for (size_t r = 0; r < KI; r += PG_EXPERT_CHUNK_ROWS) {
         int n = KI - r < PG_EXPERT_CHUNK_ROWS ? (int)(KI - r) : PG_EXPERT_CHUNK_ROWS;
-        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, OC, n, 1.0f, xa + r, (int)KI,
+        nn_gemm_sgemm(gm, CblasNoTrans, CblasNoTrans, B, OC, n, 1.0f, xa + r, (int)KI,
                     weight + r * (size_t)OC, OC, 1.0f, out, OC);
     }
 }
 
-void nn_expert_backward(float *dinp, float *dalpha, float *dweight, float *dbias, float *dxa,
+void nn_expert_backward(nn_gemm *gm, float *dinp, float *dalpha, float *dweight, float *dbias, float *dxa,
                         const float *dout, const float *inp, const float *xa,
                         const float *alpha, const float *weight, const float *bias, int B,
                         int K, int IC, int OC)
 {
     size_t KI = (size_t)K * IC;
     if (dweight)
-        cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, (int)KI, OC, B, 1.0f, xa, (int)KI,
+        nn_gemm_sgemm(gm, CblasTrans, CblasNoTrans, (int)KI, OC, B, 1.0f, xa, (int)KI,
                     dout, OC, 1.0f, dweight, OC);
     if (dbias)
-        cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, K, OC, B, 1.0f, alpha, K, dout, OC,
+        nn_gemm_sgemm(gm, CblasTrans, CblasNoTrans, K, OC, B, 1.0f, alpha, K, dout, OC,
                     1.0f, dbias, OC);
     if (!dinp && !dalpha) return;
     /* dxa = dout · weightᵀ, then back through xa = α ⊗ x */
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, B, (int)KI, OC, 1.0f, dout, OC, weight,
+    nn_gemm_sgemm(gm, CblasNoTrans, CblasTrans, B, (int)KI, OC, 1.0f, dout, OC, weight,
                 OC, 0.0f, dxa, (int)KI);
     if (dalpha) /* the bias term: dα[b][i] += dout[b] · bias[i] */
-        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, B, K, OC, 1.0f, dout, OC, bias, OC,
+        nn_gemm_sgemm(gm, CblasNoTrans, CblasTrans, B, K, OC, 1.0f, dout, OC, bias, OC,
                     1.0f, dalpha, K);
     for (int b = 0; b < B; b++) {
         const float *x = inp + (size_t)b * IC;

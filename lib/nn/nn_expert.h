@@ -15,6 +15,8 @@
 #ifndef NN_EXPERT_H
 #define NN_EXPERT_H
 
+#include "nn/nn_gemm.h"
+
 #include "nn/nn_rng.h"
 
 /* The reference's initialisation: weight uniform in ±√(6/(IC·OC)), bias
@@ -28,13 +30,13 @@ void nn_expert_init(float *weight, float *bias, int K, int IC, int OC, nn_rng *r
 #define PG_EXPERT_CHUNK_ROWS 16
 
 /* out[B][OC] from inp[B][IC] and alpha[B][K]; writes the cache xa[B][K·IC]. */
-void nn_expert_forward(float *out, float *xa, const float *inp, const float *alpha,
+void nn_expert_forward(nn_gemm *gm, float *out, float *xa, const float *inp, const float *alpha,
                        const float *weight, const float *bias, int B, int K, int IC, int OC);
 
 /* dinp[B][IC], dalpha[B][K], dweight[K][IC][OC], dbias[K][OC] += ... (any of
  * the four may be NULL). dxa: scratch of B·K·IC floats (needed when dinp or
  * dalpha is wanted). */
-void nn_expert_backward(float *dinp, float *dalpha, float *dweight, float *dbias, float *dxa,
+void nn_expert_backward(nn_gemm *gm, float *dinp, float *dalpha, float *dweight, float *dbias, float *dxa,
                         const float *dout, const float *inp, const float *xa,
                         const float *alpha, const float *weight, const float *bias, int B,
                         int K, int IC, int OC);

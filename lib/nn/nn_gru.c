@@ -13,7 +13,6 @@
 #include "nn/nn_vmath.h"
 
 #include <assert.h>
-#include <cblas.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -137,7 +136,7 @@ static void gates_row(float *g, float *hc, float *h, const float *q, const float
     }
 }
 
-static void direction_forward(float *y, float *gates, float *hn, float *gh, float *brz,
+static void direction_forward(nn_gemm *gm, float *y, float *gates, float *hn, float *gh, float *brz,
                               const float *x, const float *w_ih, const float *w_hh,
                               const float *b_ih, const float *b_hh, const nn_gru_shape *s, int l,
                               int d, int B)
@@ -147,7 +146,7 @@ static void direction_forward(float *y, float *gates, float *hn, float *gh, floa
     for (int j = 0; j < 2 * H; j++) brz[j] = b_ih[j] + b_hh[j];
     size_t rows = (size_t)(t1 - t0 + 1) * B;
     /* input projections of every step at once */
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)rows, H3, NI, 1.0f,
+    nn_gemm_sgemm(gm, CblasNoTrans, CblasTrans, (int)rows, H3, NI, 1.0f,
                 x + (size_t)t0 * B * NI, NI, w_ih, NI, 0.0f, gates + (size_t)t0 * B * H3, H3);
     int n = t1 - t0 + 1;
     for (int k = 0; k < n; k++) {
@@ -155,7 +154,7 @@ static void direction_forward(float *y, float *gates, float *hn, float *gh, floa
         int prev = k == 0 ? -1 : (d == 0 ? t - 1 : t + 1);
         const float *hp = prev >= 0 ? y + (size_t)prev * B * DH + (size_t)d * H : NULL;
         if (hp)
-            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, B, H3, H, 1.0f, hp, DH, w_hh, H,
+            nn_gemm_sgemm(gm, CblasNoTrans, CblasTrans, B, H3, H, 1.0f, hp, DH, w_hh, H,
                         0.0f, gh, H3);
         for (int b = 0; b < B; b++)
             gates_row(gates + ((size_t)t * B + b) * H3, hn + ((size_t)t * B + b) * H,
@@ -165,7 +164,7 @@ static void direction_forward(float *y, float *gates, float *hn, float *gh, floa
     }
 }
 
-void nn_gru_forward(float *out, float *cache, const float *inp, const float *params,
+void nn_gru_forward(nn_gemm *gm, float *out, float *cache, const float *inp, const float *params,
                     const nn_gru_shape *s, int B)
 {
     gru_cache c;
@@ -182,7 +181,7 @@ void nn_gru_forward(float *out, float *cache, const float *inp, const float *par
             const float *w_hh = params + nn_gru_param_offset(s, l, d, PG_GRU_W_HH, NULL);
             const float *b_ih = params + nn_gru_param_offset(s, l, d, PG_GRU_B_IH, NULL);
             const float *b_hh = params + nn_gru_param_offset(s, l, d, PG_GRU_B_HH, NULL);
-            direction_forward(c.y[l], c.gates[l * 2 + d], c.hn[l * 2 + d], c.gh, c.brz, x, w_ih, w_hh,
+            direction_forward(gm, c.y[l], c.gates[l * 2 + d], c.hn[l * 2 + d], c.gh, c.brz, x, w_ih, w_hh,
                               b_ih, b_hh, s, l, d, B);
         }
     }
@@ -199,7 +198,7 @@ void nn_gru_forward(float *out, float *cache, const float *inp, const float *par
 
 /* Back through time for one direction: dy [T][B][D·H] is the layer output's
  * gradient; dx [T][B][I] (NULL: none) gets the input's. */
-static void direction_backward(float *dx, float *dw_ih, float *dw_hh, float *db_ih,
+static void direction_backward(nn_gemm *gm, float *dx, float *dw_ih, float *dw_hh, float *db_ih,
                                float *db_hh, float *dgi, float *dh, float *dgh, const float *dy,
                                const float *y, const float *gates, const float *hn,
                                const float *x, const float *w_ih, const float *w_hh,
@@ -238,24 +237,24 @@ static void direction_backward(float *dx, float *dw_ih, float *dw_hh, float *db_
             for (int j = 0; j < H3; j++) db_hh[j] += gh[j];
         }
         if (hp) {
-            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, B, H, H3, 1.0f, dgh, H3, w_hh,
+            nn_gemm_sgemm(gm, CblasNoTrans, CblasNoTrans, B, H, H3, 1.0f, dgh, H3, w_hh,
                         H, 1.0f, dh, H);
-            cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, H3, H, B, 1.0f, dgh, H3, hp, DH,
+            nn_gemm_sgemm(gm, CblasTrans, CblasNoTrans, H3, H, B, 1.0f, dgh, H3, hp, DH,
                         1.0f, dw_hh, H);
         }
     }
     size_t rows = (size_t)n * B, r0 = (size_t)t0 * B;
     const float *g = dgi + r0 * H3;
     if (dx)
-        cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)rows, NI, H3, 1.0f, g, H3,
+        nn_gemm_sgemm(gm, CblasNoTrans, CblasNoTrans, (int)rows, NI, H3, 1.0f, g, H3,
                     w_ih, NI, 1.0f, dx + r0 * NI, NI);
-    cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, H3, NI, (int)rows, 1.0f, g, H3,
+    nn_gemm_sgemm(gm, CblasTrans, CblasNoTrans, H3, NI, (int)rows, 1.0f, g, H3,
                 x + r0 * NI, NI, 1.0f, dw_ih, NI);
     for (size_t r = 0; r < rows; r++)
         for (int j = 0; j < H3; j++) db_ih[j] += g[r * H3 + j];
 }
 
-void nn_gru_backward(float *dinp, float *dparams, float *scratch, const float *dout,
+void nn_gru_backward(nn_gemm *gm, float *dinp, float *dparams, float *scratch, const float *dout,
                      const float *cache, const float *params, const nn_gru_shape *s, int B)
 {
     gru_cache c;
@@ -284,7 +283,7 @@ void nn_gru_backward(float *dinp, float *dparams, float *scratch, const float *d
             size_t o_whh = nn_gru_param_offset(s, l, d, PG_GRU_W_HH, NULL);
             size_t o_bih = nn_gru_param_offset(s, l, d, PG_GRU_B_IH, NULL);
             size_t o_bhh = nn_gru_param_offset(s, l, d, PG_GRU_B_HH, NULL);
-            direction_backward(want_dx ? dx : NULL, dparams + o_wih, dparams + o_whh,
+            direction_backward(gm, want_dx ? dx : NULL, dparams + o_wih, dparams + o_whh,
                                dparams + o_bih, dparams + o_bhh, dgi, dh, dgh, dy, c.y[l],
                                c.gates[l * 2 + d], c.hn[l * 2 + d], x, params + o_wih,
                                params + o_whh, s, l, d, B);

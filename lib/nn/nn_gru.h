@@ -29,6 +29,8 @@
 #ifndef NN_GRU_H
 #define NN_GRU_H
 
+#include "nn/nn_gemm.h"
+
 #include <stddef.h>
 #include "nn/nn_rng.h"
 
@@ -61,13 +63,13 @@ size_t nn_gru_cache_floats(const nn_gru_shape *s, int B);
 size_t nn_gru_scratch_floats(const nn_gru_shape *s, int B);
 
 /* out ([B][T][D·H], or [B][D·H] with t_out) from inp[B][T][I]. */
-void nn_gru_forward(float *out, float *cache, const float *inp, const float *params,
+void nn_gru_forward(nn_gemm *gm, float *out, float *cache, const float *inp, const float *params,
                     const nn_gru_shape *s, int B);
 
 /* dinp[B][T][I] (may be NULL: no input gradient) and dparams (the block's
  * layout) += the gradients of Σ dout·out for the last forward's cache.
  * dout has out's shape. */
-void nn_gru_backward(float *dinp, float *dparams, float *scratch, const float *dout,
+void nn_gru_backward(nn_gemm *gm, float *dinp, float *dparams, float *scratch, const float *dout,
                      const float *cache, const float *params, const nn_gru_shape *s, int B);
 
 #endif

@@ -6,13 +6,15 @@
 #ifndef NN_LINEAR_H
 #define NN_LINEAR_H
 
+#include "nn/nn_gemm.h"
+
 /* out[B][OC] = inp[B][IC] · weight[OC][IC]ᵀ + bias[OC] (bias may be NULL). */
-void nn_linear_forward(float *out, const float *inp, const float *weight, const float *bias,
+void nn_linear_forward(nn_gemm *gm, float *out, const float *inp, const float *weight, const float *bias,
                        int B, int IC, int OC);
 
 /* dinp[B][IC] += dout · weight; dweight[OC][IC] += doutᵀ · inp;
  * dbias[OC] += Σ_b dout[b]. */
-void nn_linear_backward(float *dinp, float *dweight, float *dbias, const float *dout,
+void nn_linear_backward(nn_gemm *gm, float *dinp, float *dweight, float *dbias, const float *dout,
                         const float *inp, const float *weight, int B, int IC, int OC);
 
 #endif

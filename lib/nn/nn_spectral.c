@@ -1,7 +1,6 @@
 /* nn_spectral: see nn_spectral.h. */
 #include "nn/nn_spectral.h"
 
-#include <cblas.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -48,11 +47,11 @@ void nn_spectral_free(nn_spectral *s)
     memset(s, 0, sizeof *s);
 }
 
-void nn_spectral_forward(float *amp, float *freq, float *offset, float *dft, const float *z,
+void nn_spectral_forward(nn_gemm *gm, float *amp, float *freq, float *offset, float *dft, const float *z,
                          const nn_spectral *s, int N)
 {
     int T = s->T, K = s->K, W = 2 * (K + 1);
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, N, W, T, 1.0f, z, T, s->basis, T, 0.0f,
+    nn_gemm_sgemm(gm, CblasNoTrans, CblasTrans, N, W, T, 1.0f, z, T, s->basis, T, 0.0f,
                 dft, W);
     for (int n = 0; n < N; n++) {
         const float *re = dft + (size_t)n * W, *im = re + K + 1;
@@ -68,7 +67,7 @@ void nn_spectral_forward(float *amp, float *freq, float *offset, float *dft, con
     }
 }
 
-void nn_spectral_backward(float *dz, float *ddft, const float *damp, const float *dfreq,
+void nn_spectral_backward(nn_gemm *gm, float *dz, float *ddft, const float *damp, const float *dfreq,
                           const float *doffset, const float *dft, const float *freq,
                           const nn_spectral *s, int N)
 {
@@ -92,7 +91,7 @@ void nn_spectral_backward(float *dz, float *ddft, const float *damp, const float
             dim[k] = 2.0f * im[k] * dp;
         }
     }
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, N, T, W, 1.0f, ddft, W, s->basis, T,
+    nn_gemm_sgemm(gm, CblasNoTrans, CblasNoTrans, N, T, W, 1.0f, ddft, W, s->basis, T,
                 1.0f, dz, T);
 }
 

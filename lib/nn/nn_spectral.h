@@ -24,6 +24,8 @@
 #ifndef NN_SPECTRAL_H
 #define NN_SPECTRAL_H
 
+#include "nn/nn_gemm.h"
+
 #include "util/pg_err.h"
 
 enum { PG_PHASE_SHARED = 0, PG_PHASE_PER_CHANNEL = 1 };
@@ -44,11 +46,11 @@ void nn_spectral_free(nn_spectral *s);
 static inline int pg_spectral_dft_width(const nn_spectral *s) { return 2 * (s->K + 1); }
 
 /* amp, freq, offset [N]; dft[N][2(K+1)] cached for the backward. */
-void nn_spectral_forward(float *amp, float *freq, float *offset, float *dft, const float *z,
+void nn_spectral_forward(nn_gemm *gm, float *amp, float *freq, float *offset, float *dft, const float *z,
                          const nn_spectral *s, int N);
 /* dz[N][T] += ...; ddft: scratch of N·2(K+1) floats. d* inputs may be NULL
  * (no gradient from that output). */
-void nn_spectral_backward(float *dz, float *ddft, const float *damp, const float *dfreq,
+void nn_spectral_backward(nn_gemm *gm, float *dz, float *ddft, const float *damp, const float *dfreq,
                           const float *doffset, const float *dft, const float *freq,
                           const nn_spectral *s, int N);
 

@@ -361,7 +361,7 @@ static void encoder_forward(pg_moe *m, int B, int training, nn_rng *rng)
     const float *x = a->control;
     int in = c->control;
     for (int l = 0; l < PG_MOE_ENC_LAYERS; l++) {
-        nn_linear_forward(a->lin[l], x, p->enc_w[l], p->enc_b[l], R, in, E);
+        nn_linear_forward(m->gemm, a->lin[l], x, p->enc_w[l], p->enc_b[l], R, in, E);
         nn_batchnorm_forward(a->enc[l], a->bn_mean[l], a->bn_rstd[l], st->enc_mean[l],
                              st->enc_var[l], a->lin[l], p->enc_bn_w[l], p->enc_bn_b[l], B, W, E,
                              PG_BN_EPS, PG_BN_MOMENTUM, training);
@@ -371,12 +371,12 @@ static void encoder_forward(pg_moe *m, int B, int training, nn_rng *rng)
         x = a->enc[l];
         in = E;
     }
-    nn_gru_forward(a->gru_out, a->gru_cache, a->enc[PG_MOE_ENC_LAYERS - 1], p->gru, &m->gru, B);
+    nn_gru_forward(m->gemm, a->gru_out, a->gru_cache, a->enc[PG_MOE_ENC_LAYERS - 1], p->gru, &m->gru, B);
     nn_batchnorm_forward(a->mid, a->mid_mean, a->mid_rstd, st->mean, st->var, a->gru_out,
                          p->bn_w, p->bn_b, B, 2 * E, 1, PG_BN_EPS, PG_BN_MOMENTUM, training);
     relu_inplace(a->mid, nBE2);
     nn_dropout_forward(a->mid, a->mid_mask, a->mid, nBE2, c->enc_dropout, training, rng);
-    nn_linear_forward(a->xc, a->mid, p->out_w, p->out_b, B, 2 * E, c->xc);
+    nn_linear_forward(m->gemm, a->xc, a->mid, p->out_w, p->out_b, B, 2 * E, c->xc);
 }
 
 /* state, a->xc, a->phase → a->e_out[2] for B samples. */
@@ -398,7 +398,7 @@ static void head_forward(pg_moe *m, const float *state, int B, int training, nn_
     const float *g = a->phase;
     for (int l = 0; l < 3; l++) {
         nn_dropout_forward(a->g_in[l], a->g_mask[l], g, nB * gin[l], q, training, rng);
-        nn_linear_forward(a->g_lin[l], a->g_in[l], p->gate_w[l], p->gate_b[l], B, gin[l],
+        nn_linear_forward(m->gemm, a->g_lin[l], a->g_in[l], p->gate_w[l], p->gate_b[l], B, gin[l],
                           gout[l]);
         if (l < 2) {
             nn_act_elu_forward(a->g_elu[l], a->g_lin[l], nB * GH);
@@ -411,7 +411,7 @@ static void head_forward(pg_moe *m, const float *state, int B, int training, nn_
     const float *x = a->xin;
     for (int l = 0; l < 3; l++) {
         nn_dropout_forward(a->e_in[l], a->e_mask[l], x, nB * ein[l], q, training, rng);
-        nn_expert_forward(a->e_out[l], a->e_xa[l], a->e_in[l], a->alpha, p->exp_w[l],
+        nn_expert_forward(m->gemm, a->e_out[l], a->e_xa[l], a->e_in[l], a->alpha, p->exp_w[l],
                           p->exp_b[l], B, K, ein[l], eout[l]);
         if (l < 2) {
             nn_act_elu_forward(a->e_elu[l], a->e_out[l], nB * HID);
@@ -489,7 +489,7 @@ void pg_moe_backward(pg_moe *m)
     int ein[3] = {SX, HID, HID}, eout[3] = {HID, HID, OUT};
     const float *dy = d->pred;
     for (int l = 2; l >= 0; l--) {
-        nn_expert_backward(d->e_in[l], d->alpha, g->exp_w[l], g->exp_b[l], d->xa, dy, a->e_in[l],
+        nn_expert_backward(m->gemm, d->e_in[l], d->alpha, g->exp_w[l], g->exp_b[l], d->xa, dy, a->e_in[l],
                            a->e_xa[l], a->alpha, p->exp_w[l], p->exp_b[l], B, K, ein[l],
                            eout[l]);
         if (l > 0) {
@@ -503,7 +503,7 @@ void pg_moe_backward(pg_moe *m)
     int gin[3] = {GI, GH, GH}, gout[3] = {GH, GH, K};
     nn_act_softmax_backward(d->g_lin[2], d->alpha, a->alpha, B, K);
     for (int l = 2; l >= 0; l--) {
-        nn_linear_backward(d->g_in[l], g->gate_w[l], g->gate_b[l], d->g_lin[l], a->g_in[l],
+        nn_linear_backward(m->gemm, d->g_in[l], g->gate_w[l], g->gate_b[l], d->g_lin[l], a->g_in[l],
                            p->gate_w[l], B, gin[l], gout[l]);
         if (l > 0) {
             nn_dropout_backward(d->g_elu[l - 1], d->g_in[l], a->g_mask[l], nB * GH, tr);
@@ -513,12 +513,12 @@ void pg_moe_backward(pg_moe *m)
     /* X^C back into the control encoder */
     for (int b = 0; b < B; b++)
         memcpy(d->xc + (size_t)b * XC, d->xin + (size_t)b * SX + S, sizeof(float) * (size_t)XC);
-    nn_linear_backward(d->mid, g->out_w, g->out_b, d->xc, a->mid, p->out_w, B, 2 * E, XC);
+    nn_linear_backward(m->gemm, d->mid, g->out_w, g->out_b, d->xc, a->mid, p->out_w, B, 2 * E, XC);
     relu_dropout_backward_inplace(d->mid, a->mid_mask, a->mid, nB * 2 * E, tr);
     nn_batchnorm_backward(d->gru_out, g->bn_w, g->bn_b, d->mid, a->gru_out, a->mid_mean,
                           a->mid_rstd, p->bn_w, B, 2 * E, 1, tr);
     memset(d->enc, 0, sizeof(float) * nRE);
-    nn_gru_backward(d->enc, g->gru, d->gru_scratch, d->gru_out, a->gru_cache, p->gru, &m->gru, B);
+    nn_gru_backward(m->gemm, d->enc, g->gru, d->gru_scratch, d->gru_out, a->gru_cache, p->gru, &m->gru, B);
     for (int l = PG_MOE_ENC_LAYERS - 1; l >= 0; l--) {
         relu_dropout_backward_inplace(d->enc, a->enc_mask[l], a->enc[l], nRE, tr);
         memset(d->lin, 0, sizeof(float) * nRE);
@@ -526,10 +526,10 @@ void pg_moe_backward(pg_moe *m)
                               a->bn_mean[l], a->bn_rstd[l], p->enc_bn_w[l], B, W, E, tr);
         if (l > 0) {
             memset(d->enc, 0, sizeof(float) * nRE);
-            nn_linear_backward(d->enc, g->enc_w[l], g->enc_b[l], d->lin, a->enc[l - 1],
+            nn_linear_backward(m->gemm, d->enc, g->enc_w[l], g->enc_b[l], d->lin, a->enc[l - 1],
                                p->enc_w[l], R, E, E);
         } else {
-            nn_linear_backward(NULL, g->enc_w[0], g->enc_b[0], d->lin, a->control, p->enc_w[0],
+            nn_linear_backward(m->gemm, NULL, g->enc_w[0], g->enc_b[0], d->lin, a->control, p->enc_w[0],
                                R, c->control, E);
         }
     }
@@ -591,7 +591,7 @@ static void encode_frames(pg_moe *m, const float *feat, int T, int i0, int n)
     int f0 = lo < 0 ? 0 : lo, f1 = hi > T - 1 ? T - 1 : hi;
     float *lin0 = a->frame_lin;
     if (f1 >= f0)
-        nn_linear_forward(lin0, feat + (size_t)f0 * Cc, p->enc_w[0], p->enc_b[0], f1 - f0 + 1, Cc,
+        nn_linear_forward(m->gemm, lin0, feat + (size_t)f0 * Cc, p->enc_w[0], p->enc_b[0], f1 - f0 + 1, Cc,
                           E);
     float *scale = a->bn_scale, *shift = a->bn_shift;
     for (int l = 0; l < PG_MOE_ENC_LAYERS; l++) {
@@ -605,15 +605,15 @@ static void encode_frames(pg_moe *m, const float *feat, int T, int i0, int n)
                     memcpy(a->enc[0] + ((size_t)k * W + w) * E, src, sizeof(float) * (size_t)E);
                 }
         } else {
-            nn_linear_forward(a->enc[l], a->enc[l - 1], p->enc_w[l], p->enc_b[l], n * W, E, E);
+            nn_linear_forward(m->gemm, a->enc[l], a->enc[l - 1], p->enc_w[l], p->enc_b[l], n * W, E, E);
         }
         bn_relu_rows(a->enc[l], scale, shift, n, W, E);
     }
-    nn_gru_forward(a->gru_out, a->gru_cache, a->enc[PG_MOE_ENC_LAYERS - 1], p->gru, &m->gru, n);
+    nn_gru_forward(m->gemm, a->gru_out, a->gru_cache, a->enc[PG_MOE_ENC_LAYERS - 1], p->gru, &m->gru, n);
     nn_batchnorm_forward(a->mid, a->mid_mean, a->mid_rstd, st->mean, st->var, a->gru_out,
                          p->bn_w, p->bn_b, n, 2 * E, 1, PG_BN_EPS, PG_BN_MOMENTUM, 0);
     relu_inplace(a->mid, (size_t)n * 2 * E);
-    nn_linear_forward(a->xc, a->mid, p->out_w, p->out_b, n, 2 * E, c->xc);
+    nn_linear_forward(m->gemm, a->xc, a->mid, p->out_w, p->out_b, n, 2 * E, c->xc);
 }
 
 void pg_moe_encode_clip(pg_moe *m, float *xc, const float *feat, int T)

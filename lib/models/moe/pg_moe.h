@@ -32,6 +32,7 @@
 #define NN_MOE_H
 
 #include <stddef.h>
+#include "nn/nn_gemm.h"
 #include "nn/nn_gru.h"
 #include "nn/nn_rng.h"
 #include "util/pg_err.h"
@@ -155,6 +156,7 @@ typedef struct pg_moe {
     float *acts_mem, *dacts_mem;
     pg_moe_acts acts;
     pg_moe_dacts dacts;
+    nn_gemm *gemm;         /* products' thread pool, not owned (NULL: one thread); set after init */
 } pg_moe;
 
 /* Checks the config and allocates everything for batches up to batch_max.

@@ -227,9 +227,9 @@ static void conv_forward(pg_pae *m, int l, float *out, const float *inp, const f
     int ic, oc;
     conv_dims(&m->cfg, l, &ic, &oc);
     if (m->expanded)
-        nn_conv1d_forward_expanded(out, inp, m->wt[l], b, B, ic, oc, m->cfg.frames);
+        nn_conv1d_forward_expanded(m->gemm, out, inp, m->wt[l], b, B, ic, oc, m->cfg.frames);
     else
-        nn_conv1d_forward(out, inp, w, b, B, ic, oc, m->cfg.frames, m->cfg.kernel,
+        nn_conv1d_forward(m->gemm, out, inp, w, b, B, ic, oc, m->cfg.frames, m->cfg.kernel,
                           m->conv_scratch);
 }
 
@@ -239,10 +239,10 @@ static void conv_backward(pg_pae *m, int l, float *dinp, float *dw, float *db, c
     int ic, oc;
     conv_dims(&m->cfg, l, &ic, &oc);
     if (m->expanded)
-        nn_conv1d_backward_expanded(dinp, dw, db, m->dwt, dout, inp, m->wt[l], B, ic, oc,
+        nn_conv1d_backward_expanded(m->gemm, dinp, dw, db, m->dwt, dout, inp, m->wt[l], B, ic, oc,
                                     m->cfg.frames, m->cfg.kernel);
     else
-        nn_conv1d_backward(dinp, dw, db, dout, inp, w, B, ic, oc, m->cfg.frames, m->cfg.kernel,
+        nn_conv1d_backward(m->gemm, dinp, dw, db, dout, inp, w, B, ic, oc, m->cfg.frames, m->cfg.kernel,
                            m->conv_scratch);
 }
 
@@ -272,7 +272,7 @@ float pg_pae_forward(pg_pae *m, const float *x, int B)
     nn_act_elu_forward(a->elu1, a->norm1, nBH * T);
     conv_forward(m, 1, a->latent, a->elu1, p->conv2_w, p->conv2_b, B);
     /* phase parameters and the parametrised signal */
-    nn_spectral_forward(a->amp, a->freq, a->offset, a->dft, a->latent, &m->spec, (int)nBP);
+    nn_spectral_forward(m->gemm, a->amp, a->freq, a->offset, a->dft, a->latent, &m->spec, (int)nBP);
     nn_spectral_phase_forward(a->phase, a->phase_v, a->latent, p->fc_w, p->fc_b, (int)nBP, P, &m->spec,
                      c->phase_mode);
     nn_spectral_sinusoid_forward(a->signal, a->amp, a->freq, a->phase, a->offset, &m->spec, (int)nBP);
@@ -310,7 +310,7 @@ void pg_pae_backward(pg_pae *m)
     /* through the signal to the four parameters, then to the latent curves */
     nn_spectral_sinusoid_backward(d->amp, d->freq, d->phase, d->offset, d->signal, a->amp, a->freq,
                          a->phase, &m->spec, (int)nBP);
-    nn_spectral_backward(d->latent, m->ddft, d->amp, d->freq, d->offset, a->dft, a->freq,
+    nn_spectral_backward(m->gemm, d->latent, m->ddft, d->amp, d->freq, d->offset, a->dft, a->freq,
                          &m->spec, (int)nBP);
     nn_spectral_phase_backward(d->latent, g->fc_w, g->fc_b, d->phase, a->phase_v, a->latent, p->fc_w,
                       (int)nBP, P, &m->spec, c->phase_mode);

@@ -20,6 +20,7 @@
 #define NN_PAE_H
 
 #include <stddef.h>
+#include "nn/nn_gemm.h"
 #include "nn/nn_rng.h"
 #include "nn/nn_spectral.h"
 #include "util/pg_err.h"
@@ -100,6 +101,7 @@ typedef struct pg_pae {
     float *ddft;           /* [B·P][2(T/2+1)] scratch */
     float *conv_scratch;   /* im2col scratch */
     nn_spectral spec;
+    nn_gemm *gemm;         /* products' thread pool, not owned (NULL: one thread); set after init */
 } pg_pae;
 
 /* Checks the config and allocates everything for batches up to batch_max.

@@ -3,7 +3,7 @@
 #include "models/vqvae/pg_vqvae.h"
 
 #include <assert.h>
-#include <cblas.h>
+#include "nn/nn_gemm.h"
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -306,7 +306,7 @@ void pg_vqvae_nearest(pg_vqvae *m, const float *z, int B, int *idx)
     }
     /* |z - e|² = |z|² + |e|² - 2 z·e; |z|² is the same for every code. */
     for (int b = 0; b < B; b++) memcpy(m->dist + (size_t)b * N, m->enorm, sizeof(float) * N);
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, B, N, D, -2.0f, z, D, E, D, 1.0f,
+    nn_gemm_sgemm(m->gemm, CblasNoTrans, CblasTrans, B, N, D, -2.0f, z, D, E, D, 1.0f,
                 m->dist, N);
     for (int b = 0; b < B; b++) {
         const float *d = m->dist + (size_t)b * N;
@@ -333,11 +333,11 @@ static void encoder_forward(pg_vqvae *m, int B)
     for (int l = 0; l < 4; l++) {
         int ic, oc;
         enc_dims(c, l, &ic, &oc);
-        nn_conv1d_forward(a->enc[l], l ? a->enc[l - 1] : a->inp, p->enc_w[l], p->enc_b[l], B, ic,
+        nn_conv1d_forward(m->gemm, a->enc[l], l ? a->enc[l - 1] : a->inp, p->enc_w[l], p->enc_b[l], B, ic,
                           oc, c->frames, c->kernel, m->conv_scratch);
         nn_act_relu_forward(a->enc[l], a->enc[l], (size_t)B * HT);
     }
-    nn_linear_forward(a->z, a->enc[3], p->enc_fc_w, p->enc_fc_b, B, (int)HT, c->dim);
+    nn_linear_forward(m->gemm, a->z, a->enc[3], p->enc_fc_w, p->enc_fc_b, B, (int)HT, c->dim);
 }
 
 void pg_vqvae_encode(pg_vqvae *m, const float *x, int B, int *idx, float *zq)
@@ -373,12 +373,12 @@ float pg_vqvae_forward(pg_vqvae *m, const float *x, int B, int train)
     }
     q /= (double)nD;
     /* decoder */
-    nn_linear_forward(a->dfc, a->zst, p->dec_fc_w, p->dec_fc_b, B, c->dim, (int)HT);
+    nn_linear_forward(m->gemm, a->dfc, a->zst, p->dec_fc_w, p->dec_fc_b, B, c->dim, (int)HT);
     for (int l = 0; l < 4; l++) {
         int ic, oc;
         dec_dims(c, l, &ic, &oc);
         float *out = l < 3 ? a->dec[l] : a->out;
-        nn_conv1d_transposed_forward(out, l ? a->dec[l - 1] : a->dfc, p->dec_w[l], p->dec_b[l], B, ic, oc,
+        nn_conv1d_transposed_forward(m->gemm, out, l ? a->dec[l - 1] : a->dfc, p->dec_w[l], p->dec_b[l], B, ic, oc,
                            c->frames, c->kernel, m->conv_scratch);
         if (l < 3) nn_act_relu_forward(out, out, (size_t)B * HT);
     }
@@ -419,11 +419,11 @@ void pg_vqvae_backward(pg_vqvae *m)
         int ic, oc;
         dec_dims(c, l, &ic, &oc);
         const float *dy = l == 3 ? d->out : relu_grad(m, d->dec[l], a->dec[l], (size_t)B * HT);
-        nn_conv1d_transposed_backward(l ? d->dec[l - 1] : d->dfc, g->dec_w[l], g->dec_b[l], dy,
+        nn_conv1d_transposed_backward(m->gemm, l ? d->dec[l - 1] : d->dfc, g->dec_w[l], g->dec_b[l], dy,
                             l ? a->dec[l - 1] : a->dfc, p->dec_w[l], B, ic, oc, T, K,
                             m->conv_scratch);
     }
-    nn_linear_backward(d->zst, g->dec_fc_w, g->dec_fc_b, d->dfc, a->zst, p->dec_fc_w, B, D,
+    nn_linear_backward(m->gemm, d->zst, g->dec_fc_w, g->dec_fc_b, d->dfc, a->zst, p->dec_fc_w, B, D,
                        (int)HT);
     /* straight through to z, plus the commitment term mean((sg(z_q) - z)²);
      * the codebook term β·mean((z_q - sg(z))²) reaches the chosen rows. */
@@ -437,13 +437,13 @@ void pg_vqvae_backward(pg_vqvae *m)
             gc[j] += sb * diff;
         }
     }
-    nn_linear_backward(d->enc[3], g->enc_fc_w, g->enc_fc_b, d->z, a->enc[3], p->enc_fc_w, B,
+    nn_linear_backward(m->gemm, d->enc[3], g->enc_fc_w, g->enc_fc_b, d->z, a->enc[3], p->enc_fc_w, B,
                        (int)HT, D);
     for (int l = 3; l >= 0; l--) {
         int ic, oc;
         enc_dims(c, l, &ic, &oc);
         const float *dy = relu_grad(m, d->enc[l], a->enc[l], (size_t)B * HT);
-        nn_conv1d_backward(l ? d->enc[l - 1] : NULL, g->enc_w[l], g->enc_b[l], dy,
+        nn_conv1d_backward(m->gemm, l ? d->enc[l - 1] : NULL, g->enc_w[l], g->enc_b[l], dy,
                            l ? a->enc[l - 1] : a->inp, p->enc_w[l], B, ic, oc, T, K,
                            m->conv_scratch);
     }

@@ -32,6 +32,7 @@
 #define NN_VQVAE_H
 
 #include <stddef.h>
+#include "nn/nn_gemm.h"
 #include <stdint.h>
 #include "nn/nn_rng.h"
 #include "util/pg_err.h"
@@ -107,6 +108,7 @@ typedef struct pg_vqvae {
     float *conv_scratch;  /* im2col scratch */
     float *dpre;          /* [batch_max][max(H, C)·T] scratch: gradient before a ReLU */
     double *ema_acc;      /* [N][D + 1] scratch: one batch's sums and counts per code */
+    nn_gemm *gemm;         /* products' thread pool, not owned (NULL: one thread); set after init */
 } pg_vqvae;
 
 /* Checks the config and allocates everything for batches up to batch_max.
