@@ -6,6 +6,8 @@
  * tile rule is a function of (M, N, K) alone and covers C exactly once. */
 #include "check.h"
 #include "nn/nn_gemm.h"
+#include "models/pae/pg_pae.h"
+#include "nn/nn_optim.h"
 #include "nn/nn_rng.h"
 
 #include <math.h>
@@ -94,6 +96,41 @@ static void check_case(nn_gemm *g, int ng, const shape *s, int ta, int tb, float
     free(A0), free(B0), free(C0), free(want), free(got);
 }
 
+/* Two PAE training steps (reference size, batch 64) on context g: the
+ * parameters after them, to compare bit for bit across thread counts. */
+static float *pae_steps(nn_gemm *g, size_t *n)
+{
+    pg_err err = {0};
+    pg_pae_config c;
+    pg_pae_config_default(&c);
+    pg_pae m;
+    nn_optim_adam opt;
+    nn_rng r;
+    nn_rng_seed(&r, 7);
+    int B = 64;
+    if (pg_pae_init(&m, &c, B, &err) != 0 || nn_optim_adam_init(&opt, m.n_params, &err) != 0) {
+        CHECK_MSG(0, "%s", err.msg);
+        return NULL;
+    }
+    m.gemm = g;
+    pg_pae_init_params(&m, &r);
+    size_t nx = (size_t)B * c.in_channels * c.frames;
+    float *x = malloc(sizeof(float) * nx), *out = malloc(sizeof(float) * m.n_params);
+    nn_rng_fill_uniform(&r, x, nx, -1, 1);
+    for (int s = 0; s < 2; s++) {
+        pg_pae_forward(&m, x, B);
+        pg_pae_zero_grad(&m);
+        pg_pae_backward(&m);
+        nn_optim_adamw_step(&opt, m.params_mem, m.grads_mem, 1e-3f, 1e-6f);
+    }
+    memcpy(out, m.params_mem, sizeof(float) * m.n_params);
+    *n = m.n_params;
+    free(x);
+    nn_optim_adam_free(&opt);
+    pg_pae_free(&m);
+    return out;
+}
+
 static void check_tiles(void)
 {
     for (size_t s = 0; s < sizeof shapes / sizeof *shapes; s++) {
@@ -141,6 +178,15 @@ int main(void)
         }
     /* the same product run again on the 4-thread pool: no state kept */
     check_case(g, ng, &shapes[13], 0, 1, 0.5f, 0.25f, 1, 1, &r);
+    size_t n0 = 0, n1 = 0;
+    float *p0 = pae_steps(NULL, &n0);
+    for (int t = 1; t < ng && p0; t += 2) { /* 2 and 4 threads */
+        float *p1 = pae_steps(&g[t], &n1);
+        CHECK_MSG(p1 && n1 == n0 && memcmp(p0, p1, sizeof(float) * n0) == 0,
+                  "PAE parameters after 2 steps differ on %d threads", g[t].threads);
+        free(p1);
+    }
+    free(p0);
     printf("test_gemm: %d products on %d thread counts + none, %d tile grids\n", cases_run, ng,
            tiles_checked);
     for (int t = 0; t < ng; t++) nn_gemm_free(&g[t]);
