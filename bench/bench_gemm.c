@@ -7,7 +7,8 @@
  * loss of nn_gemm against plain OpenBLAS on as many threads; never asserts.
  * The GEMMs are ~all of a step's time (bench_pae, bench_vqvae, bench_moe).
  * BENCH_GEMM_REPS (default 2): repetitions, the best one counts.
- * BENCH_GEMM_MODEL: pae, vqvae or moe to run only that one. */
+ * BENCH_GEMM_MODEL: pae, vqvae or moe to run only that one.
+ * BENCH_GEMM_VERBOSE=1: also each shape's times and tile grid. */
 #include "cli/pg_progress.h"
 #include "nn/nn_gemm.h"
 #include "nn/nn_rng.h"
@@ -87,14 +88,26 @@ static double time_call(const call *c, int md, nn_gemm *g, int reps, nn_rng *r)
     return best;
 }
 
-static void bench_model(const char *name, const call *calls, int batch, nn_gemm *g, int reps)
+static void bench_model(const char *name, const call *calls, int batch, nn_gemm *g, int reps,
+                        int verbose)
 {
     double t[4] = {0}, flops = 0;
     nn_rng r;
     nn_rng_seed(&r, 5);
     for (const call *c = calls; c->count; c++) {
         flops += 2.0 * c->M * c->N * (double)c->K * c->count;
-        for (int md = 0; md < 4; md++) t[md] += time_call(c, md, g, reps, &r); /* interleaved */
+        double tc[4];
+        for (int md = 0; md < 4; md++) t[md] += tc[md] = time_call(c, md, g, reps, &r); /* interleaved */
+        if (verbose) {
+            int tm, tn;
+            nn_gemm_tiles(c->M, c->N, c->K, &tm, &tn);
+            printf("  %6d x %5d x %6d %c%c x%-3d tiles %4dx%-4d (%3d)  ms: %8.2f %8.2f %8.2f %8.2f"
+                   "  nn_gemm/OpenBLAS 1: %+5.1f %%  2: %+5.1f %%\n",
+                   c->M, c->N, c->K, c->ta ? 'T' : 'N', c->tb ? 'T' : 'N', c->count, tm, tn,
+                   ((c->M + tm - 1) / tm) * ((c->N + tn - 1) / tn), 1e3 * tc[0], 1e3 * tc[1],
+                   1e3 * tc[2], 1e3 * tc[3], 100.0 * (tc[0] / tc[2] - 1.0),
+                   100.0 * (tc[1] / tc[3] - 1.0));
+        }
     }
     for (int md = 0; md < 4; md++)
         printf("%-6s batch %4d  %s: GEMMs %8.1f ms/step  %7.0f samples/s  %6.1f GFLOP/s%s\n", name,
@@ -110,15 +123,17 @@ int main(void)
 {
     const char *e = getenv("BENCH_GEMM_REPS"), *only = getenv("BENCH_GEMM_MODEL");
     int reps = e && atoi(e) > 0 ? atoi(e) : 2;
+    const char *v = getenv("BENCH_GEMM_VERBOSE");
+    int verbose = v && *v == '1';
     nn_gemm g[2];
     pg_err err = {0};
     if (nn_gemm_init(&g[0], 1, &err) != 0 || nn_gemm_init(&g[1], 2, &err) != 0) {
         fprintf(stderr, "bench_gemm: %s\n", err.msg);
         return 1;
     }
-    if (!only || !strcmp(only, "pae")) bench_model("PAE", pae, 512, g, reps);
-    if (!only || !strcmp(only, "vqvae")) bench_model("VQ-VAE", vqvae, 1024, g, reps);
-    if (!only || !strcmp(only, "moe")) bench_model("MoE", moe, 2048, g, reps);
+    if (!only || !strcmp(only, "pae")) bench_model("PAE", pae, 512, g, reps, verbose);
+    if (!only || !strcmp(only, "vqvae")) bench_model("VQ-VAE", vqvae, 1024, g, reps, verbose);
+    if (!only || !strcmp(only, "moe")) bench_model("MoE", moe, 2048, g, reps, verbose);
     nn_gemm_free(&g[0]);
     nn_gemm_free(&g[1]);
     return 0;

@@ -22,11 +22,13 @@ struct nn_gemm_pool {
     pthread_cond_t go, done;
     pthread_t *tid;
     int nworkers, started;
-    unsigned long gen; /* bumped per product: a worker runs each generation once */
-    int busy;          /* workers still on the current product */
+    unsigned long gen; /* bumped per product (under mu) */
     int stop;
-    gemm_job job;
-    atomic_int next;   /* next tile to take */
+    gemm_job job;      /* the current product; stays until all its tiles are done */
+    /* (generation << 32) | next tile to take: a worker that woke for an
+     * older product can never take, or use up, a tile of the current one */
+    _Atomic unsigned long long next;
+    atomic_int finished; /* tiles of the current product computed */
 };
 
 static int imin(int a, int b) { return a < b ? a : b; }
@@ -65,9 +67,23 @@ static void run_tile(const gemm_job *j, int t)
                 j->C + (size_t)i0 * j->ldc + j0, j->ldc);
 }
 
-static void run_tiles(struct nn_gemm_pool *p)
+/* Takes and computes tiles of product gen (ntiles of them) until none is
+ * left; the caller waits for the tiles, never for the workers, so a worker
+ * the scheduler wakes late (a loaded machine) costs nothing. */
+static void run_tiles(struct nn_gemm_pool *p, unsigned long long gen, int ntiles)
 {
-    for (int t; (t = atomic_fetch_add(&p->next, 1)) < p->job.ntiles;) run_tile(&p->job, t);
+    unsigned long long v = atomic_load(&p->next);
+    for (;;) {
+        if (v >> 32 != gen || (int)(v & 0xffffffffu) >= ntiles) return;
+        if (!atomic_compare_exchange_weak(&p->next, &v, v + 1)) continue;
+        run_tile(&p->job, (int)(v & 0xffffffffu)); /* not finished: p->job is still ours */
+        if (atomic_fetch_add(&p->finished, 1) + 1 == ntiles) {
+            pthread_mutex_lock(&p->mu);
+            pthread_cond_signal(&p->done);
+            pthread_mutex_unlock(&p->mu);
+        }
+        v = atomic_load(&p->next);
+    }
 }
 
 static void *worker(void *arg)
@@ -79,10 +95,10 @@ static void *worker(void *arg)
         while (p->gen == seen && !p->stop) pthread_cond_wait(&p->go, &p->mu);
         if (p->stop) break;
         seen = p->gen;
+        int ntiles = p->job.ntiles;
         pthread_mutex_unlock(&p->mu);
-        run_tiles(p);
+        run_tiles(p, (unsigned long long)(seen & 0xffffffffu), ntiles);
         pthread_mutex_lock(&p->mu);
-        if (--p->busy == 0) pthread_cond_signal(&p->done);
     }
     pthread_mutex_unlock(&p->mu);
     return NULL;
@@ -157,13 +173,14 @@ void nn_gemm_sgemm(nn_gemm *g, CBLAS_TRANSPOSE ta, CBLAS_TRANSPOSE tb, int M, in
     }
     pthread_mutex_lock(&p->mu);
     p->job = j;
-    atomic_store(&p->next, 0);
-    p->busy = p->nworkers;
     p->gen++;
+    unsigned long long gen = p->gen & 0xffffffffu;
+    atomic_store(&p->finished, 0);
+    atomic_store(&p->next, gen << 32);
     pthread_cond_broadcast(&p->go);
     pthread_mutex_unlock(&p->mu);
-    run_tiles(p);
+    run_tiles(p, gen, j.ntiles);
     pthread_mutex_lock(&p->mu);
-    while (p->busy > 0) pthread_cond_wait(&p->done, &p->mu);
+    while (atomic_load(&p->finished) < j.ntiles) pthread_cond_wait(&p->done, &p->mu);
     pthread_mutex_unlock(&p->mu);
 }
