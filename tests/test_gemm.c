@@ -148,7 +148,7 @@ static void check_tiles(void)
     nn_gemm_tiles(64, 64, 64, &tm, &tn); /* 0.5 MFLOP: one tile */
     CHECK(tm == 64 && tn == 64);
     nn_gemm_tiles(2048, 684, 228, &tm, &tn); /* a GRU step of the motion generator */
-    CHECK_MSG(tm == 256 && tn == 384, "2048x684x228: %dx%d", tm, tn);
+    CHECK_MSG(tm == 512 && tn == 352, "2048x684x228: %dx%d", tm, tn);
 }
 
 int main(void)

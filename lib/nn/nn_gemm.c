@@ -35,24 +35,29 @@ static int imin(int a, int b) { return a < b ? a : b; }
 
 static int round_up(int v, int a) { return (v + a - 1) / a * a; }
 
+/* The tile side when a side of n is cut into parts pieces. */
+static int cut(int n, int parts) { return imin(n, round_up((n + parts - 1) / parts, NN_GEMM_TILE_ALIGN)); }
+
+/* May a tile of tm x tn (of an M x N x K product) stand alone? */
+static int tile_ok(int tm, int tn, int K)
+{
+    double work = 2.0 * tm * tn * (double)K, area = (double)tm * tn;
+    if (work < NN_GEMM_TILE_FLOPS) return 0;
+    return area >= (work >= NN_GEMM_TILE_FLOPS_BIGK ? NN_GEMM_TILE_AREA_BIGK : NN_GEMM_TILE_AREA);
+}
+
 void nn_gemm_tiles(int M, int N, int K, int *tm, int *tn)
 {
-    int a = M > 0 ? M : 1, b = N > 0 ? N : 1;
-    for (;;) {
-        long tiles = (long)((M + a - 1) / a) * ((N + b - 1) / b);
-        if (tiles >= NN_GEMM_TILE_COUNT) break;
-        /* halving candidates for each side; 0: that side cannot split */
-        int ha = round_up((a + 1) / 2, NN_GEMM_TILE_ALIGN), hb = round_up((b + 1) / 2, NN_GEMM_TILE_ALIGN);
-        if (ha < NN_GEMM_TILE_MIN) ha = NN_GEMM_TILE_MIN;
-        if (hb < NN_GEMM_TILE_MIN) hb = NN_GEMM_TILE_MIN;
-        if (ha >= a) ha = 0;
-        if (hb >= b) hb = 0;
-        int split_a = ha && (a >= b || !hb);
-        if (!split_a && !hb) break;
-        double work = 2.0 * (split_a ? ha : a) * (split_a ? b : hb) * (double)K;
-        if (work < NN_GEMM_TILE_FLOPS) break;
-        if (split_a) a = ha;
-        else b = hb;
+    int m = M > 0 ? M : 1, n = N > 0 ? N : 1, gm = 1, gn = 1, a = m, b = n;
+    while ((long)((m + a - 1) / a) * ((n + b - 1) / b) < NN_GEMM_TILE_COUNT) {
+        /* one more piece on the side whose tiles are longer, else the other */
+        int pm = gm + 1, pn = gn + 1;
+        while (pm <= m && cut(m, pm) == a) pm++;
+        while (pn <= n && cut(n, pn) == b) pn++;
+        int ra = pm <= m && tile_ok(cut(m, pm), b, K), rb = pn <= n && tile_ok(a, cut(n, pn), K);
+        if (ra && (a >= b || !rb)) gm = pm, a = cut(m, pm);
+        else if (rb) gn = pn, b = cut(n, pn);
+        else break;
     }
     *tm = a, *tn = b;
 }

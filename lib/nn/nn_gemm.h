@@ -21,11 +21,15 @@
 #include <cblas.h>
 #include "util/pg_err.h"
 
-/* Tile rule, see nn_gemm_tiles. */
-#define NN_GEMM_TILE_ALIGN 64       /* tile sides are multiples of this (or the whole side) */
-#define NN_GEMM_TILE_MIN 128        /* a side is never split below this */
-#define NN_GEMM_TILE_COUNT 16       /* splitting stops once the grid has this many tiles */
-#define NN_GEMM_TILE_FLOPS (1 << 25) /* ... or a tile would fall below 2·tm·tn·K = this */
+/* Tile rule, see nn_gemm_tiles. Measured with OpenBLAS 0.3.21's Haswell
+ * kernel (bench_gemm): tiles of 512x256 cost a few % over one call, 256x256
+ * 5-18 % (the operands are packed again for every tile). */
+#define NN_GEMM_TILE_ALIGN 16              /* tile sides: multiples of this, or the whole side */
+#define NN_GEMM_TILE_COUNT 8               /* splitting stops at this many tiles */
+#define NN_GEMM_TILE_FLOPS (1 << 25)       /* a tile does at least 2·tm·tn·K = this */
+#define NN_GEMM_TILE_AREA (1 << 17)        /* and has tm·tn >= this, */
+#define NN_GEMM_TILE_FLOPS_BIGK (1 << 30)  /* or >= NN_GEMM_TILE_AREA_BIGK when it does this */
+#define NN_GEMM_TILE_AREA_BIGK (1 << 14)   /* (long K, small C: weight gradients) */
 
 struct nn_gemm_pool;
 
@@ -49,12 +53,12 @@ void nn_gemm_sgemm(nn_gemm *g, CBLAS_TRANSPOSE ta, CBLAS_TRANSPOSE tb, int M, in
 
 /* The tile grid of an M×N×K product: tiles of *tm rows and *tn columns (the
  * last row and column of tiles take what is left). Starting from one tile,
- * the longer splittable side is halved (rounded up to NN_GEMM_TILE_ALIGN,
- * never below NN_GEMM_TILE_MIN) while the grid has fewer than
- * NN_GEMM_TILE_COUNT tiles and the halved tile still has at least
- * NN_GEMM_TILE_FLOPS of work: big enough that OpenBLAS's packing of the
- * operands stays a small part of each tile, fine enough for a few threads
- * to share the work evenly. */
+ * the side whose tiles are longer is cut into one more piece (sides rounded
+ * up to NN_GEMM_TILE_ALIGN) while the grid has fewer than
+ * NN_GEMM_TILE_COUNT tiles and the smaller tile still passes the size rule
+ * above: big enough that re-packing the operands per tile stays a small
+ * part of it, fine enough for a few threads to share the work. A function
+ * of (M, N, K) only: never of the thread count. */
 void nn_gemm_tiles(int M, int N, int K, int *tm, int *tn);
 
 #endif
