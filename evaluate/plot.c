@@ -1,7 +1,9 @@
 /* pg-plot: SVG pictures of a trained periodic autoencoder (DeepPhase,
  * SPEC §7): a clip's phase channels, or the training loss per epoch.
  * pg-pae trains the model. */
+#include "cli/pg_blas_pin.h"
 #include "cli/pg_cli.h"
+#include "nn/nn_gemm.h"
 #include "cli/pg_opt.h"
 #include "cli/pg_pae_opt.h"
 #include "models/pae/pg_pae_phase.h"
@@ -211,6 +213,7 @@ static const struct option plot_lopts[] = {
 
 int main(int argc, char **argv)
 {
+    pg_blas_pin(argc, argv); /* the same kernel on every machine: same bytes */
     const char *store = NULL, *model = NULL, *clip = NULL, *out = NULL, *weights = "final";
     int loss = 0, threads = 1, c;
     double start = 0, seconds = 10;
@@ -246,11 +249,16 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s: plot needs one of --loss or --clip NAME\n", prog);
         return 2;
     }
-    openblas_set_num_threads(threads);
     pg_err e = pg_cli_err();
     pg_store s;
     if (pg_store_open(&s, store, PG_STORE_READONLY, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
+        return 1;
+    }
+    nn_gemm gemm;
+    if (nn_gemm_init(&gemm, threads, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        pg_store_close(&s);
         return 1;
     }
     int rc;
@@ -265,6 +273,7 @@ int main(int argc, char **argv)
     } else {
         pg_pae_ckpt_model lm;
         rc = pg_pae_ckpt_model_load(&s, model, weights, 512, &lm, &e);
+        lm.m.gemm = &gemm;
         if (rc == 0)
             rc = plot_phases(&s, &lm, clip, start, seconds, out, &e);
         pg_pae_ckpt_model_free(&lm);
@@ -273,6 +282,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s: %s\n", prog, e.msg);
     else
         fprintf(stderr, "%s: wrote %s\n", prog, out);
+    nn_gemm_free(&gemm);
     pg_store_close(&s);
     return rc != 0 ? 1 : 0;
 }

@@ -7,7 +7,9 @@
  * model's training blocks are disabled.
  *
  * Blocks are gathered from the interlocutor's matrix (pg_vqvae_data). */
+#include "cli/pg_blas_pin.h"
 #include "cli/pg_cli.h"
+#include "nn/nn_gemm.h"
 #include "cli/pg_opt.h"
 #include "models/vqvae/pg_vqvae.h"
 #include "store/pg_clip_select_store.h"
@@ -271,11 +273,17 @@ static int cmd_codes(int argc, char **argv)
         free(clips);
         return 2;
     }
-    openblas_set_num_threads(o.threads);
     pg_err e = pg_cli_err();
     pg_store s;
     if (pg_store_open(&s, o.store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
+        free(clips);
+        return 1;
+    }
+    nn_gemm gemm;
+    if (nn_gemm_init(&gemm, o.threads, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        pg_store_close(&s);
         free(clips);
         return 1;
     }
@@ -305,6 +313,7 @@ static int cmd_codes(int argc, char **argv)
         }
     }
     if (extractor_init(&x, &s, &o, &e) != 0) goto fail;
+    x.m.gemm = &gemm;
     for (size_t i = 0; i < n; i++) {
         pg_err ce = pg_cli_err();
         if (codes_clip(&s, &o, &x, ids[i], &ce) < 0) {
@@ -318,6 +327,7 @@ fail:
     fprintf(stderr, "%s: %s\n", prog, e.msg);
 done:
     pg_vqvae_free(&x.m);
+    nn_gemm_free(&gemm);
     free(ids);
     free(clips);
     pg_store_close(&s);
@@ -326,5 +336,6 @@ done:
 
 int main(int argc, char **argv)
 {
+    pg_blas_pin(argc, argv); /* the same kernel on every machine: same bytes */
     return cmd_codes(argc, argv);
 }

@@ -16,7 +16,9 @@
  * frame gives every other channel (the root translation, joints outside
  * the state). The loop itself is pg_moe_gen's. */
 #include "store/pg_session_store.h"
+#include "cli/pg_blas_pin.h"
 #include "cli/pg_cli.h"
+#include "nn/nn_gemm.h"
 #include "models/moe/pg_moe.h"
 #include "motion/pg_bvh.h"
 #include "motion/pg_butter.h"
@@ -75,6 +77,7 @@ static void usage(FILE *f)
 
 typedef struct gen_model {
     pg_moe m;
+    nn_gemm gemm;           /* the products' threads (m.gemm points here) */
     pg_moe_norm norm;
     pg_moe_features feats;
     pg_rot_conv conv;
@@ -87,6 +90,7 @@ typedef struct gen_model {
 static void gen_model_free(gen_model *g)
 {
     pg_moe_free(&g->m);
+    nn_gemm_free(&g->gemm);
     pg_moe_data_norm_free(&g->norm);
     pg_mat_labels_free(&g->state_labels);
 }
@@ -170,6 +174,7 @@ static int load_model(pg_store *s, const char *name, int batch, gen_model *g, pg
     g->P = (c.output - c.state) / (2 * PG_MOE_FUTURES);
     if (pg_moe_ckpt_model_load(&g->m, &g->norm, s, &info, batch, e) != 0)
         goto out;
+    g->m.gemm = &g->gemm;
     if (strcmp(info.status, "done") != 0)
         pg_cli_warn("%s: model %s is still training (epoch %d); its latest checkpoint is used", prog,
                 name, info.epoch);
@@ -290,6 +295,7 @@ out:
 
 int main(int argc, char **argv)
 {
+    pg_blas_pin(argc, argv); /* the same kernel on every machine: same bytes */
     enum { O_SPLIT = 256, O_TEMPLATE, O_LAMBDA, O_SMOOTH, O_SEED, O_TOGETHER, O_BATCH, O_THREADS };
     static const struct option lopts[] = {
         {"store", required_argument, NULL, 's'},   {"model", required_argument, NULL, 'm'},
@@ -354,12 +360,16 @@ int main(int argc, char **argv)
         free(sessions);
         return 2;
     }
-    openblas_set_num_threads(threads);
     pg_err e = pg_cli_err();
     pg_store s;
     pg_bvh tmpl = {0};
     gen_model g;
     memset(&g, 0, sizeof g);
+    if (nn_gemm_init(&g.gemm, threads, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        free(sessions);
+        return 1;
+    }
     job *jobs = NULL;
     int rc = 1;
     if (pg_store_open(&s, store, PG_STORE_READONLY, &e) != 0) {

@@ -1,7 +1,9 @@
 /* pg-phases: the phases stage: the phase features of clips from a trained
  * periodic autoencoder (DeepPhase, SPEC §7), skipped when the model's
  * weights and the clip's velocities are unchanged. pg-pae trains the model. */
+#include "cli/pg_blas_pin.h"
 #include "cli/pg_cli.h"
+#include "nn/nn_gemm.h"
 #include "cli/pg_opt.h"
 #include "cli/pg_pae_opt.h"
 #include "models/pae/pg_pae_phase.h"
@@ -149,6 +151,7 @@ static const struct option phase_lopts[] = {
 
 int main(int argc, char **argv)
 {
+    pg_blas_pin(argc, argv); /* the same kernel on every machine: same bytes */
     phase_opts o;
     memset(&o, 0, sizeof o);
     o.weights = "final";
@@ -196,11 +199,17 @@ int main(int argc, char **argv)
                 prog);
         goto out_opts;
     }
-    openblas_set_num_threads(o.threads);
     pg_err e = pg_cli_err();
     pg_store s;
     if (pg_store_open(&s, o.store, 0, &e) != 0) {
         fprintf(stderr, "%s: %s\n", prog, e.msg);
+        rc = 1;
+        goto out_opts;
+    }
+    nn_gemm gemm;
+    if (nn_gemm_init(&gemm, o.threads, &e) != 0) {
+        fprintf(stderr, "%s: %s\n", prog, e.msg);
+        pg_store_close(&s);
         rc = 1;
         goto out_opts;
     }
@@ -211,6 +220,7 @@ int main(int argc, char **argv)
     char *params = NULL, *defaults = NULL;
     if (pg_pae_ckpt_model_load(&s, o.model, o.weights, o.batch, &lm, &e) != 0)
         goto fail;
+    lm.m.gemm = &gemm;
     if (phase_params_json(&o, o.weights, o.cutoff, lm.feature, &params, &e) != 0 ||
         phase_params_json(&o, "final", PG_BUTTER_FC, lm.feature, &defaults, &e) != 0)
         goto fail;
@@ -265,6 +275,7 @@ out:
     free(defaults);
     free(ids);
     pg_pae_ckpt_model_free(&lm);
+    nn_gemm_free(&gemm);
     pg_store_close(&s);
 out_opts:
     free(o.clips);

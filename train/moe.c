@@ -11,7 +11,9 @@
  * into the store after every epoch, so --resume continues bit for bit;
  * --init-from starts from an earlier model (incremental retraining);
  * --update trains only when needed (pipelines). */
+#include "cli/pg_blas_pin.h"
 #include "cli/pg_cli.h"
+#include "nn/nn_gemm.h"
 #include "models/moe/pg_moe.h"
 #include "nn/nn_optim.h"
 #include "nn/nn_rng.h"
@@ -287,6 +289,7 @@ static int load_split(pg_store *s, const train_opts *o, const pg_moe_features *f
 
 typedef struct trainer {
     pg_moe m;
+    nn_gemm gemm;          /* the products' threads (m.gemm points here) */
     nn_optim_adam opt;
     pg_moe_norm norm;
     pg_moe_train_state st;
@@ -304,6 +307,7 @@ typedef struct trainer {
 static void trainer_free(trainer *t)
 {
     pg_moe_free(&t->m);
+    nn_gemm_free(&t->gemm);
     nn_optim_adam_free(&t->opt);
     pg_moe_data_norm_free(&t->norm);
     free(t->state), free(t->control), free(t->phase), free(t->target), free(t->perm);
@@ -326,13 +330,15 @@ static void arch_from_opts(const train_opts *o, int S, int Cc, int P, pg_moe_con
     c->enc_dropout = (float)o->enc_dropout;
 }
 
-static int trainer_init(trainer *t, const pg_moe_config *c, int batch, size_t nsamples, pg_err *e)
+static int trainer_init(trainer *t, const pg_moe_config *c, int batch, size_t nsamples, int threads,
+                        pg_err *e)
 {
     memset(t, 0, sizeof *t);
     int P = (c->output - c->state) / (2 * PG_MOE_FUTURES);
     if (pg_moe_init(&t->m, c, batch, e) != 0 || nn_optim_adam_init(&t->opt, t->m.n_params, e) != 0 ||
-        pg_moe_data_norm_init(&t->norm, c->state, P, e) != 0)
+        pg_moe_data_norm_init(&t->norm, c->state, P, e) != 0 || nn_gemm_init(&t->gemm, threads, e) != 0)
         return -1;
+    t->m.gemm = &t->gemm;
     size_t B = (size_t)batch;
     t->state = malloc(B * (size_t)c->state * sizeof(float));
     t->control = malloc(B * (size_t)c->window * (size_t)c->control * sizeof(float));
@@ -472,13 +478,12 @@ static int train_run(const run_args *a, pg_err *e)
     pg_trainer_init(&run, prog, &o->c, n);
     size_t per_epoch = run.per_epoch;
     int batches = run.batches;
-    if (trainer_init(&t, mc, o->c.batch, n, e) != 0) {
+    if (trainer_init(&t, mc, o->c.batch, n, o->c.threads, e) != 0) {
         trainer_free(&t);
         return -1;
     }
     t.s = s, t.o = o, t.trn = trn, t.val = val;
     t.parent_id = a->st->parent_id, t.parent_hash = a->st->parent_hash;
-    openblas_set_num_threads(o->c.threads);
     /* no early stopping (moe takes no --early-stopping: 0) */
     run.perm = t.perm, run.validate = val != NULL, run.rng = &t.st.rng;
     run.best_val = &t.st.best_val, run.best_epoch = &t.st.best_epoch;
@@ -617,7 +622,7 @@ static int cmd_train(int argc, char **argv)
         if (pg_trainer_find_parent(&s, o.c.init_from, "moe", &parent, &e) != 0)
             goto fail;
         trainer tmp;
-        if (trainer_init(&tmp, &mc, 1, 1, &e) != 0 || load_parent(&s, parent.id, &tmp, &e) != 0) {
+        if (trainer_init(&tmp, &mc, 1, 1, 1, &e) != 0 || load_parent(&s, parent.id, &tmp, &e) != 0) {
             trainer_free(&tmp);
             pg_err_prefix(&e, "--init-from %s: its architecture must match this run's", o.c.init_from);
             goto fail;
@@ -664,6 +669,7 @@ out:
 
 int main(int argc, char **argv)
 {
+    pg_blas_pin(argc, argv); /* the same kernel on every machine: same bytes */
     if (argc < 2) {
         fprintf(stderr, "%s: expected a command: train (see --help)\n", prog);
         return 2;

@@ -10,7 +10,9 @@
  * read by store/pg_pae_store_data); inputs are raw velocities, as in the
  * reference (no normalisation). The phases of a trained model are
  * pg-phases' (generate/phases.c), its pictures pg-plot's (evaluate/plot.c). */
+#include "cli/pg_blas_pin.h"
 #include "cli/pg_cli.h"
+#include "nn/nn_gemm.h"
 #include "nn/nn_optim.h"
 #include "models/pae/pg_pae.h"
 #include "nn/nn_rng.h"
@@ -284,6 +286,7 @@ static int opts_from_json(void *opts, const char *json, pg_err *e)
 
 typedef struct trainer {
     pg_pae m;
+    nn_gemm gemm;          /* the products' threads (m.gemm points here) */
     nn_optim_adam opt;
     float *best;           /* [n_params] parameters of the best validation epoch */
     pg_pae_train_state st;
@@ -303,6 +306,7 @@ typedef struct trainer {
 static void trainer_free(trainer *t)
 {
     pg_pae_free(&t->m);
+    nn_gemm_free(&t->gemm);
     nn_optim_adam_free(&t->opt);
     free(t->best);
     free(t->x);
@@ -314,8 +318,10 @@ static int trainer_init(trainer *t, const train_opts *o, size_t nsamples, int va
 {
     memset(t, 0, sizeof *t);
     pg_pae_config c = arch_of(o);
-    if (pg_pae_init(&t->m, &c, o->c.batch, e) != 0 || nn_optim_adam_init(&t->opt, t->m.n_params, e) != 0)
+    if (pg_pae_init(&t->m, &c, o->c.batch, e) != 0 || nn_optim_adam_init(&t->opt, t->m.n_params, e) != 0 ||
+        nn_gemm_init(&t->gemm, o->c.threads, e) != 0)
         return -1;
+    t->m.gemm = &t->gemm;
     t->best = calloc(t->m.n_params, sizeof *t->best);
     t->x = malloc((size_t)o->c.batch * (size_t)c.in_channels * (size_t)c.frames * sizeof *t->x);
     t->perm = malloc((nsamples ? nsamples : 1) * sizeof *t->perm);
@@ -459,7 +465,6 @@ static int train_run(pg_store *s, const train_opts *o, const pg_trainer_start *s
     }
     t.s = s, t.o = o, t.trn = trn, t.val = val, t.sched = sched;
     t.parent_id = st->parent_id, t.parent_hash = st->parent_hash;
-    openblas_set_num_threads(o->c.threads);
     run.batches = sched.batches; /* the schedule's count: the same ceil(per_epoch / batch) */
     run.perm = t.perm, run.validate = val != NULL, run.rng = &t.st.rng;
     run.best_val = &t.st.best_val, run.best_epoch = &t.st.best_epoch;
@@ -630,6 +635,7 @@ out:
 
 int main(int argc, char **argv)
 {
+    pg_blas_pin(argc, argv); /* the same kernel on every machine: same bytes */
     if (argc < 2) {
         fprintf(stderr, "%s: expected a command: train (see --help)\n", prog);
         return 2;

@@ -13,7 +13,9 @@
  * store/pg_vqvae_data, gathered by pg_vqvae_data); the run's lifecycle and
  * epoch loop are pg_trainer's, with callbacks for the codebook upkeep and
  * pg-vqvae's own lines. */
+#include "cli/pg_blas_pin.h"
 #include "cli/pg_cli.h"
+#include "nn/nn_gemm.h"
 #include "nn/nn_optim.h"
 #include "nn/nn_rng.h"
 #include "models/vqvae/pg_vqvae.h"
@@ -248,6 +250,7 @@ static int opts_from_json(train_opts *o, const char *json, pg_err *e)
 
 typedef struct trainer {
     pg_vqvae m;
+    nn_gemm gemm;           /* the products' threads (m.gemm points here) */
     nn_optim_adam opt;
     float *usage;           /* [N] samples per code over the training blocks (final) */
     pg_vqvae_train_state st;
@@ -269,6 +272,7 @@ typedef struct trainer {
 static void trainer_free(trainer *t)
 {
     pg_vqvae_free(&t->m);
+    nn_gemm_free(&t->gemm);
     nn_optim_adam_free(&t->opt);
     free(t->usage);
     free(t->x);
@@ -281,8 +285,10 @@ static int trainer_init(trainer *t, const train_opts *o, size_t nsamples, pg_err
 {
     memset(t, 0, sizeof *t);
     if (pg_vqvae_init(&t->m, &o->arch, o->c.batch, e) != 0 ||
-        nn_optim_adam_init(&t->opt, t->m.n_params, e) != 0)
+        nn_optim_adam_init(&t->opt, t->m.n_params, e) != 0 ||
+        nn_gemm_init(&t->gemm, o->c.threads, e) != 0)
         return -1;
+    t->m.gemm = &t->gemm;
     size_t N = (size_t)o->arch.codes, D = (size_t)o->arch.dim;
     t->usage = calloc(N, sizeof *t->usage);
     t->x = malloc((size_t)o->c.batch * (size_t)o->arch.in_channels * (size_t)o->arch.frames *
@@ -585,7 +591,6 @@ static int cmd_train(int argc, char **argv)
                     "--replace, or another --name)", store, o.c.name);
         goto fail;
     }
-    openblas_set_num_threads(o.c.threads);
 
     /* the data */
     int dflags = o.c.print_key ? PG_VQDATA_KEY_ONLY : 0;
@@ -737,6 +742,7 @@ done:
 
 int main(int argc, char **argv)
 {
+    pg_blas_pin(argc, argv); /* the same kernel on every machine: same bytes */
     if (argc < 2) {
         usage(stderr);
         return 2;
