@@ -32,7 +32,7 @@ ALL_CFLAGS = $(WARN) $(DEFS) $(CFLAGS) -Ilib -Itests/support -I$(BUILD)/gen $(PK
 LDLIBS     = $(PKG_LIBS) -lcsv -lm -lpthread
 
 LIB_SRC   := $(sort $(shell find lib -name "*.c"))
-GEN_SRC   := pg_schemas pg_genea_skeleton
+GEN_SRC   := pg_schemas pg_genea_skeleton pg_build_info
 LIB_OBJ   := $(patsubst lib/%.c,$(BUILD)/obj/lib/%.o,$(LIB_SRC)) $(GEN_SRC:%=$(BUILD)/obj/gen/%.o)
 LIB_A     := $(BUILD)/libphasegest.a
 PROG_SRC  := $(wildcard extract/*.c dataset/*.c train/*.c generate/*.c evaluate/*.c)
@@ -45,7 +45,7 @@ BENCHES   := $(patsubst bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 SCHEMAS   := $(sort $(wildcard schemas/[0-9]*.sql))
 
 .SECONDARY:
-.PHONY: all test asan bench bench-run deps setup demo clean
+.PHONY: all test asan bench bench-run deps setup demo clean FORCE
 all: $(LIB_A) $(PROGS)
 
 deps setup:
@@ -60,6 +60,14 @@ $(DEPS_STAMP): scripts/install-deps.sh
 $(BUILD)/gen/pg_schemas.c: $(SCHEMAS) scripts/embed-sql.sh
 	@mkdir -p $(@D)
 	sh scripts/embed-sql.sh $@ $(SCHEMAS)
+
+# What this build is (--version, provenance in the store): git describe, the
+# compiler, the CFLAGS. Looked at on every make (FORCE) but rewritten only
+# when it changed, so a no-op make relinks nothing.
+$(BUILD)/gen/pg_build_info.c: FORCE
+	@mkdir -p $(@D)
+	@sh scripts/embed-version.sh $@ "$(CC)" "$(CFLAGS)"
+FORCE:
 
 # The GENEA skeleton is data (a BVH file), compiled in so that pg-gendata
 # works from an installed binary.

@@ -6,6 +6,7 @@
  * optionally one .npy per feature. */
 #include "cli/pg_cli.h"
 #include "cli/pg_opt.h"
+#include "cli/pg_version.h"
 #include "util/pg_json.h"
 #include "util/pg_npy.h"
 #include "store/pg_catalog_store.h"
@@ -47,7 +48,8 @@ static void usage(FILE *f)
             "  -o, --out DIR       export folder (created)\n"
             "      --npy           also write DIR/<clip>/<feature>.npy for every feature\n"
             "      --force         recompute statistics even when unchanged\n"
-            "  -h, --help          show this help\n");
+            "  -h, --help          show this help\n"
+            "      --version       show the version, compiler and BLAS\n");
 }
 
 static int cmd_stats(pg_store *s, const char *feature, const char *split, const char *role,
@@ -353,7 +355,7 @@ int main(int argc, char **argv)
         {"out", required_argument, NULL, 'o'},   {"audio", required_argument, NULL, 'A'},
         {"motion", required_argument, NULL, 'M'}, {"phase", required_argument, NULL, 'P'},
         {"npy", no_argument, NULL, 'N'},         {"force", no_argument, NULL, 'F'},
-        {"help", no_argument, NULL, 'h'},        {NULL, 0, NULL, 0}};
+        PG_VERSION_LONGOPT, {"help", no_argument, NULL, 'h'},        {NULL, 0, NULL, 0}};
     const char *store = NULL, *feature = NULL, *split = NULL, *role = NULL, *out = NULL;
     const char *audio = "mfcc,glove,codes?", *motion = "rot6d,velocities", *phase = "phase?";
     int npy = 0, force = 0, c;
@@ -369,6 +371,7 @@ int main(int argc, char **argv)
         case 'P': phase = optarg; break;
         case 'N': npy = 1; break;
         case 'F': force = 1; break;
+        case PG_VERSION_OPT: return pg_version_print(prog);
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }

@@ -5,6 +5,7 @@
  * docs/pg-gendata.md and docs/builtin-dataset.md. */
 #include "cli/pg_cli.h"
 #include "cli/pg_opt.h"
+#include "cli/pg_version.h"
 #include "synth/pg_synth_dataset.h"
 
 #include <errno.h>
@@ -41,6 +42,7 @@ static void usage(FILE *f)
             "                         layout-named files of sessions beyond the new counts\n"
             "  -q, --quiet            print only the summary line\n"
             "  -h, --help             show this help\n"
+            "      --version          show the version, compiler and BLAS\n"
             "Each file written is listed on stderr. Exit status: 0 on success, 1 when the\n"
             "dataset cannot be written, 2 on a usage error.\n");
 }
@@ -76,7 +78,7 @@ int main(int argc, char **argv)
         {"trn", required_argument, NULL, 1},       {"val", required_argument, NULL, 2},
         {"tst", required_argument, NULL, 3},       {"sessions", required_argument, NULL, 4},
         {"seconds", required_argument, NULL, 't'}, {"force", no_argument, NULL, 'f'},
-        {"quiet", no_argument, NULL, 'q'},         {"help", no_argument, NULL, 'h'},
+        {"quiet", no_argument, NULL, 'q'},         PG_VERSION_LONGOPT, {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
     pg_synth_dataset_opts o;
@@ -140,6 +142,8 @@ int main(int argc, char **argv)
         case 'q':
             quiet = 1;
             break;
+        case PG_VERSION_OPT:
+            return pg_version_print(prog);
         case 'h':
             usage(stdout);
             return 0;

@@ -4,6 +4,7 @@
  * files themselves; registration only says what exists. */
 #include "cli/pg_cli.h"
 #include "cli/pg_opt.h"
+#include "cli/pg_version.h"
 #include "dataset/pg_clipname.h"
 #include "dataset/pg_metadata.h"
 #include "store/pg_session_store.h"
@@ -30,6 +31,7 @@ static void usage(FILE *f)
             "  -s, --store STORE   the feature store (created if missing)\n"
             "      --split SPLIT   only this split (repeatable; default trn, val, tst)\n"
             "  -h, --help          show this help\n"
+            "      --version       show the version, compiler and BLAS\n"
             "A split folder that is missing is skipped with a note; one without metadata.csv\n"
             "registers its clips without session metadata.\n");
 }
@@ -116,7 +118,7 @@ int main(int argc, char **argv)
 {
     static const struct option opts[] = {{"store", required_argument, NULL, 's'},
                                          {"split", required_argument, NULL, 'p'},
-                                         {"help", no_argument, NULL, 'h'},
+                                         PG_VERSION_LONGOPT, {"help", no_argument, NULL, 'h'},
                                          {NULL, 0, NULL, 0}};
     const char *store = NULL;
     const char *splits[8];
@@ -132,6 +134,7 @@ int main(int argc, char **argv)
             if (nsplits < 8)
                 splits[nsplits++] = optarg;
             break;
+        case PG_VERSION_OPT: return pg_version_print(prog);
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }

@@ -1,12 +1,14 @@
 /* pg-store: create and inspect a phasegest store; move features in and out
  * as .npy or CSV for Python users and spreadsheets. */
 #include "cli/pg_cli.h"
+#include "cli/pg_version.h"
 #include "dataset/pg_clipname.h"
 #include "util/pg_file.h"
 #include "util/pg_hash.h"
 #include "util/pg_json.h"
 #include "util/pg_npy.h"
 #include "store/pg_catalog_store.h"
+#include "store/pg_provenance_store.h"
 #include "store/pg_store.h"
 #include "util/pg_zip.h"
 
@@ -25,7 +27,8 @@ static void usage(FILE *f)
             "\n"
             "Commands:\n"
             "  init STORE                       create (or migrate) the store\n"
-            "  info STORE                       schema version and row counts\n"
+            "  info STORE                       schema version, row counts and the provenance\n"
+            "                                   of the models and stage runs\n"
             "  clips STORE                      one line per clip: name split role frames fps\n"
             "  features STORE [CLIP]            features: clip name rows cols stage code_version\n"
             "  export STORE CLIP FEATURE [-o FILE] [--csv]\n"
@@ -39,7 +42,8 @@ static void usage(FILE *f)
             "  -o, --output FILE   where export writes (default: standard output)\n"
             "      --csv           export as CSV instead of .npy\n"
             "      --labels LIST   comma-separated column labels for import\n"
-            "  -h, --help          show this help\n");
+            "  -h, --help          show this help\n"
+            "      --version       show the version, compiler and BLAS\n");
 }
 
 static int open_store(pg_store *s, const char *path, int flags)
@@ -63,6 +67,9 @@ static int find_clip(pg_store *s, const char *name, int64_t *id)
     return rc == 0 ? 0 : -1;
 }
 
+/* A listing's value: NULL prints as "-". */
+static const char *cell(const char *t) { return t ? t : "-"; }
+
 static int cmd_info(pg_store *s)
 {
     static const char *const tables[] = {"clip", "feature", "stage_run", "skeleton", "joint",
@@ -82,11 +89,22 @@ static int cmd_info(pg_store *s)
         }
         printf("%s\t%lld\n", tables[i], (long long)n);
     }
+    /* What the stage runs and models ran on: each distinct provenance with
+     * its row count ("-": rows from before schema 4). */
+    static const char *const prov_tables[] = {"model", "stage_run"};
+    for (size_t i = 0; i < 2; i++) {
+        pg_provenance_store_values l;
+        if (pg_provenance_store_list(s, prov_tables[i], &l, &e) != 0) {
+            fprintf(stderr, "%s: %s\n", prog, e.msg);
+            return 1;
+        }
+        for (size_t k = 0; k < l.n; k++)
+            printf("provenance\t%s\t%lld\t%s\n", prov_tables[i], (long long)l.v[k].count,
+                   cell(l.v[k].json));
+        pg_provenance_store_free(&l);
+    }
     return 0;
 }
-
-/* A listing's value: NULL prints as "-". */
-static const char *cell(const char *t) { return t ? t : "-"; }
 
 /* The rows read are printed even when the listing failed partway. */
 static int cmd_clips(pg_store *s)
@@ -304,7 +322,7 @@ int main(int argc, char **argv)
     static const struct option opts[] = {{"output", required_argument, NULL, 'o'},
                                          {"csv", no_argument, NULL, 'c'},
                                          {"labels", required_argument, NULL, 'l'},
-                                         {"help", no_argument, NULL, 'h'},
+                                         PG_VERSION_LONGOPT, {"help", no_argument, NULL, 'h'},
                                          {NULL, 0, NULL, 0}};
     const char *out = NULL, *labels = NULL;
     int csv = 0, c;
@@ -313,6 +331,7 @@ int main(int argc, char **argv)
         case 'o': out = optarg; break;
         case 'c': csv = 1; break;
         case 'l': labels = optarg; break;
+        case PG_VERSION_OPT: return pg_version_print(prog);
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }

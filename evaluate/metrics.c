@@ -15,6 +15,7 @@
 #include "eval/pg_metrics.h"
 #include "motion/pg_motion.h"
 #include "cli/pg_progress.h"
+#include "cli/pg_version.h"
 #include "store/pg_metric_store.h"
 #include "store/pg_store.h"
 
@@ -73,6 +74,7 @@ static void usage(FILE *f)
             "      --accept-frame-mismatch    a Frames: count that disagrees with the data is a\n"
             "                                 warning (the frames present are used)\n"
             "  -h, --help                     show this help\n"
+            "      --version                  show the version, compiler and BLAS\n"
             "Exit status: 0 done, 1 bad input (nothing is stored), 2 usage error.\n");
 }
 
@@ -879,7 +881,7 @@ int main(int argc, char **argv)
         {"name", required_argument, NULL, 'n'},
         {"no-histograms", no_argument, NULL, O_NOHIST},
         {"accept-frame-mismatch", no_argument, NULL, O_MISMATCH},
-        {"help", no_argument, NULL, 'h'},
+        PG_VERSION_LONGOPT, {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0}};
     options o;
     memset(&o, 0, sizeof o);
@@ -937,6 +939,9 @@ int main(int argc, char **argv)
         case 'n': o.run = optarg; break;
         case O_NOHIST: o.no_histograms = 1; break;
         case O_MISMATCH: o.accept_mismatch = 1; break;
+        case PG_VERSION_OPT:
+            pathlist_free(&args);
+            return pg_version_print(prog);
         case 'h':
             pathlist_free(&args);
             usage(stdout);

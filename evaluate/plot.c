@@ -6,6 +6,7 @@
 #include "nn/nn_gemm.h"
 #include "cli/pg_opt.h"
 #include "cli/pg_pae_opt.h"
+#include "cli/pg_version.h"
 #include "models/pae/pg_pae_phase.h"
 #include "store/pg_ckpt.h"
 #include "store/pg_model.h"
@@ -40,6 +41,7 @@ static void usage(FILE *f)
         "                           validation loss)\n"
         "      --threads N          OpenBLAS threads (1)\n"
         "  -h, --help               show this help\n"
+        "      --version            show the version, compiler and BLAS\n"
         "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");
 }
 
@@ -208,7 +210,7 @@ static const struct option plot_lopts[] = {
     {"clip", required_argument, NULL, 'c'},       {"out", required_argument, NULL, 'o'},
     {"loss", no_argument, NULL, O_LOSS},          {"start", required_argument, NULL, O_START},
     {"seconds", required_argument, NULL, O_SECONDS}, {"weights", required_argument, NULL, O_WEIGHTS},
-    {"threads", required_argument, NULL, O_THREADS}, {"help", no_argument, NULL, 'h'},
+    {"threads", required_argument, NULL, O_THREADS}, PG_VERSION_LONGOPT, {"help", no_argument, NULL, 'h'},
     {NULL, 0, NULL, 0}};
 
 int main(int argc, char **argv)
@@ -229,6 +231,7 @@ int main(int argc, char **argv)
         case O_SECONDS: if (pg_opt_num(optarg, 1e-3, 1e6, &seconds)) bad = "seconds: expected a positive number"; break;
         case O_WEIGHTS: if (pg_pae_opt_weights(optarg, &weights)) bad = PG_PAE_OPT_WEIGHTS_BAD; break;
         case O_THREADS: if (pg_opt_int(optarg, 1, 256, &threads)) bad = "threads: expected 1..256"; break;
+        case PG_VERSION_OPT: return pg_version_print(prog);
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }

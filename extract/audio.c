@@ -18,6 +18,7 @@
 #include "store/pg_stage.h"
 #include "cli/pg_stage_cli.h"
 #include "cli/pg_stage_loop.h"
+#include "cli/pg_version.h"
 #include "store/pg_store.h"
 
 #include <getopt.h>
@@ -51,6 +52,7 @@ static void usage(FILE *f)
             "      --force             recompute even when up to date\n"
             "      --record-failure    record a failed clip in the store (stage_run)\n"
             "  -h, --help              show this help\n"
+            "      --version           show the version, compiler and BLAS\n"
             "Exit status: 0 all clips done or up to date, 1 some clip failed, 2 usage error.\n");
 }
 
@@ -297,6 +299,7 @@ int main(int argc, char **argv)
             continue;
         switch (c) {
         case O_TRUE_RATE: o.true_rate = 1; break;
+        case PG_VERSION_OPT: return pg_version_print(prog);
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }

@@ -26,6 +26,7 @@
 #include "store/pg_stage_run_store.h"
 #include "cli/pg_stage_cli.h"
 #include "cli/pg_stage_loop.h"
+#include "cli/pg_version.h"
 #include "store/pg_store.h"
 #include "store/pg_text_store.h"
 
@@ -60,6 +61,7 @@ static void usage(FILE *f)
             "      --force            recompute even when up to date\n"
             "      --record-failure   record a failed clip in the store (stage_run)\n"
             "  -h, --help             show this help\n"
+            "      --version          show the version, compiler and BLAS\n"
             "Exit status: 0 all clips done or up to date, 1 some clip failed, 2 usage error.\n");
 }
 
@@ -405,6 +407,7 @@ int main(int argc, char **argv)
             o.seg.cut = cut_values[k];
             break;
         case O_TRUE: o.true_rate = 1; break;
+        case PG_VERSION_OPT: return finish_args(sessions, clips, pg_version_print(prog));
         case 'h': usage(stdout); return finish_args(sessions, clips, 0);
         default: usage(stderr); return finish_args(sessions, clips, 2);
         }

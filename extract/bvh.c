@@ -1,6 +1,7 @@
 /* pg-bvh: inspect or validate BVH files: the joint tree with channel
  * layouts and rotation orders, the channel columns, or a JSON summary. */
 #include "cli/pg_cli.h"
+#include "cli/pg_version.h"
 #include "motion/pg_bvh.h"
 #include "util/pg_json.h"
 
@@ -38,6 +39,7 @@ static void usage(FILE *f)
             "                   fewer lines than declared are used as they are, extra lines\n"
             "                   past the declared count are ignored (as the reference does)\n"
             "  -h, --help       show this help\n"
+            "      --version    show the version, compiler and BLAS\n"
             "\n"
             "Exit status: 0 when every file parsed, 1 when one did not (the message names\n"
             "file:line and what was expected), 2 on a usage error.\n");
@@ -167,7 +169,7 @@ int main(int argc, char **argv)
         {"json", no_argument, NULL, 'j'},
         {"check", no_argument, NULL, 'k'},
         {"accept-frame-mismatch", no_argument, NULL, 'a'},
-        {"help", no_argument, NULL, 'h'},
+        PG_VERSION_LONGOPT, {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
     enum mode mode = MODE_TREE;
@@ -181,6 +183,7 @@ int main(int argc, char **argv)
         case 'j': mode = MODE_JSON; modes++; break;
         case 'k': mode = MODE_CHECK; modes++; break;
         case 'a': opts.accept_frame_mismatch = 1; break;
+        case PG_VERSION_OPT: return pg_version_print(prog);
         case 'h': usage(stdout); return 0;
         default:
             fprintf(stderr, "%s: try '%s --help'\n", prog, prog);

@@ -15,6 +15,7 @@
 #include "store/pg_stage.h"
 #include "cli/pg_stage_cli.h"
 #include "cli/pg_stage_loop.h"
+#include "cli/pg_version.h"
 #include "store/pg_store.h"
 
 #include <getopt.h>
@@ -55,6 +56,7 @@ static void usage(FILE *f)
             "      --force                    recompute even when up to date\n"
             "      --record-failure           record a failed clip in the store (stage_run)\n"
             "  -h, --help                     show this help\n"
+            "      --version                  show the version, compiler and BLAS\n"
             "Exit status: 0 all clips done or up to date, 1 some clip failed, 2 usage error.\n");
 }
 
@@ -281,6 +283,7 @@ int main(int argc, char **argv)
             break;
         case O_ROOTVEL: o.with_rootvel = 1; break;
         case O_MISMATCH: o.accept_mismatch = 1; break;
+        case PG_VERSION_OPT: return pg_version_print(prog);
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }

@@ -17,6 +17,7 @@
 #include "store/pg_stage.h"
 #include "cli/pg_stage_cli.h"
 #include "cli/pg_stage_loop.h"
+#include "cli/pg_version.h"
 #include "store/pg_store.h"
 #include "store/pg_text_store.h"
 #include "text/pg_tsv.h"
@@ -54,6 +55,7 @@ static void usage(FILE *f)
             "      --force            recompute even when up to date\n"
             "      --record-failure   record a failed clip in the store (stage_run)\n"
             "  -h, --help             show this help\n"
+            "      --version          show the version, compiler and BLAS\n"
             "Exit status: 0 all clips done or up to date, 1 some clip failed, 2 usage error.\n");
 }
 
@@ -220,6 +222,7 @@ int main(int argc, char **argv)
             if (pg_opt_pos(optarg, INFINITY, &o.pause))
                 return pg_opt_bad(prog, "pause", optarg, "a positive number of seconds");
             break;
+        case PG_VERSION_OPT: return pg_version_print(prog);
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }

@@ -11,6 +11,8 @@
 #include "cli/pg_cli.h"
 #include "nn/nn_gemm.h"
 #include "cli/pg_opt.h"
+#include "cli/pg_provenance.h"
+#include "cli/pg_version.h"
 #include "models/vqvae/pg_vqvae.h"
 #include "store/pg_clip_select_store.h"
 #include "store/pg_stage.h"
@@ -48,6 +50,7 @@ static void usage(FILE *f)
         "      --force              recompute even when up to date\n"
         "      --record-failure     record a failed clip in the store (stage_run)\n"
         "  -h, --help               show this help\n"
+        "      --version            show the version, compiler and BLAS\n"
         "Exit status: 0 done, 1 failure (bad input, a clip failed), 2 usage error.\n");
 }
 
@@ -133,6 +136,9 @@ static int codes_clip(pg_store *s, const codes_opts *o, extractor *x, int64_t cl
             const char *none[1] = {""};
             if (pg_stage_init(&st, s, clip, "codes", CODES_CODE_VERSION, x->params, none, 1, 1,
                               e) == 0) {
+                char prov[PG_PROVENANCE_CAP];
+                pg_provenance_json(prov, sizeof prov, o->threads);
+                pg_stage_set_provenance(&st, prov, e); /* without it if short of memory */
                 char msg[1024];
                 snprintf(msg, sizeof msg, "%s", e->msg);
                 pg_stage_abort(&st, 1, msg);
@@ -157,6 +163,9 @@ static int codes_clip(pg_store *s, const codes_opts *o, extractor *x, int64_t cl
         rc = 1;
         goto out;
     }
+    char prov[PG_PROVENANCE_CAP];
+    pg_provenance_json(prov, sizeof prov, o->threads);
+    if (pg_stage_set_provenance(&st, prov, e) != 0) goto abort;
     size_t T = d.mats[0].rows, D = (size_t)x->m.cfg.dim, B = (size_t)o->batch;
     if (pg_mat_init(&codes, T, D, e) != 0 || pg_mat_init(&index, T, 1, e) != 0) goto abort;
     which = malloc(B * sizeof *which);
@@ -223,7 +232,7 @@ static int cmd_codes(int argc, char **argv)
         {"all", no_argument, NULL, O_ALL},         {"batch", required_argument, NULL, O_BATCH},
         {"threads", required_argument, NULL, O_THREADS},
         {"force", no_argument, NULL, O_FORCE},     {"record-failure", no_argument, NULL, O_RECORD},
-        {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
+        PG_VERSION_LONGOPT, {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
     codes_opts o = {.batch = 64, .threads = 1};
     const char *split = NULL;
     int all = 0, c;
@@ -249,6 +258,7 @@ static int cmd_codes(int argc, char **argv)
         case O_THREADS: if (pg_opt_int(optarg, 1, 256, &o.threads)) bad = "threads: expected 1..256"; break;
         case O_FORCE: o.force = 1; break;
         case O_RECORD: o.record_failure = 1; break;
+        case PG_VERSION_OPT: free(clips); return pg_version_print(prog);
         case 'h': usage(stdout); free(clips); return 0;
         default: usage(stderr); free(clips); return 2;
         }

@@ -32,6 +32,7 @@
 #include "motion/pg_motion.h"
 #include "cli/pg_opt.h"
 #include "cli/pg_progress.h"
+#include "cli/pg_version.h"
 #include "store/pg_store.h"
 
 #include <cblas.h>
@@ -70,6 +71,7 @@ static void usage(FILE *f)
         "      --batch N          frames per control-encoder batch (512)\n"
         "      --threads N        OpenBLAS threads (1)\n"
         "  -h, --help             show this help\n"
+        "      --version          show the version, compiler and BLAS\n"
         "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");
 }
 
@@ -304,7 +306,7 @@ int main(int argc, char **argv)
         {"lambda", required_argument, NULL, O_LAMBDA}, {"smooth", no_argument, NULL, O_SMOOTH},
         {"seed", required_argument, NULL, O_SEED}, {"together", required_argument, NULL, O_TOGETHER},
         {"batch", required_argument, NULL, O_BATCH}, {"threads", required_argument, NULL, O_THREADS},
-        {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
+        PG_VERSION_LONGOPT, {"help", no_argument, NULL, 'h'},          {NULL, 0, NULL, 0}};
     const char *store = NULL, *model = NULL, *split = NULL, *outdir = NULL, *tpath = NULL;
     char (*sessions)[128] = calloc((size_t)argc + 1, sizeof *sessions);
     size_t nsess = 0;
@@ -340,6 +342,7 @@ int main(int argc, char **argv)
         case O_TOGETHER: if (pg_opt_int(optarg, 1, 4096, &together)) bad = "together: expected 1..4096"; break;
         case O_BATCH: if (pg_opt_int(optarg, 1, 65536, &batch)) bad = "batch: expected 1..65536"; break;
         case O_THREADS: if (pg_opt_int(optarg, 1, 256, &threads)) bad = "threads: expected 1..256"; break;
+        case PG_VERSION_OPT: free(sessions); return pg_version_print(prog);
         case 'h': usage(stdout); free(sessions); return 0;
         default: usage(stderr); free(sessions); return 2;
         }

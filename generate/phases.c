@@ -6,6 +6,8 @@
 #include "nn/nn_gemm.h"
 #include "cli/pg_opt.h"
 #include "cli/pg_pae_opt.h"
+#include "cli/pg_provenance.h"
+#include "cli/pg_version.h"
 #include "models/pae/pg_pae_phase.h"
 #include "store/pg_pae_ckpt.h"
 #include "store/pg_phase_store.h"
@@ -43,6 +45,7 @@ static void usage(FILE *f)
         "      --force              recompute even when up to date\n"
         "      --record-failure     record a failed clip in the store (stage_run)\n"
         "  -h, --help               show this help\n"
+        "      --version            show the version, compiler and BLAS\n"
         "Exit status: 0 done, 1 failure (bad input, a clip failed), 2 usage error.\n");
 }
 
@@ -103,6 +106,12 @@ static int phases_clip(pg_store *s, const phase_opts *o, pg_pae_ckpt_model *lm, 
         pg_stage_free(&st);
         return 1;
     }
+    char prov[PG_PROVENANCE_CAP];
+    pg_provenance_json(prov, sizeof prov, o->threads);
+    if (pg_stage_set_provenance(&st, prov, e) != 0) {
+        pg_stage_free(&st);
+        return -1;
+    }
     pg_mat vel;
     pg_pae_phases ph;
     pg_butter bw;
@@ -146,7 +155,7 @@ static const struct option phase_lopts[] = {
     {"role", required_argument, NULL, O_ROLE},   {"weights", required_argument, NULL, O_WEIGHTS},
     {"batch", required_argument, NULL, O_BATCH}, {"threads", required_argument, NULL, O_THREADS},
     {"smooth-cutoff", required_argument, NULL, O_CUTOFF}, {"force", no_argument, NULL, O_FORCE},
-    {"record-failure", no_argument, NULL, O_RECORD}, {"help", no_argument, NULL, 'h'},
+    {"record-failure", no_argument, NULL, O_RECORD}, PG_VERSION_LONGOPT, {"help", no_argument, NULL, 'h'},
     {NULL, 0, NULL, 0}};
 
 int main(int argc, char **argv)
@@ -178,6 +187,7 @@ int main(int argc, char **argv)
         case O_CUTOFF: if (pg_opt_num(optarg, 1e-6, 1e6, &o.cutoff)) bad = "smooth-cutoff: expected a positive number of Hz"; break;
         case O_FORCE: o.force = 1; break;
         case O_RECORD: o.record_failure = 1; break;
+        case PG_VERSION_OPT: rc = pg_version_print(prog); goto out_opts;
         case 'h': usage(stdout); rc = 0; goto out_opts;
         default: usage(stderr); goto out_opts;
         }

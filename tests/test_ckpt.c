@@ -25,7 +25,7 @@ int main(void)
     pg_tensor t[3] = {{"param/w", w, 2, {2, 3}}, {"param/b", b, 1, {2}}, {"adam_m/w", m, 2, {2, 3}}};
     unsigned char rng[16];
     memset(rng, 0xab, sizeof rng);
-    pg_train_log log = {1, 0.5, 0.75, 1e-4, "{\"samples_per_s\":1000}"};
+    pg_train_log log = {1, 0.5, 0.75, 1e-4, "{\"samples_per_s\":1000}", NULL};
     CHECK(pg_ckpt_save(&s, id, 1, "training", t, 3, rng, sizeof rng, &log, &e) == 0);
 
     float w2[6] = {0}, b2[2] = {0}, m2[6] = {0};

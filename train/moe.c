@@ -25,6 +25,7 @@
 #include "store/pg_store.h"
 #include "cli/pg_train_opts.h"
 #include "cli/pg_trainer.h"
+#include "cli/pg_version.h"
 
 #include <cblas.h>
 #include <getopt.h>
@@ -78,6 +79,7 @@ static void usage(FILE *f)
         "                           shape the weights, the data and the parent) and exit;\n"
         "                           pipelines train only when it changes\n"
         "  -h, --help               show this help\n"
+        "      --version            show the version, compiler and BLAS\n"
         "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");
 }
 
@@ -444,7 +446,8 @@ static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
              "{\"seconds\":%.3f,\"samples_per_s\":%.1f,\"batches\":%d,\"samples\":%zu}",
              ep->seconds, (double)ep->samples / ep->seconds, ep->batches, ep->samples);
     pg_train_log lg = {.epoch = ep->epoch, .train_loss = ep->train_loss,
-                       .val_loss = ep->val_loss, .lr = t->o->c.lr, .extra_json = extra};
+                       .val_loss = ep->val_loss, .lr = t->o->c.lr, .extra_json = extra,
+                       .provenance_json = ep->provenance_json};
     return pg_ckpt_save(t->s, id, ep->epoch, ep->last ? "done" : "training", t->tt.t, t->tt.n,
                         blob, sizeof blob, &lg, e);
 }
@@ -679,6 +682,8 @@ int main(int argc, char **argv)
         usage(stdout);
         return 0;
     }
+    if (!strcmp(cmd, "--version"))
+        return pg_version_print(prog);
     if (!strcmp(cmd, "train"))
         return cmd_train(argc - 1, argv + 1);
     fprintf(stderr, "%s: unknown command '%s' (expected train)\n", prog, cmd);

@@ -24,6 +24,7 @@
 #include "store/pg_store.h"
 #include "cli/pg_train_opts.h"
 #include "cli/pg_trainer.h"
+#include "cli/pg_version.h"
 
 #include <cblas.h>
 #include <getopt.h>
@@ -78,6 +79,7 @@ static void usage(FILE *f)
         "      --init-from MODEL    start from MODEL's weights (incremental retraining; the\n"
         "                           new model records MODEL as its parent)\n"
         "  -h, --help               show this help\n"
+        "      --version            show the version, compiler and BLAS\n"
         "\n"
         "The phases of a trained model: pg-phases; its pictures: pg-plot.\n"
         "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");
@@ -426,7 +428,8 @@ static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
              "\"batches\":%d,\"samples\":%zu}", t->wd0, t->lr, ep->seconds,
              (double)ep->samples / ep->seconds, ep->batches, ep->samples);
     pg_train_log lg = {.epoch = ep->epoch, .train_loss = ep->train_loss,
-                       .val_loss = ep->val_loss, .lr = t->lr0, .extra_json = extra};
+                       .val_loss = ep->val_loss, .lr = t->lr0, .extra_json = extra,
+                       .provenance_json = ep->provenance_json};
     return pg_ckpt_save(t->s, id, ep->epoch, ep->last ? "done" : "training", t->tt.t, t->tt.n,
                         blob, sizeof blob, &lg, e);
 }
@@ -645,6 +648,8 @@ int main(int argc, char **argv)
         usage(stdout);
         return 0;
     }
+    if (!strcmp(cmd, "--version"))
+        return pg_version_print(prog);
     if (!strcmp(cmd, "train"))
         return cmd_train(argc - 1, argv + 1);
     /* the former subcommands are programs of their own now */

@@ -26,6 +26,7 @@
 #include "store/pg_store.h"
 #include "cli/pg_train_opts.h"
 #include "cli/pg_trainer.h"
+#include "cli/pg_version.h"
 #include "store/pg_vqvae_store.h"
 #include "store/pg_vqvae_ckpt.h"
 
@@ -86,6 +87,7 @@ static void usage(FILE *f)
         "      --print-key          print the training key (options, data, parent) that\n"
         "                           --update compares, and exit (for pipelines)\n"
         "  -h, --help               show this help\n"
+        "      --version            show the version, compiler and BLAS\n"
         "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");
 }
 
@@ -487,7 +489,8 @@ static int cb_save(void *p, int64_t id, const pg_trainer_epoch *ep, pg_err *e)
         return -1;
     }
     pg_train_log log = {.epoch = ep->epoch, .train_loss = ep->train_loss,
-                        .val_loss = ep->val_loss, .lr = t->o->c.lr, .extra_json = x.buf};
+                        .val_loss = ep->val_loss, .lr = t->o->c.lr, .extra_json = x.buf,
+                        .provenance_json = ep->provenance_json};
     unsigned char blob[PG_VQVAE_STATE_BYTES];
     pg_vqvae_ckpt_state_encode(&t->st, blob);
     int rc = pg_ckpt_save(t->s, id, ep->epoch, ep->last ? "done" : "training", t->tt.t, t->tt.n,
@@ -751,6 +754,8 @@ int main(int argc, char **argv)
         usage(stdout);
         return 0;
     }
+    if (!strcmp(argv[1], "--version"))
+        return pg_version_print(prog);
     if (!strcmp(argv[1], "train")) return cmd_train(argc - 1, argv + 1);
     fprintf(stderr, "%s: unknown command '%s' (expected train; see --help)\n", prog, argv[1]);
     return 2;

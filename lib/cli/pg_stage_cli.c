@@ -1,5 +1,6 @@
 /* pg_stage_cli: see pg_stage_cli.h. */
 #include "cli/pg_stage_cli.h"
+#include "cli/pg_provenance.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -149,6 +150,13 @@ int pg_stage_cli_start(const pg_stage_cli *c, pg_stage *st, pg_store *s, int64_t
         fprintf(stderr, "%s: clip %s: up to date, skipped\n", c->prog, name);
         pg_stage_free(st);
         return 1;
+    }
+    /* The extraction stages compute on one thread (no BLAS products). */
+    char prov[PG_PROVENANCE_CAP];
+    pg_provenance_json(prov, sizeof prov, 1);
+    if (pg_stage_set_provenance(st, prov, e) != 0) {
+        pg_stage_free(st);
+        return -1;
     }
     return 0;
 }

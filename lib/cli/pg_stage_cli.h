@@ -12,6 +12,7 @@
 #ifndef PG_STAGE_CLI_H
 #define PG_STAGE_CLI_H
 
+#include "cli/pg_version.h"
 #include "dataset/pg_clipname.h"
 #include "store/pg_stage.h"
 #include "store/pg_store.h"
@@ -31,7 +32,7 @@ enum {
 
 /* Entries of a program's struct option table: first the store, the clip
  * naming options where the program takes them, last the run options, help
- * and the terminator. */
+ * --version and the terminator. */
 #define PG_STAGE_LONGOPT_STORE {"store", required_argument, NULL, 's'}
 #define PG_STAGE_LONGOPT_CLIP {"clip", required_argument, NULL, PG_STAGE_OPT_CLIP}
 #define PG_STAGE_LONGOPTS_SPLIT_ROLE                                                              \
@@ -40,7 +41,7 @@ enum {
 #define PG_STAGE_LONGOPTS_END                                                                     \
     {"force", no_argument, NULL, PG_STAGE_OPT_FORCE},                                            \
         {"record-failure", no_argument, NULL, PG_STAGE_OPT_RECORD},                              \
-        {"help", no_argument, NULL, 'h'}, { NULL, 0, NULL, 0 }
+        PG_VERSION_LONGOPT, {"help", no_argument, NULL, 'h'}, { NULL, 0, NULL, 0 }
 
 /* A stage program's shared options and the parameters of its run. */
 typedef struct pg_stage_cli {

@@ -297,6 +297,7 @@ void pg_trainer_init(pg_trainer *t, const char *prog, const pg_train_opts *c, si
                       .batches = (int)((per_epoch + batch - 1) / batch),
                       .early_stopping = c->early_stopping, .log_every = c->log_every, .n = n,
                       .per_epoch = per_epoch};
+    pg_provenance_json(t->provenance, sizeof t->provenance, c->threads);
 }
 
 int pg_trainer_open(const pg_trainer *t, const pg_trainer_ops *ops, void *m, pg_store *s,
@@ -312,6 +313,8 @@ int pg_trainer_open(const pg_trainer *t, const pg_trainer_ops *ops, void *m, pg_
         } else if (pg_model_create(s, t->name, kind, cfg, parent_id, id, err) != 0) {
             return -1;
         }
+        if (pg_model_set_provenance(s, *id, t->provenance, err) != 0)
+            return -1;
         return ops->fresh(m, err);
     }
     *id = info->id;
@@ -426,7 +429,7 @@ int pg_trainer_epochs(const pg_trainer *t, const pg_trainer_ops *ops, void *m, i
         pg_trainer_epoch e = {.epoch = ep + 1, .last = stop || ep + 1 == t->epochs,
                               .stopped = stop, .train_loss = sum / (double)seen,
                               .val_loss = val_loss, .seconds = secs, .samples = seen,
-                              .batches = t->batches};
+                              .batches = t->batches, .provenance_json = t->provenance};
         if (ops->epoch_end && ops->epoch_end(m, &e, err) != 0)
             return -1;
         if (ops->save(m, id, &e, err) != 0)

@@ -22,6 +22,7 @@
 #include "store/pg_ckpt.h"
 #include "util/pg_json.h"
 #include "cli/pg_train_opts.h"
+#include "cli/pg_provenance.h"
 
 /* --resume, --update and --replace exclude each other, as do --print-key
  * (pass 0 where there is none) and --resume; --init-from starts a new run,
@@ -105,6 +106,7 @@ typedef struct pg_trainer_epoch {
     double seconds;
     size_t samples;
     int batches;
+    const char *provenance_json; /* the run's (pg_trainer.provenance), for the checkpoint */
 } pg_trainer_epoch;
 
 /* A trainer's part of the loop, over its context m. The optional ones
@@ -160,17 +162,22 @@ typedef struct pg_trainer {
     nn_rng *rng;
     double *best_val;
     int32_t *best_epoch, *bad_epochs;
+    /* What the run computes on (cli/pg_provenance.h, its --threads),
+     * recorded with the model row and each checkpoint. */
+    char provenance[PG_PROVENANCE_CAP];
 } pg_trainer;
 
 /* The settings that come from the shared options (prog, name, epochs,
- * batch, early stopping, log interval), n training samples of which
+ * batch, early stopping, log interval, the provenance on its --threads), n
+ * training samples of which
  * per_epoch (all, or --max-batches batches) make the epoch's batches; the
  * rest of t is zeroed for the caller to fill. */
 void pg_trainer_init(pg_trainer *t, const char *prog, const pg_train_opts *c, size_t n);
 
 /* Opens the run's model row and its weights: a new run creates the row
- * (kind, cfg, parent) and calls ops->fresh, as does a resumed run that had
- * no checkpoint yet (its row gets cfg); a resumed
+ * (kind, cfg, parent, t->provenance) and calls ops->fresh, as does a
+ * resumed run that had no checkpoint yet (its row gets cfg and
+ * t->provenance); a resumed
  * run calls ops->restore, writes the "resuming after epoch" line and
  * records cfg. *epoch0 is the epoch reached. */
 int pg_trainer_open(const pg_trainer *t, const pg_trainer_ops *ops, void *m, pg_store *s,

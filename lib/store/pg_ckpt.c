@@ -171,6 +171,8 @@ int pg_ckpt_save(pg_store *s, int64_t model, int epoch, const char *status,
         }
         sqlite3_finalize(st);
         st = NULL;
+        if (log->provenance_json && pg_model_set_provenance(s, model, log->provenance_json, err) != 0)
+            goto fail;
     }
     return pg_store_commit(s, err);
 fail:

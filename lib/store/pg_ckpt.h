@@ -41,12 +41,15 @@ typedef struct pg_train_log {
     int epoch;
     double train_loss, val_loss, lr;
     const char *extra_json; /* may be NULL */
+    /* The run's provenance (JSON, cli/pg_provenance.h), written to the
+     * model row with the checkpoint; NULL leaves the model's as it is. */
+    const char *provenance_json;
 } pg_train_log;
 
 
 /* Writes a checkpoint atomically: replaces every tensor listed, sets the
- * epoch and status, stores the RNG state, appends the log row (log may be
- * NULL). */
+ * epoch and status, stores the RNG state, appends the log row and records
+ * its provenance (log may be NULL). */
 int pg_ckpt_save(pg_store *s, int64_t model, int epoch, const char *status,
                  const pg_tensor *tensors, size_t n, const void *rng_state, size_t rng_bytes,
                  const pg_train_log *log, pg_err *err);

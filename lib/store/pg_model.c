@@ -128,6 +128,18 @@ int pg_model_set_config(pg_store *s, int64_t id, const char *config_json, pg_err
     return ok ? 0 : pg_store_fail(s, err, "cannot update the model's configuration");
 }
 
+int pg_model_set_provenance(pg_store *s, int64_t id, const char *json, pg_err *err)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "UPDATE model SET provenance = ? WHERE id = ?", err) != 0)
+        return -1;
+    sqlite3_bind_text(st, 1, json, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(st, 2, id);
+    int ok = sqlite3_step(st) == SQLITE_DONE;
+    sqlite3_finalize(st);
+    return ok ? 0 : pg_store_fail(s, err, "cannot record the model's provenance");
+}
+
 int pg_model_state(pg_store *s, int64_t id, void *buf, size_t bytes, int *got, pg_err *err)
 {
     *got = 0;

@@ -30,6 +30,10 @@ int pg_model_get(pg_store *s, int64_t id, pg_model_info *info, pg_err *err);
 /* Replaces a model's configuration JSON (a resumed run records the epochs
  * now asked for; the training key is unchanged). */
 int pg_model_set_config(pg_store *s, int64_t id, const char *config_json, pg_err *err);
+/* Records what the run of a model ran on (JSON, cli/pg_provenance.h); no
+ * part of its training key. pg_ckpt_save records it with each checkpoint
+ * too (pg_train_log.provenance_json). */
+int pg_model_set_provenance(pg_store *s, int64_t id, const char *json, pg_err *err);
 /* Deletes a model with its tensors and log, in one transaction; a model
  * that is another's parent (--init-from) is refused, naming the child. */
 int pg_model_delete(pg_store *s, const pg_model_info *info, pg_err *err);

@@ -1,6 +1,7 @@
 /* pg_stage: see pg_stage.h. */
 #include "store/pg_store_sql.h"
 #include "store/pg_stage.h"
+#include "store/pg_stage_run_store.h"
 #include "util/pg_hash.h"
 
 #include <stdlib.h>
@@ -65,6 +66,8 @@ void pg_stage_free(pg_stage *st)
     free(st->new_split);
     free(st->new_role);
     st->new_name = st->new_session = st->new_split = st->new_role = NULL;
+    free(st->provenance_json);
+    st->provenance_json = NULL;
 }
 
 static int dup_opt(char **out, const char *v)
@@ -108,6 +111,22 @@ int pg_stage_set_defaults(pg_stage *st, const char *defaults_json, pg_err *err)
     return st->defaults_json ? 0 : pg_err_fail(err, "out of memory");
 }
 
+int pg_stage_set_provenance(pg_stage *st, const char *json, pg_err *err)
+{
+    free(st->provenance_json);
+    st->provenance_json = strdup(json);
+    return st->provenance_json ? 0 : pg_err_fail(err, "out of memory");
+}
+
+/* After pg_store_stage_mark, in its transaction. */
+static int write_provenance(pg_stage *st, pg_err *err)
+{
+    if (!st->provenance_json)
+        return 0;
+    return pg_stage_run_store_set_provenance(st->store, st->clip, st->name, st->provenance_json,
+                                             err);
+}
+
 static int write_defaults(pg_stage *st, pg_err *err)
 {
     if (!st->defaults_json)
@@ -141,7 +160,8 @@ int pg_stage_write_commit(pg_stage *st, pg_err *err)
 {
     if (write_defaults(st, err) != 0 ||
         pg_store_stage_mark(st->store, st->clip, st->name, st->key, st->params_json,
-                            st->code_version, "ok", NULL, err) != 0) {
+                            st->code_version, "ok", NULL, err) != 0 ||
+        write_provenance(st, err) != 0) {
         pg_store_rollback(st->store);
         return -1;
     }
@@ -162,7 +182,7 @@ void pg_stage_abort(pg_stage *st, int record_failure, const char *message)
         return;
     if (create_deferred(st, &e) != 0 || pg_store_stage_mark(st->store, st->clip, st->name, st->key, st->params_json,
                             st->code_version, "failed", message, &e) != 0 ||
-        pg_store_commit(st->store, &e) != 0)
+        write_provenance(st, &e) != 0 || pg_store_commit(st->store, &e) != 0)
         pg_store_rollback(st->store);
 }
 

@@ -31,6 +31,7 @@ typedef struct pg_stage {
      * refused file leaves no row behind. Owned. */
     char *new_name, *new_session, *new_split, *new_role;
     int clip_is_new;           /* st->clip was created by this run's open transaction */
+    char *provenance_json;     /* owned; recorded with the run, or NULL */
 } pg_stage;
 
 int pg_stage_init(pg_stage *st, pg_store *s, int64_t clip, const char *name,
@@ -42,6 +43,11 @@ void pg_stage_free(pg_stage *st);
  * stage_defaults at commit), so that features made otherwise are a query
  * away (view feature_nondefault). */
 int pg_stage_set_defaults(pg_stage *st, const char *defaults_json, pg_err *err);
+
+/* The provenance (JSON, cli/pg_provenance.h) recorded with the run, ok or
+ * failed. Not part of the key: a run whose provenance alone differs is
+ * still up to date. */
+int pg_stage_set_provenance(pg_stage *st, const char *json, pg_err *err);
 
 /* Names the clip to create for a run started with clip 0 (NULL or "" for
  * what is unknown). */

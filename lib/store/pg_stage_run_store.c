@@ -19,3 +19,18 @@ int pg_stage_run_store_key(pg_store *s, int64_t clip, const char *stage, char ou
     sqlite3_finalize(st);
     return 0;
 }
+
+int pg_stage_run_store_set_provenance(pg_store *s, int64_t clip, const char *stage,
+                                      const char *json, pg_err *e)
+{
+    sqlite3_stmt *st;
+    if (pg_store_prepare(s, &st, "UPDATE stage_run SET provenance = ? WHERE clip_id = ? AND "
+                                 "stage = ?", e))
+        return -1;
+    sqlite3_bind_text(st, 1, json, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(st, 2, clip);
+    sqlite3_bind_text(st, 3, stage, -1, SQLITE_TRANSIENT);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : pg_store_fail(s, e, "cannot record the stage run's provenance");
+}

@@ -10,4 +10,10 @@
 int pg_stage_run_store_key(pg_store *s, int64_t clip, const char *stage, char out[17],
                            pg_err *err);
 
+/* Records the provenance (JSON, cli/pg_provenance.h) of the clip's run of
+ * `stage`, inside the caller's transaction, after pg_store_stage_mark: it is
+ * no part of the key. */
+int pg_stage_run_store_set_provenance(pg_store *s, int64_t clip, const char *stage,
+                                      const char *json, pg_err *err);
+
 #endif

@@ -30,7 +30,7 @@ LIBS_F   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lcsv -lm -lpthread
 
 LIB_SRC  := $(sort $(shell find lib -name "*.c"))
 LIB_OBJ  := $(patsubst lib/%.c,$(FUZZ_BUILD)/obj/%.o,$(LIB_SRC)) $(FUZZ_BUILD)/obj/pg_schemas.o \
-            $(FUZZ_BUILD)/obj/pg_genea_skeleton.o
+            $(FUZZ_BUILD)/obj/pg_genea_skeleton.o $(FUZZ_BUILD)/obj/pg_build_info.o
 FUZZERS  := $(foreach t,$(FUZZ_TARGETS),$(FUZZ_BUILD)/fuzz_$(t))
 SCHEMAS  := $(sort $(wildcard schemas/[0-9]*.sql))
 
@@ -45,7 +45,7 @@ MAXLEN_npy = 8192
 MAXLEN_joints = 4096
 MAXLEN_store = 262144
 
-.PHONY: all build run clean-fuzz $(addprefix run-,$(FUZZ_TARGETS))
+.PHONY: all build run clean-fuzz FORCE $(addprefix run-,$(FUZZ_TARGETS))
 .SECONDARY:
 
 all: run
@@ -59,6 +59,16 @@ $(FUZZ_BUILD)/gen/pg_schemas.c: $(SCHEMAS) scripts/embed-sql.sh
 $(FUZZ_BUILD)/gen/pg_genea_skeleton.c: lib/motion/genea2023_skeleton.bvh scripts/embed-skeleton.sh
 	@mkdir -p $(@D)
 	sh scripts/embed-skeleton.sh $@ lib/motion/genea2023_skeleton.bvh
+
+# What lib/cli/pg_version.c reports (rewritten only when it changed).
+$(FUZZ_BUILD)/gen/pg_build_info.c: FORCE
+	@mkdir -p $(@D)
+	@sh scripts/embed-version.sh $@ "$(FUZZ_CC)" "$(CFLAGS_F)"
+FORCE:
+
+$(FUZZ_BUILD)/obj/pg_build_info.o: $(FUZZ_BUILD)/gen/pg_build_info.c
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(CFLAGS_F) -fsanitize=fuzzer-no-link -c $< -o $@
 
 $(FUZZ_BUILD)/obj/pg_genea_skeleton.o: $(FUZZ_BUILD)/gen/pg_genea_skeleton.c
 	@mkdir -p $(@D)
