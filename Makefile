@@ -117,8 +117,10 @@ bench:
 bench-run: all $(BENCHES)
 	@sh bench/run.sh $(BUILD)
 
+# The README's results block is the demo's own output (scripts/readme-results.sh).
 demo: all
 	$(MAKE) -f pipeline.mk
+	@sh scripts/readme-results.sh out/metrics.txt out/store.db $(BUILD)/bin/pg-store README.md
 
 # Fuzzing: every reader of outside data under libFuzzer (clang, ASan + UBSan)
 # for FUZZ_SECONDS each, two at a time with -j2 (tests/fuzz/fuzz.mk; results

@@ -12,6 +12,7 @@
  *    over every frame first, then the gating and motion networks frame by
  *    frame, the prediction fed back as the next state.
  * Prints figures; never asserts. Set BENCH_MOE_BATCH to change the batch. */
+#include "nn/nn_gemm.h"
 #include "nn/nn_expert.h"
 #include "nn/nn_gru.h"
 #include "models/moe/pg_moe.h"
@@ -159,7 +160,14 @@ static void bench_gru(int B, int threads)
 static void bench_train(pg_moe *m, nn_optim_adam *opt, int B, int threads, const float *state,
                         const float *control, const float *phase, const float *target)
 {
-    openblas_set_num_threads(threads);
+    /* products on nn_gemm's workers, as pg-moe trains */
+    nn_gemm gm;
+    pg_err gerr = {0};
+    if (nn_gemm_init(&gm, threads, &gerr) != 0) {
+        printf("bench_moe: %s\n", gerr.msg);
+        return;
+    }
+    m->gemm = &gm;
     nn_rng drop;
     nn_rng_seed(&drop, 3);
     double bf = 1e30, bb = 1e30, bs = 1e30;
@@ -180,6 +188,8 @@ static void bench_train(pg_moe *m, nn_optim_adam *opt, int B, int threads, const
     printf("training, batch %d, %d thread%s: forward %.2f s, backward %.2f s, Adam %.3f s "
            "-> %.0f samples/s (forward+backward), loss %.4f\n",
            B, threads, threads > 1 ? "s" : "", bf, bb, bs, B / (bf + bb), (double)loss);
+    m->gemm = NULL;
+    nn_gemm_free(&gm);
 }
 
 static void bench_generate(const pg_moe_config *cfg, int threads, int chunk)

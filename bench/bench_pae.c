@@ -8,6 +8,7 @@
  * pass; the forward has 4 such passes, the backward 4 weight gradients and 3
  * input gradients), as a framework would report them; the rest of the model
  * is under 1% of it. Prints figures, never asserts. */
+#include "nn/nn_gemm.h"
 #include "nn/nn_conv1d.h"
 #include "nn/nn_optim.h"
 #include "models/pae/pg_pae.h"
@@ -68,6 +69,12 @@ static void bench_training(int threads, int B, int steps)
         return;
     }
     pg_pae_init_params(&m, &r);
+    nn_gemm gm; /* products on nn_gemm's workers, as the trainer runs them */
+    if (nn_gemm_init(&gm, threads, &err) != 0) {
+        printf("bench: %s\n", err.msg);
+        return;
+    }
+    m.gemm = &gm;
     size_t nx = (size_t)B * c.in_channels * c.frames;
     float *x = malloc(sizeof(float) * nx);
     nn_rng_fill_uniform(&r, x, nx, -1, 1);
@@ -102,6 +109,7 @@ static void bench_training(int threads, int B, int steps)
     free(x);
     nn_optim_adam_free(&opt);
     pg_pae_free(&m);
+    nn_gemm_free(&gm);
 }
 
 /* The first layer (78 -> 26, K 61) forward on both conv paths. */

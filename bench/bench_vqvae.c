@@ -9,6 +9,7 @@
  * per linear pass, 2·B·N·D for the distances; the backward computes every
  * weight gradient and every input gradient but the first layer's. Prints
  * figures, never asserts. */
+#include "nn/nn_gemm.h"
 #include "nn/nn_optim.h"
 #include "nn/nn_rng.h"
 #include "models/vqvae/pg_vqvae.h"
@@ -68,6 +69,12 @@ static void bench_training(int threads, int B, int steps)
         return;
     }
     pg_vqvae_init_params(&m, &r);
+    nn_gemm gm; /* products on nn_gemm's workers, as the trainer runs them */
+    if (nn_gemm_init(&gm, threads, &err) != 0) {
+        printf("bench: %s\n", err.msg);
+        return;
+    }
+    m.gemm = &gm;
     size_t nx = (size_t)B * c.in_channels * c.frames;
     float *x = malloc(sizeof(float) * nx);
     if (!x) return;
@@ -121,6 +128,7 @@ static void bench_training(int threads, int B, int steps)
     free(x);
     nn_optim_adam_free(&opt);
     pg_vqvae_free(&m);
+    nn_gemm_free(&gm);
 }
 
 /* The trainer's input: 1024 blocks of 9..18 frames gathered (padded,

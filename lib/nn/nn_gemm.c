@@ -142,8 +142,9 @@ int nn_gemm_init(nn_gemm *g, int threads, pg_err *err)
     p->nworkers = threads - 1;
     for (; p->started < p->nworkers; p->started++)
         if (pthread_create(&p->tid[p->started], NULL, worker, p) != 0) {
+            int which = p->started + 2; /* pool_stop frees p */
             pool_stop(p);
-            return pg_err_fail(err, "gemm: cannot start thread %d of %d", p->started + 2, threads);
+            return pg_err_fail(err, "gemm: cannot start thread %d of %d", which, threads);
         }
     g->pool = p;
     return 0;
