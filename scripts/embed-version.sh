@@ -1,7 +1,9 @@
 #!/bin/sh
 # Writes the C file of what this build is (embed-version.sh OUT.c CC CFLAGS):
-# the project version from git (`git describe --always --dirty --tags`, or
-# "unknown" outside a git checkout), the compiler's first --version line and
+# the project version from git (`git describe --always --tags`, "-dirty"
+# when what goes into the programs has local changes — docs and the README,
+# which `make demo` rewrites, do not count —, or "unknown" outside a git
+# checkout), the compiler's first --version line and
 # the CFLAGS. The build runs it on every make; OUT.c is replaced only when
 # its content changed, so an unchanged build relinks nothing (and a
 # pipeline's stamps, which depend on the executables, stay fresh).
@@ -9,8 +11,12 @@ set -eu
 out=$1
 cc=$2
 cflags=$3
-version=$(git describe --always --dirty --tags 2>/dev/null) || version=unknown
+version=$(git describe --always --tags 2>/dev/null) || version=unknown
 [ -n "$version" ] || version=unknown
+if [ "$version" != unknown ] && ! git diff --quiet HEAD -- lib extract dataset train generate \
+     evaluate schemas scripts Makefile 2>/dev/null; then
+  version=$version-dirty
+fi
 compiler=$($cc --version 2>/dev/null | head -n 1) || compiler=
 [ -n "$compiler" ] || compiler=$cc
 esc() { printf '%s' "$1" | sed -e 's/\\/\\\\/g' -e 's/"/\\"/g'; }
@@ -19,5 +25,5 @@ esc() { printf '%s' "$1" | sed -e 's/\\/\\\\/g' -e 's/"/\\"/g'; }
   echo "const char pg_build_info_version[] = \"$(esc "$version")\";"
   echo "const char pg_build_info_compiler[] = \"$(esc "$compiler")\";"
   echo "const char pg_build_info_cflags[] = \"$(esc "$cflags")\";"
-} > "$out.tmp"
-if cmp -s "$out.tmp" "$out"; then rm -f "$out.tmp"; else mv "$out.tmp" "$out"; fi
+} > "$out.tmp.$$"
+if cmp -s "$out.tmp.$$" "$out"; then rm -f "$out.tmp.$$"; else mv "$out.tmp.$$" "$out"; fi
