@@ -17,11 +17,11 @@ kernel=$(field kernel)
 guarantee=$(field guarantee)
 [ -n "$json" ] && [ -n "$kernel" ] || { echo "readme-results: $store's models carry no provenance" >&2; exit 1; }
 if [ "$guarantee" = yes ]; then
-  prov="$blas running its $kernel kernel, the reference: the same bytes on any x86-64 machine with AVX2
-and FMA, whatever --threads and make -jN (docs/reproducibility.md)"
+  prov="$blas running its $kernel kernel, the reference one: the same bytes
+on any x86-64 machine with AVX2 and FMA, whatever --threads and make -jN (docs/reproducibility.md)"
 else
-  prov="$blas running its $kernel kernel, which is not the reference kernel ($guarantee): other
-machines get other figures (docs/reproducibility.md)"
+  prov="$blas running its $kernel kernel, which is not the reference
+kernel ($guarantee): other machines get other figures (docs/reproducibility.md)"
 fi
 begin='<!-- results: written by `make demo` (scripts/readme-results.sh); do not edit by hand -->'
 end='<!-- results: end -->'

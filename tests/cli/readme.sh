@@ -17,11 +17,11 @@ expect_eq "the block" "$(sed -n '3,5p' "$R")" "| val_2023_v0_000 | frames | acce
 |---|---|---|---|---|
 | generated | 901 | 85.9 | 1890 | 7.07 |"
 grep -q "0.518 (all joints summed" "$R" && ok || bad "pooled Hellinger"
-grep -q "OpenBLAS 0.3.21 running its Haswell kernel, the reference" "$R" && ok || bad "provenance sentence"
+grep -q "OpenBLAS 0.3.21 running its Haswell kernel, the reference one" "$R" && ok || bad "provenance sentence"
 expect_eq "the rest kept" "$(head -n 1 "$R") $(tail -n 1 "$R")" "intro after"
 expect_ok "again" sh scripts/readme-results.sh tests/data/readme/metrics.txt "$S" "$BIN/pg-store" "$R"
 grep -q "unchanged" "$T/out" && ok || bad "no-op not said: $(cat "$T/out")"
 sqlite3 "$S" "UPDATE model SET provenance = json_set(provenance, '$.kernel', 'SkylakeX', '$.guarantee', 'no: OpenBLAS runs SkylakeX')"
 expect_ok "another kernel" sh scripts/readme-results.sh tests/data/readme/metrics.txt "$S" "$BIN/pg-store" "$R"
-grep -q "SkylakeX kernel, which is not the reference kernel" "$R" && ok || bad "non-reference kernel not said"
+grep -q "SkylakeX kernel, which is not the reference" "$R" && ok || bad "non-reference kernel not said"
 finish readme
