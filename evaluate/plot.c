@@ -39,7 +39,7 @@ static void usage(FILE *f)
         "      --seconds S          seconds shown (10)\n"
         "      --weights W          final (the last checkpoint, default) or best (lowest\n"
         "                           validation loss)\n"
-        "      --threads N          OpenBLAS threads (1)\n"
+        "      --threads N          threads of the products (1; any count, the same bytes)\n"
         "  -h, --help               show this help\n"
         "      --version            show the version, compiler and BLAS\n"
         "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");

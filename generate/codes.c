@@ -46,7 +46,7 @@ static void usage(FILE *f)
         "      --split SPLIT        every main-agent clip of this split\n"
         "      --all                every main-agent clip\n"
         "      --batch N            blocks per forward (64)\n"
-        "      --threads N          OpenBLAS threads (1)\n"
+        "      --threads N          threads of the products (1; any count, the same bytes)\n"
         "      --force              recompute even when up to date\n"
         "      --record-failure     record a failed clip in the store (stage_run)\n"
         "  -h, --help               show this help\n"

@@ -69,7 +69,7 @@ static void usage(FILE *f)
         "                         (inference mode: no dropout)\n"
         "      --together N       sessions generated in one batch (8)\n"
         "      --batch N          frames per control-encoder batch (512)\n"
-        "      --threads N        OpenBLAS threads (1)\n"
+        "      --threads N        threads of the products (1; any count, the same bytes)\n"
         "  -h, --help             show this help\n"
         "      --version          show the version, compiler and BLAS\n"
         "Exit status: 0 done, 1 failure (bad input), 2 usage error.\n");

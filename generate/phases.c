@@ -40,7 +40,7 @@ static void usage(FILE *f)
         "      --weights W          final (the last checkpoint, default) or best (lowest\n"
         "                           validation loss)\n"
         "      --batch N            windows per forward (512)\n"
-        "      --threads N          OpenBLAS threads (1)\n"
+        "      --threads N          threads of the products (1; any count, the same bytes)\n"
         "      --smooth-cutoff HZ   Butterworth cut-off for phase_vel (3.25)\n"
         "      --force              recompute even when up to date\n"
         "      --record-failure     record a failed clip in the store (stage_run)\n"
