@@ -99,6 +99,34 @@ static void free6(char *(*v)[6], size_t n)
     free(v);
 }
 
+/* Moves list6's n rows into a new array of n rows of `size` bytes, each
+ * made by fill from its six strings (which it takes over). */
+static int move_rows(char *(*v)[6], size_t n, void **out, size_t size,
+                     void (*fill)(void *row, char *const f[6]), pg_err *err)
+{
+    *out = n ? calloc(n, size) : NULL;
+    if (n && !*out) {
+        free6(v, n);
+        return pg_err_fail(err, "out of memory");
+    }
+    for (size_t i = 0; i < n; i++)
+        fill((char *)*out + i * size, v[i]);
+    free(v);
+    return 0;
+}
+
+static void fill_clip(void *row, char *const f[6])
+{
+    *(pg_catalog_store_clip *)row = (pg_catalog_store_clip){
+        .name = f[0], .split = f[1], .role = f[2], .frames = f[3], .fps = f[4], .samples = f[5]};
+}
+
+static void fill_feature(void *row, char *const f[6])
+{
+    *(pg_catalog_store_feature *)row = (pg_catalog_store_feature){
+        .clip = f[0], .name = f[1], .rows = f[2], .cols = f[3], .stage = f[4], .code_version = f[5]};
+}
+
 int pg_catalog_store_clips_list(pg_store *s, pg_catalog_store_clips *out, pg_err *err)
 {
     char *(*v)[6];
@@ -106,22 +134,11 @@ int pg_catalog_store_clips_list(pg_store *s, pg_catalog_store_clips *out, pg_err
     int rc = list6(s, "SELECT name, split, role, frames, fps, samples FROM clip ORDER BY name", NULL,
                    &v, &n, err);
     out->n = 0;
-    out->v = n ? calloc(n, sizeof *out->v) : NULL;
-    if (n && !out->v) {
-        free6(v, n);
-        return pg_err_fail(err, "out of memory");
-    }
-    for (size_t i = 0; i < n; i++) {
-        pg_catalog_store_clip *c = &out->v[i];
-        c->name = v[i][0];
-        c->split = v[i][1];
-        c->role = v[i][2];
-        c->frames = v[i][3];
-        c->fps = v[i][4];
-        c->samples = v[i][5];
-    }
+    void *rows;
+    if (move_rows(v, n, &rows, sizeof *out->v, fill_clip, err) != 0)
+        return -1;
+    out->v = rows;
     out->n = n;
-    free(v);
     return rc;
 }
 
@@ -154,22 +171,11 @@ int pg_catalog_store_features_list(pg_store *s, const char *clip, pg_catalog_sto
                           "ORDER BY c.name, f.name",
                    clip, &v, &n, err);
     out->n = 0;
-    out->v = n ? calloc(n, sizeof *out->v) : NULL;
-    if (n && !out->v) {
-        free6(v, n);
-        return pg_err_fail(err, "out of memory");
-    }
-    for (size_t i = 0; i < n; i++) {
-        pg_catalog_store_feature *f = &out->v[i];
-        f->clip = v[i][0];
-        f->name = v[i][1];
-        f->rows = v[i][2];
-        f->cols = v[i][3];
-        f->stage = v[i][4];
-        f->code_version = v[i][5];
-    }
+    void *rows;
+    if (move_rows(v, n, &rows, sizeof *out->v, fill_feature, err) != 0)
+        return -1;
+    out->v = rows;
     out->n = n;
-    free(v);
     return rc;
 }
 
